@@ -1,0 +1,44 @@
+"""The project's exceptions: one root, a subclass per kind of bad input.
+
+The CLI turns any IcubAffSimError into one readable line and a non-zero exit.
+"""
+
+
+class IcubAffSimError(Exception):
+    """Root of every error this package raises on purpose."""
+
+
+class ConfigError(IcubAffSimError):
+    """A config file or command-line value is malformed or names an unknown thing."""
+
+
+class AssetError(IcubAffSimError):
+    """A model file, mesh or the icub-models installation is missing or broken."""
+
+
+class UnknownNameError(ConfigError):
+    """A manipulator, object, action or shape name that the vocabulary does not know."""
+
+
+class FeatureError(IcubAffSimError):
+    """A silhouette has no descriptors (empty, too small, clipped, unreadable)."""
+
+
+class RenderError(IcubAffSimError):
+    """Offscreen rendering failed (no EGL, bad size, ...)."""
+
+
+class SimulationError(IcubAffSimError):
+    """The physics became unstable (NaN, object off the table, ...)."""
+
+
+class UnsafeActionError(IcubAffSimError):
+    """An action target lies outside the robot's safety limits."""
+
+
+class DatasetError(IcubAffSimError):
+    """A data file is malformed, of the wrong version, or belongs to another run."""
+
+
+class ModelError(IcubAffSimError):
+    """A saved network is tampered with, of the wrong version, or not trained."""

@@ -1,0 +1,152 @@
+"""The experiment's names: actions, manipulators and objects, with the published ids.
+
+Knows nothing of MuJoCo or files. Ids follow the published 2017 dataset
+(REFERENCE section 2): straight 1, arched ("fortyfive") 2, bent 3, pear 4, lemon 5,
+wball 6, ylego 7, hook 8, stick 9, rake 10; actions tapFromRight 1, tapFromLeft 2,
+draw 3, push 4.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from .errors import UnknownNameError
+
+
+class Action(enum.Enum):
+    """The four actions, valued by their published numeric id."""
+
+    TAP_FROM_RIGHT = 1
+    TAP_FROM_LEFT = 2
+    DRAW = 3
+    PUSH = 4
+
+    @property
+    def label(self) -> str:
+        """The published name, e.g. ``tapFromRight``."""
+        return _ACTION_LABELS[self]
+
+    @classmethod
+    def parse(cls, name: str | int | Action) -> Action:
+        """An Action from its published name, its id, or itself."""
+        if isinstance(name, Action):
+            return name
+        if isinstance(name, int) or (isinstance(name, str) and name.isdigit()):
+            try:
+                return cls(int(name))
+            except ValueError:
+                pass
+        for action, label in _ACTION_LABELS.items():
+            if name == label:
+                return action
+        raise UnknownNameError(
+            f"unknown action {name!r}; known actions: {', '.join(ACTION_NAMES)}"
+        )
+
+
+_ACTION_LABELS = {
+    Action.TAP_FROM_RIGHT: "tapFromRight",
+    Action.TAP_FROM_LEFT: "tapFromLeft",
+    Action.DRAW: "draw",
+    Action.PUSH: "push",
+}
+ACTION_NAMES: tuple[str, ...] = tuple(_ACTION_LABELS[a] for a in Action)
+
+
+@dataclass(frozen=True)
+class Manipulator:
+    """A hand posture or a tool held in the hand.
+
+    Attributes:
+        name: our name (``straight``, ``arched``, ``bent``, ``stick``, ``rake``, ``hook``).
+        kind: ``"hand"`` or ``"tool"``.
+        published_id: numeric id in the published dataset.
+        published_name: name in the published dataset (``fortyfive`` for arched).
+    """
+
+    name: str
+    kind: str
+    published_id: int
+    published_name: str
+
+    @property
+    def is_tool(self) -> bool:
+        return self.kind == "tool"
+
+
+@dataclass(frozen=True)
+class ObjectKind:
+    """An object on the table, with its published id (None if not in the hand set)."""
+
+    name: str
+    published_id: int | None
+
+
+POSTURES: dict[str, Manipulator] = {
+    "straight": Manipulator("straight", "hand", 1, "straight"),
+    "arched": Manipulator("arched", "hand", 2, "fortyfive"),
+    "bent": Manipulator("bent", "hand", 3, "bent"),
+}
+TOOLS: dict[str, Manipulator] = {
+    "stick": Manipulator("stick", "tool", 9, "stick"),
+    "rake": Manipulator("rake", "tool", 10, "rake"),
+    "hook": Manipulator("hook", "tool", 8, "hook"),
+}
+MANIPULATORS: dict[str, Manipulator] = {**POSTURES, **TOOLS}
+
+OBJECTS: dict[str, ObjectKind] = {
+    "pear": ObjectKind("pear", 4),
+    "lemon": ObjectKind("lemon", 5),
+    "wball": ObjectKind("wball", 6),
+    "ylego": ObjectKind("ylego", 7),
+    "ycup": ObjectKind("ycup", None),
+}
+
+SHAPES: tuple[str, ...] = (*MANIPULATORS, *OBJECTS)
+
+# The 13 descriptors of REFERENCE section 4, in order; the network uses all but
+# convexity_defects.
+DESCRIPTORS: tuple[str, ...] = (
+    "convexity",
+    "eccentricity",
+    "compactness",
+    "circularity",
+    "squareness",
+    "convexity_defects",
+    "nu20",
+    "nu11",
+    "nu02",
+    "nu30",
+    "nu21",
+    "nu12",
+    "nu03",
+)
+NETWORK_DESCRIPTORS: tuple[str, ...] = tuple(d for d in DESCRIPTORS if d != "convexity_defects")
+
+
+def manipulator(name: str) -> Manipulator:
+    """The manipulator of that name, or UnknownNameError listing the known ones."""
+    try:
+        return MANIPULATORS[name]
+    except KeyError:
+        raise UnknownNameError(
+            f"unknown manipulator {name!r}; known manipulators: {', '.join(MANIPULATORS)}"
+        ) from None
+
+
+def object_kind(name: str) -> ObjectKind:
+    """The object of that name, or UnknownNameError listing the known ones."""
+    try:
+        return OBJECTS[name]
+    except KeyError:
+        raise UnknownNameError(
+            f"unknown object {name!r}; known objects: {', '.join(OBJECTS)}"
+        ) from None
+
+
+def check_shape(name: str) -> str:
+    """``name`` if it is a manipulator or object, else UnknownNameError listing all shapes."""
+    if name not in SHAPES:
+        raise UnknownNameError(f"unknown shape {name!r}; known shapes: {', '.join(SHAPES)}")
+    return name
