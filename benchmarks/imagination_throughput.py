@@ -1,0 +1,83 @@
+"""Imagination throughput: silhouettes per second, against bare segmentation rendering.
+
+Measures, side by side in one run and on the same scenes and viewpoints:
+
+- bare: set the arm (or object) pose, update the scene, render the segmentation;
+- full: the same plus mask extraction, the 13 descriptors, PNG encoding and the
+  atomic write of the silhouette (what ``icub-aff-sim imagine`` does per view).
+
+Prints silhouettes/s for both and the share of the full time spent beyond rendering
+(aim: under 25 %). Run: ``python benchmarks/imagination_throughput.py [--views 24]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from icub_aff_sim import features  # noqa: E402
+from icub_aff_sim.dataset import atomic_write_bytes  # noqa: E402
+from icub_aff_sim.imagination import Imaginer, _free_camera, view_plan  # noqa: E402
+
+SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego"]
+
+
+def bare_render(im: Imaginer, view) -> None:
+    """Pose + segmentation render, nothing else (mirrors Imaginer.render without the mask)."""
+    if im.is_object:
+        im.scene.place_object(-0.35 + view.object_offset[0], -0.15 + view.object_offset[1],
+                              view.object_yaw)
+        centre, radius = im._geom_sphere()
+        cam = _free_camera(centre + np.array([0, 0, 0.4]), centre)
+    else:
+        im.scene.set_posture(arm_deg=view.arm_deg)
+        cam = _free_camera(*im._home_camera)
+    im.renderer.update_scene(im.scene.data, camera=cam)
+    im.renderer.render()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--views", type=int, default=24)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    out = Path(tempfile.mkdtemp(prefix="imagine-bench-"))
+    bare_t = full_t = 0.0
+    n = 0
+    for shape in SHAPES:
+        im = Imaginer(shape)
+        plan = view_plan(shape, args.views, seed=0)
+        bare_render(im, plan[0])  # warm up the context
+        for _ in range(args.repeats):
+            t = time.perf_counter()
+            for view in plan:
+                bare_render(im, view)
+            bare_t += time.perf_counter() - t
+            t = time.perf_counter()
+            for view in plan:
+                mask = im.render(view)
+                if mask.any() and not features.touches_border(mask):
+                    features.describe(mask)
+                _, png = cv2.imencode(".png", mask.astype(np.uint8) * 255)
+                atomic_write_bytes(out / f"{shape}_{view.index:03d}.png", png.tobytes())
+            full_t += time.perf_counter() - t
+            n += len(plan)
+        im.close()
+    print(f"machine: {os.cpu_count()} CPUs, MUJOCO_GL={os.environ['MUJOCO_GL']}, 320x240 px")
+    print(f"views measured:              {n} ({len(SHAPES)} shapes x {args.views} x {args.repeats})")
+    print(f"bare segmentation rendering: {n / bare_t:8.1f} silhouettes/s")
+    print(f"imagination (full):          {n / full_t:8.1f} silhouettes/s")
+    print(f"beyond rendering (descriptors, mask, PNG, I/O): "
+          f"{100 * (full_t - bare_t) / full_t:.1f} % of the full time (aim < 25 %)")
+
+
+if __name__ == "__main__":
+    main()
