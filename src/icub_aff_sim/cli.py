@@ -69,12 +69,23 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .imagination import imagine
 
+    import tomllib
+
+    try:
+        config = tomllib.loads(Path(args.config).read_text())
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {args.config}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{args.config} is not valid TOML: {exc}") from None
+    imagination = config.get("imagination", {})
+    views = args.views if args.views is not None else int(imagination.get("views", 12))
+    seed = args.seed if args.seed is not None else int(config.get("experiment", {}).get("seed", 0))
     out = Path(args.out)
     views_dir = out / "views"
     print("reproduce: stage 1 of the experiment, the imagination of every shape "
-          f"({len(SHAPES)} shapes x {args.views} views) into {views_dir}")
-    summary = imagine(list(SHAPES), args.views, views_dir, seed=args.seed, progress=not args.quiet)
-    print(f"rendered {len(SHAPES) * args.views} views in {summary.seconds:.1f} s; "
+          f"({len(SHAPES)} shapes x {views} views, seed {seed}) into {views_dir}")
+    summary = imagine(list(SHAPES), views, views_dir, seed=seed, progress=not args.quiet)
+    print(f"rendered {len(SHAPES) * views} views in {summary.seconds:.1f} s; "
           f"{len(summary.failures)} failed; contact sheet: {views_dir / 'contact_sheet.png'}")
     print("not yet built: the campaign of trials, the affordance table, the network and the "
           "report (issues 3 and 4); nothing else was run")
@@ -134,10 +145,12 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="example: icub-aff-sim reproduce --out runs/paper",
     )
     p.add_argument("--config", type=Path, default=Path("experiments/paper.toml"),
-                   help="experiment config (used by the later stages)")
+                   help="experiment config (default experiments/paper.toml)")
     p.add_argument("--out", type=Path, required=True, help="run directory")
-    p.add_argument("--views", type=int, default=12, help="viewpoints per shape (default 12)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--views", type=int, default=None,
+                   help="viewpoints per shape (default: the config's [imagination] views)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed (default: the config's [experiment] seed)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     return parser
