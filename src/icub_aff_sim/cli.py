@@ -67,9 +67,9 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .imagination import imagine
-
     import tomllib
+
+    from .imagination import imagine
 
     try:
         config = tomllib.loads(Path(args.config).read_text())

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import UnknownNameError
+from .vocabulary import lookup
 
 #: The 11 finger joints of the mk3 hand, in the order of the model.
 FINGER_JOINTS: tuple[str, ...] = (
@@ -141,9 +141,4 @@ def hand_posture(name: str) -> HandPosture:
     """The posture of that name (``straight``, ``arched``, ``bent``; ``grasp`` for tools)."""
     if name == "grasp":
         return TOOL_GRASP
-    try:
-        return POSTURES[name]
-    except KeyError:
-        raise UnknownNameError(
-            f"unknown hand posture {name!r}; known postures: {', '.join(POSTURES)}"
-        ) from None
+    return lookup(POSTURES, "hand posture", name)

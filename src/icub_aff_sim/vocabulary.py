@@ -125,24 +125,24 @@ DESCRIPTORS: tuple[str, ...] = (
 NETWORK_DESCRIPTORS: tuple[str, ...] = tuple(d for d in DESCRIPTORS if d != "convexity_defects")
 
 
+def lookup(table: dict, kind: str, name: str):
+    """``table[name]``, or UnknownNameError naming the ``kind`` and listing the known names."""
+    try:
+        return table[name]
+    except (KeyError, TypeError):
+        raise UnknownNameError(
+            f"unknown {kind} {name!r}; known {kind}s: {', '.join(table)}"
+        ) from None
+
+
 def manipulator(name: str) -> Manipulator:
     """The manipulator of that name, or UnknownNameError listing the known ones."""
-    try:
-        return MANIPULATORS[name]
-    except KeyError:
-        raise UnknownNameError(
-            f"unknown manipulator {name!r}; known manipulators: {', '.join(MANIPULATORS)}"
-        ) from None
+    return lookup(MANIPULATORS, "manipulator", name)
 
 
 def object_kind(name: str) -> ObjectKind:
     """The object of that name, or UnknownNameError listing the known ones."""
-    try:
-        return OBJECTS[name]
-    except KeyError:
-        raise UnknownNameError(
-            f"unknown object {name!r}; known objects: {', '.join(OBJECTS)}"
-        ) from None
+    return lookup(OBJECTS, "object", name)
 
 
 def check_shape(name: str) -> str:
