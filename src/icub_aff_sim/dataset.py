@@ -72,3 +72,69 @@ def read_views(path: Path) -> pa.Table:
     if missing:
         raise DatasetError(f"{path} is not a views table: it lacks columns {missing}")
     return table
+
+
+# --- trials -------------------------------------------------------------------------
+
+#: Columns of the trials table, one row per trial (RUN/trials/part-*.parquet).
+#: Positions and effects in the iCub root frame [m]; yaw [rad]; duration [s] simulated.
+TRIAL_SCHEMA = pa.schema(
+    [
+        ("trial_id", pa.string()),
+        ("manipulator", pa.string()),
+        ("object", pa.string()),
+        ("action", pa.string()),
+        ("repetition", pa.int32()),
+        ("seed", pa.int64()),
+        ("status", pa.string()),  # ok, unsafe, unreachable, unstable, error
+        ("reason", pa.string()),  # why, when status != ok ("" otherwise)
+        ("init_x", pa.float64()),
+        ("init_y", pa.float64()),
+        ("final_x", pa.float64()),
+        ("final_y", pa.float64()),
+        ("dx", pa.float64()),
+        ("dy", pa.float64()),
+        ("touched", pa.bool_()),
+        ("object_yaw", pa.float64()),
+        ("friction", pa.float64()),
+        ("mass", pa.float64()),
+        ("sim_time", pa.float64()),
+    ]
+)
+TRIAL_COLUMNS: tuple[str, ...] = tuple(TRIAL_SCHEMA.names)
+
+
+def trials_table(rows: Sequence[dict]) -> pa.Table:
+    """The trials table from rows keyed by TRIAL_COLUMNS."""
+    try:
+        return pa.Table.from_pylist(list(rows), schema=TRIAL_SCHEMA)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, KeyError) as exc:
+        raise DatasetError(f"trial rows do not fit the trials table: {exc}") from None
+
+
+def write_trials_part(table: pa.Table, path: Path) -> Path:
+    """Write one part file of the trials table, atomically."""
+    _atomic(Path(path), lambda tmp: pq.write_table(table, tmp))
+    return Path(path)
+
+
+def read_trials(run_dir: Path) -> pa.Table:
+    """All trial rows of a run (RUN/trials/part-*.parquet), sorted by trial_id.
+
+    A corrupt or foreign part file is refused with its name.
+    """
+    parts = sorted((Path(run_dir) / "trials").glob("part-*.parquet"))
+    tables = []
+    for part in parts:
+        try:
+            t = pq.read_table(part)
+        except (OSError, pa.ArrowInvalid) as exc:
+            raise DatasetError(f"corrupt trials file {part}: {exc}") from None
+        missing = [c for c in TRIAL_COLUMNS if c not in t.column_names]
+        if missing:
+            raise DatasetError(f"{part} is not a trials table: it lacks columns {missing}")
+        tables.append(t.select(list(TRIAL_COLUMNS)).cast(TRIAL_SCHEMA))
+    if not tables:
+        return TRIAL_SCHEMA.empty_table()
+    table = pa.concat_tables(tables)
+    return table.sort_by("trial_id")
