@@ -69,7 +69,7 @@ def test_postures_map_flexion_onto_the_mk3_fingers():
 
 
 def test_hand_frame_is_fingers_forward_palm_out(model):
-    """The palm site's x runs toward the fingertips; its y points out of the palm."""
+    """The palm site's x runs toward the fingertips; fingers curl toward its -z (the palm)."""
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("straight").id)
     mujoco.mj_forward(model, data)
@@ -77,9 +77,9 @@ def test_hand_frame_is_fingers_forward_palm_out(model):
     tips = data.body("l_hand_medium_fingertip_link").xpos
     towards_tips = (tips - palm.xpos) / np.linalg.norm(tips - palm.xpos)
     assert towards_tips @ palm.xmat.reshape(3, 3)[:, 0] > 0.9
-    out_of_palm = (tips - palm.xpos) @ palm.xmat.reshape(3, 3)[:, 1]
+    out_of_palm = -(tips - palm.xpos) @ palm.xmat.reshape(3, 3)[:, 2]
     mujoco.mj_resetDataKeyframe(model, data, model.key("bent").id)
     mujoco.mj_forward(model, data)
     tips = data.body("l_hand_medium_fingertip_link").xpos
     # bent fingers curl to the palm side, by more than 1.5 cm at the distal joint
-    assert (tips - palm.xpos) @ palm.xmat.reshape(3, 3)[:, 1] - out_of_palm > 0.015
+    assert -(tips - palm.xpos) @ palm.xmat.reshape(3, 3)[:, 2] - out_of_palm > 0.015

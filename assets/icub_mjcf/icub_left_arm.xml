@@ -199,7 +199,7 @@
                                     <geom class="collision" mesh="sim_l_hand_distal_medium_finger_prt" pos="-0.003 0 0.003" />
                                   </body>
                                 </body>
-                                <site name="palm" pos="-0.03 0 -0.006" quat="0.707107 -0.707107 0 0" />
+                                <site name="palm" pos="0.01 0 -0.006" />
                                 <site name="tool_mount" pos="-0.005 0 -0.022" quat="0.707107 -0.707107 0 0" />
                               </body>
                             </body>

@@ -63,6 +63,10 @@ COLLIDING_LINKS = {"l_forearm", "l_wrist_1"}
 #: checked by rendering (assets/icub_mjcf/README.md).
 HAND_POS = (0.08606, -0.00109, 0.02214)
 
+#: The hand's end-effector point in the mk3 palm frame [m]: on the palm surface, centred
+#: across it, at the base of the fingers.
+PALM_SITE_POS = "0.01 0 -0.006"
+
 #: Joint groups: (default class, joints).
 JOINT_CLASSES: dict[str, tuple[str, ...]] = {
     "torso": TORSO_JOINTS,
@@ -294,18 +298,21 @@ def build_icub_xml() -> str:
 def _palm_sites(palm_el: ET.Element) -> None:
     """Sites on the palm: ``palm`` (the hand's end-effector frame) and ``tool_mount``.
 
-    mk3 palm frame: fingers along +x, thumb toward -y, palm surface facing -z.
-    The ``palm`` site frame: x along the fingers, y out of the palm surface, z = x cross y,
-    so the hand orientation of REFERENCE section 3 (columns x=(-1,0,0), y=(0,0,-1),
-    z=(0,-1,0) in the root frame) is fingers forward, palm facing down.
+    mk3 palm frame: fingers along +x, thumb toward -y, palm surface facing -z, fingers
+    curling toward -z. The ``palm`` site takes the same axes, at the centre of the palm
+    surface: x toward the fingertips, y from thumb to little finger, z out of the back
+    of the hand. With the hand orientation of REFERENCE section 3 (columns x=(-1,0,0),
+    y=(0,0,-1), z=(0,-1,0) in the root frame) the fingers point forward, the thumb up and
+    the palm faces inward (+y), so the hand is thin across y where the taps approach the
+    object at 5 cm, and curled fingers reach behind the object when drawing.
     """
-    # columns [x_mk3, -z_mk3, y_mk3] -> quat
+    ET.SubElement(palm_el, "site", name="palm", pos=PALM_SITE_POS)
+    # Tools: handle across the palm (along mk3 y), shaft out of the thumb side (-y),
+    # held in the closed fingers about 2 cm below the palm surface. The mount's axes:
+    # x along the fingers, y out of the palm (mk3 -z), z toward the little finger (mk3 y).
     rot = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], dtype=float)
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, rot.reshape(-1))
-    ET.SubElement(palm_el, "site", name="palm", pos="-0.03 0 -0.006", quat=_fmt(quat))
-    # Tools: handle across the palm (along mk3 y), shaft out of the thumb side (-y),
-    # held in the closed fingers about 2 cm below the palm surface.
     ET.SubElement(palm_el, "site", name="tool_mount", pos="-0.005 0 -0.022", quat=_fmt(quat))
 
 

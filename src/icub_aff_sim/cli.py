@@ -92,6 +92,52 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return EXIT_PARTIAL if summary.failures else 0
 
 
+def _cmd_collect(args: argparse.Namespace) -> int:
+    from .campaign import run_campaign
+    from .config import load_config
+
+    config = load_config(args.config)  # every config error surfaces before any work
+    summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
+                           limit=args.limit, progress=not args.quiet)
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.counts.items())) or "nothing to do"
+    rate = summary.ran / summary.seconds if summary.seconds > 0 else 0.0
+    print(f"collect {config.name}: {summary.ran} trials run in {summary.seconds:.1f} s "
+          f"({rate:.2f} trials/s), {summary.skipped} already done, of {summary.total}: {counts}")
+    print(f"wrote {args.out}/trials/part-*.parquet and {args.out}/manifest.json")
+    return 0
+
+
+def _trials(run: Path):
+    from .dataset import read_trials
+
+    if not (Path(run) / "trials").is_dir():
+        raise ConfigError(f"{run} is not a run directory (no trials/ folder); run `icub-aff-sim collect` first")
+    return read_trials(run)
+
+
+def _cmd_plot_effects(args: argparse.Namespace) -> int:
+    import pyarrow.compute as pc
+
+    from .report import effects_figure
+
+    trials = _trials(args.run)
+    ok = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
+    if not ok:
+        raise ConfigError(f"{args.run} has no ok trial to plot")
+    out = args.out or Path(args.run) / "report" / "effects.png"
+    effects_figure(ok, out, title=f"effects of {len(ok)} trials in {args.run}")
+    print(f"wrote {out} ({len(ok)} trials)")
+    return 0
+
+
+def _cmd_fidelity(args: argparse.Namespace) -> int:
+    from .fidelity import fidelity, format_fidelity
+
+    trials = _trials(args.run)
+    print(format_fidelity(fidelity(trials)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="icub-aff-sim",
@@ -135,6 +181,51 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threshold", type=int, default=20, help="foreground if brighter (default 20)")
     p.add_argument("--smooth", type=int, default=5, help="median filter size in px, 0 = off (default 5)")
     p.set_defaults(func=_cmd_describe)
+
+    p = sub.add_parser(
+        "collect",
+        help="run a campaign of trials headless, in parallel, resumably",
+        description="Run every trial of an experiment config (manipulators x objects x "
+        "actions x repetitions): the iCub acts through mink IK on the simulated table, the "
+        "object displacement is measured. Trials have stable ids and seeds, so any number of "
+        "workers gives the same table; killing the command (even kill -9) and running it "
+        "again finishes the campaign. Writes OUT/trials/part-*.parquet and OUT/manifest.json; "
+        "refuses an OUT that holds another experiment.",
+        epilog="example: icub-aff-sim collect --config experiments/paper.toml --out runs/paper "
+        "--workers 2",
+    )
+    p.add_argument("--config", type=Path, required=True, help="experiment config (TOML)")
+    p.add_argument("--out", type=Path, required=True, help="run directory")
+    p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
+                   help="worker processes or Ray actors (default: all CPUs)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local processes (default) or Ray tasks (pip install -e '.[ray]')")
+    p.add_argument("--limit", type=int, default=None, help="run at most N of the remaining trials")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_collect)
+
+    p = sub.add_parser(
+        "plot-effects",
+        help="draw the effects of a run, one panel per manipulator (the paper's Figure 3)",
+        description="Scatter of every ok trial's effect (dx, dy) [m], one panel per "
+        "manipulator, coloured by action, seen from above with the robot at the bottom.",
+        epilog="example: icub-aff-sim plot-effects runs/paper",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--out", type=Path, default=None, help="PNG path (default RUN/report/effects.png)")
+    p.set_defaults(func=_cmd_plot_effects)
+
+    p = sub.add_parser(
+        "fidelity",
+        help="simulated effects per cell beside the real iCub's, with an agreement count",
+        description="Per manipulator x object x action: the simulated mean and sd of (dx, dy) "
+        "beside the real iCub's (2017 datasets). A cell agrees when the mean along the "
+        "action's main axis (y for taps, x for push and draw) has the real sign and class "
+        "(moving: |mean| >= 2.5 cm).",
+        epilog="example: icub-aff-sim fidelity runs/paper",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.set_defaults(func=_cmd_fidelity)
 
     p = sub.add_parser(
         "reproduce",

@@ -1,7 +1,8 @@
 """The tables at rest: Parquet and CSV, written atomically.
 
 Owns the on-disk form of the views table (one row per rendered view: shape, view and
-the 13 descriptors). A write goes to a temporary name in the same folder and is then
+the 13 descriptors), the trials table and the affordance table (trials x views, the
+view augmentation of REFERENCE section 5). A write goes to a temporary name in the same folder and is then
 renamed, so a killed run never leaves half a file.
 """
 
@@ -12,12 +13,13 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
 from .errors import DatasetError
-from .vocabulary import DESCRIPTORS
+from .vocabulary import DESCRIPTORS, MANIPULATORS, NETWORK_DESCRIPTORS, lookup
 
 VIEW_COLUMNS: tuple[str, ...] = ("shape", "view", *DESCRIPTORS)
 
@@ -136,5 +138,158 @@ def read_trials(run_dir: Path) -> pa.Table:
         tables.append(t.select(list(TRIAL_COLUMNS)).cast(TRIAL_SCHEMA))
     if not tables:
         return TRIAL_SCHEMA.empty_table()
-    table = pa.concat_tables(tables)
-    return table.sort_by("trial_id")
+    table = pa.concat_tables(tables).sort_by("trial_id")
+    ids = table.column("trial_id").to_pylist()
+    if len(set(ids)) != len(ids):
+        # two collect processes on one RUN can both finish a trial: the rows are equal
+        # (a trial depends on its seed alone), keep one
+        keep, seen = [], set()
+        for i, tid in enumerate(ids):
+            if tid not in seen:
+                seen.add(tid)
+                keep.append(i)
+        table = table.take(keep)
+    return table
+
+
+# --- affordances ---------------------------------------------------------------------
+
+#: Optional column of a views table: which published file a view came from ("hand" or
+#: "tool"); "" or absent = usable with every manipulator. Only an object whose views
+#: differ between the published hand and tool files needs it (see published.py).
+VIEW_SET_COLUMN = "view_set"
+
+AFFORDANCE_H_COLUMNS: tuple[str, ...] = tuple(f"H_{d}" for d in NETWORK_DESCRIPTORS)
+AFFORDANCE_O_COLUMNS: tuple[str, ...] = tuple(f"O_{d}" for d in NETWORK_DESCRIPTORS)
+
+#: Columns of the affordance table (RUN/affordances.parquet), one row per
+#: (trial, manipulator view, object view): H(12) O(12) A dx dy of REFERENCE section 5,
+#: plus where each row came from. Effects [m], with the optional uniform noise added.
+AFFORDANCE_SCHEMA = pa.schema(
+    [(c, pa.float64()) for c in (*AFFORDANCE_H_COLUMNS, *AFFORDANCE_O_COLUMNS)]
+    + [
+        ("manipulator", pa.string()),
+        ("object", pa.string()),
+        ("action", pa.string()),
+        ("trial_id", pa.string()),
+        ("manipulator_view", pa.int32()),
+        ("object_view", pa.int32()),
+        ("dx", pa.float64()),
+        ("dy", pa.float64()),
+    ]
+)
+AFFORDANCE_COLUMNS: tuple[str, ...] = tuple(AFFORDANCE_SCHEMA.names)
+AFFORDANCES_FILE = "affordances.parquet"
+
+
+def shape_views(views: pa.Table, shape: str, view_set: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The views of one shape: (view ids (n,), the 12 network descriptors (n, 12)), by view id.
+
+    ``view_set`` ("hand" or "tool") keeps only the views usable with that kind of
+    manipulator when the table has a VIEW_SET_COLUMN; None keeps every view.
+    """
+    shapes = np.asarray(views.column("shape").to_pylist(), dtype=object)
+    keep = shapes == shape
+    if view_set is not None and VIEW_SET_COLUMN in views.column_names:
+        sets = np.asarray(views.column(VIEW_SET_COLUMN).to_pylist(), dtype=object)
+        keep &= (sets == "") | (sets == view_set)
+    ids = np.asarray(views.column("view").to_numpy(zero_copy_only=False), dtype=np.int64)[keep]
+    values = np.zeros((len(ids), len(NETWORK_DESCRIPTORS)))
+    for j, d in enumerate(NETWORK_DESCRIPTORS):
+        values[:, j] = views.column(d).to_numpy(zero_copy_only=False)[keep]
+    order = np.argsort(ids, kind="stable")
+    return ids[order], values[order]
+
+
+def expand_affordances(
+    trials: pa.Table, views: pa.Table, effect_noise: float = 0.0, seed: int = 0
+) -> pa.Table:
+    """The affordance table: every ok trial x every view of its manipulator x every view
+    of its object (REFERENCE section 5), in trial order, then manipulator view, then
+    object view.
+
+    ``effect_noise`` [m]: half-width of the uniform noise added to each effect component
+    of each expanded row (the paper used 0.02 for hand data, 0 for tool data), drawn
+    from ``numpy.random.default_rng(seed)`` in row order, so the table is deterministic.
+    A trial whose manipulator or object has no view is refused (DatasetError).
+    """
+    if not (effect_noise >= 0.0 and np.isfinite(effect_noise)):
+        raise DatasetError(f"effect noise must be a finite number >= 0 [m], got {effect_noise}")
+    status = np.asarray(trials.column("status").to_pylist(), dtype=object)
+    ok = trials.filter(pa.array(status == "ok"))
+    cache: dict[tuple[str, str | None], tuple[np.ndarray, np.ndarray]] = {}
+
+    def views_of(shape: str, view_set: str | None):
+        key = (shape, view_set)
+        if key not in cache:
+            cache[key] = shape_views(views, shape, view_set)
+            if len(cache[key][0]) == 0:
+                raise DatasetError(
+                    f"no views of {shape!r} in the views table: the trials with it cannot be "
+                    "expanded (render them with `icub-aff-sim imagine`)"
+                )
+            if not np.isfinite(cache[key][1]).all():
+                raise DatasetError(f"views of {shape!r} have missing (NaN) descriptors")
+        return cache[key]
+
+    blocks_h, blocks_o, blocks_hv, blocks_ov, reps = [], [], [], [], []
+    cols = {c: ok.column(c).to_pylist() for c in ("manipulator", "object", "action", "trial_id")}
+    dxy = np.column_stack([ok.column("dx").to_numpy(zero_copy_only=False),
+                           ok.column("dy").to_numpy(zero_copy_only=False)]).astype(np.float64)
+    for i, (m, o) in enumerate(zip(cols["manipulator"], cols["object"], strict=True)):
+        if not np.isfinite(dxy[i]).all():
+            raise DatasetError(f"ok trial {cols['trial_id'][i]} has no effect (dx, dy is NaN)")
+        kind = lookup(MANIPULATORS, "manipulator", m).kind
+        hv, h = views_of(m, None)
+        ov, o_ = views_of(o, kind)
+        blocks_h.append(np.repeat(h, len(ov), axis=0))
+        blocks_o.append(np.tile(o_, (len(hv), 1)))
+        blocks_hv.append(np.repeat(hv, len(ov)))
+        blocks_ov.append(np.tile(ov, len(hv)))
+        reps.append(len(hv) * len(ov))
+    n = int(sum(reps))
+    if n == 0:
+        return AFFORDANCE_SCHEMA.empty_table()
+    index = np.repeat(np.arange(len(reps)), reps)
+    effects = dxy[index]
+    if effect_noise > 0.0:
+        rng = np.random.default_rng(seed)
+        effects = effects + rng.uniform(-effect_noise, effect_noise, size=effects.shape)
+    h_all, o_all = np.concatenate(blocks_h), np.concatenate(blocks_o)
+    columns: dict[str, pa.Array] = {}
+    for j, c in enumerate(AFFORDANCE_H_COLUMNS):
+        columns[c] = pa.array(h_all[:, j], pa.float64())
+    for j, c in enumerate(AFFORDANCE_O_COLUMNS):
+        columns[c] = pa.array(o_all[:, j], pa.float64())
+    for c in ("manipulator", "object", "action", "trial_id"):
+        columns[c] = pa.array(np.asarray(cols[c], dtype=object)[index], pa.string())
+    columns["manipulator_view"] = pa.array(np.concatenate(blocks_hv), pa.int32())
+    columns["object_view"] = pa.array(np.concatenate(blocks_ov), pa.int32())
+    columns["dx"] = pa.array(effects[:, 0], pa.float64())
+    columns["dy"] = pa.array(effects[:, 1], pa.float64())
+    return pa.table(columns, schema=AFFORDANCE_SCHEMA)
+
+
+def write_affordances(table: pa.Table, run_dir: Path, metadata: dict[str, str] | None = None) -> Path:
+    """Write RUN/affordances.parquet atomically; ``metadata`` goes into the Parquet schema
+    (how the table was made: noise, seed, a fingerprint of the trials and views)."""
+    path = Path(run_dir) / AFFORDANCES_FILE
+    if metadata:
+        table = table.replace_schema_metadata({k: str(v) for k, v in metadata.items()})
+    _atomic(path, lambda tmp: pq.write_table(table, tmp))
+    return path
+
+
+def read_affordances(run_dir: Path) -> tuple[pa.Table, dict[str, str]]:
+    """RUN/affordances.parquet and its metadata; a foreign or corrupt file is refused."""
+    path = Path(run_dir) / AFFORDANCES_FILE
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise DatasetError(f"cannot read affordance table {path}: {exc}") from None
+    missing = [c for c in AFFORDANCE_COLUMNS if c not in table.column_names]
+    if missing:
+        raise DatasetError(f"{path} is not an affordance table: it lacks columns {missing}")
+    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()
+            if not k.startswith(b"ARROW:")}
+    return table.select(list(AFFORDANCE_COLUMNS)).cast(AFFORDANCE_SCHEMA), meta

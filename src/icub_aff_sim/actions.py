@@ -1,0 +1,157 @@
+"""The four actions as end-effector plans relative to the object, and the safety check.
+
+Pure geometry (no MuJoCo): REFERENCE section 3. Every action (1) goes to an initial
+approach point 5 cm above the final approach point, (2) goes down to the final
+approach point, (3) pauses 1 s, (4) performs the "roll" motion through the object,
+(5) lifts off and returns home. Positions are root-frame [m]; the object centre is the
+middle of the object's height above its footprint.
+
+With a tool the effector is the tool's working point (the stick's tip, the rake's
+bar, the hook's bend). The stick and hook have no blade below their axis, so their
+plans run ``TOOL_Z_SHIFT`` lower than the hand's, putting the tool's underside where
+the hand's fingers pass; and the safety region moves out by the tool's reach.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import UnsafeActionError
+from .vocabulary import Action, manipulator
+
+#: How far the initial approach point lies above the final one [m].
+APPROACH_LIFT = 0.05
+#: Pause at the final approach point [s].
+PAUSE = 1.0
+#: Time to go from home to the initial approach point, and back [s].
+TRANSIT_TIME = 1.5
+#: Time to go down from the initial to the final approach point [s].
+DESCENT_TIME = 0.6
+#: Draw: Cartesian velocity along +x [m/s] and duration [s]; y shift of the left arm [m].
+DRAW_SPEED = 0.10
+DRAW_TIME = 2.5
+DRAW_Y_SHIFT = -0.03
+#: Draw stops where the arm's reach ends, near the body, for hands and tools [m].
+DRAW_X_STOP = {"hand": -0.27, "tool": -0.32}
+#: Vertical shift of the plan for tools without a blade below their axis [m].
+TOOL_Z_SHIFT = {"stick": -0.015, "hook": -0.015, "rake": 0.0}
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """Target limits the robot checks before acting (REFERENCE section 3), root frame [m]."""
+
+    x_min: float = -0.51
+    x_max: float = -0.23
+    z_min: float = -0.13
+    tap_y_max: float = 0.10
+    push_draw_x_min: float = -0.46
+    push_draw_y_max: float = -0.12
+
+
+HAND_SAFETY = SafetyLimits()
+#: Tools reach about 0.2 m further out: the x limits move out by that much.
+TOOL_SAFETY = SafetyLimits(x_min=-0.72, x_max=-0.30, push_draw_x_min=-0.67)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of a plan: ``move`` to ``target`` in ``duration``, ``pause``, or ``velocity``."""
+
+    kind: str
+    duration: float  # [s]
+    target: tuple[float, float, float] | None = None  # [m]
+    velocity: tuple[float, float, float] | None = None  # [m/s]
+    contact: bool = False  # the segment where the effect is made (touches are logged)
+    x_stop: float | None = None  # velocity segments: stop at this x [m]
+
+
+@dataclass(frozen=True)
+class ActionPlan:
+    action: Action
+    manipulator: str
+    final_approach: tuple[float, float, float]
+    segments: tuple[Segment, ...]
+
+
+def safety_limits(manipulator_name: str) -> SafetyLimits:
+    return TOOL_SAFETY if manipulator(manipulator_name).is_tool else HAND_SAFETY
+
+
+def check_safe(action: Action, target, limits: SafetyLimits) -> None:
+    """Raise UnsafeActionError when ``target`` [m] breaks the robot's safety limits."""
+    x, y, z = (float(v) for v in target)
+    problems = []
+    if not limits.x_min <= x <= limits.x_max:
+        problems.append(f"x={x:.3f} outside [{limits.x_min}, {limits.x_max}]")
+    if z < limits.z_min:
+        problems.append(f"z={z:.3f} below {limits.z_min}")
+    if action in (Action.TAP_FROM_LEFT, Action.TAP_FROM_RIGHT):
+        if y > limits.tap_y_max:
+            problems.append(f"y={y:.3f} above {limits.tap_y_max} for a tap")
+    else:
+        if x < limits.push_draw_x_min:
+            problems.append(f"x={x:.3f} below {limits.push_draw_x_min} for {action.label}")
+        if y > limits.push_draw_y_max:
+            problems.append(f"y={y:.3f} above {limits.push_draw_y_max} for {action.label}")
+    if problems:
+        raise UnsafeActionError(f"unsafe {action.label} target: " + "; ".join(problems))
+
+
+def plan_action(
+    action: Action | str,
+    manipulator_name: str,
+    object_centre,
+    offset=(0.0, 0.0, 0.0),
+    time_scale: float = 1.0,
+) -> ActionPlan:
+    """The plan of ``action`` on an object centred at ``object_centre`` [m].
+
+    Args:
+        offset: noise added to the approach and roll points [m] (the real robot is noisy).
+        time_scale: multiplies the roll's trajectory time (timing jitter).
+    Raises:
+        UnsafeActionError: the final approach point breaks the safety limits.
+    """
+    action = Action.parse(action)
+    man = manipulator(manipulator_name)
+    c = np.asarray(object_centre, dtype=float) + np.asarray(offset, dtype=float)
+    if man.is_tool:
+        c = c + np.array([0.0, 0.0, TOOL_Z_SHIFT[man.name]])
+    roll_velocity = None
+    x_stop = None
+    if action is Action.TAP_FROM_RIGHT:
+        approach = c + (0.0, 0.05, 0.04)
+        roll_end = c + (0.0, -(0.12 - 0.05), 0.04)
+        roll_time = 0.7
+    elif action is Action.TAP_FROM_LEFT:
+        approach = c + (0.0, -0.05, 0.04)
+        roll_end = c + (0.0, 0.12 - 0.05, 0.04)
+        roll_time = 0.7
+    elif action is Action.PUSH:
+        approach = c + (0.08, 0.0, 0.04)
+        roll_end = c + (-(0.12 - 0.08), 0.0, 0.04)
+        roll_time = 0.9
+    else:  # draw
+        approach = c + (-0.03, DRAW_Y_SHIFT, 0.03)
+        roll_end = None
+        roll_velocity = (DRAW_SPEED, 0.0, 0.0)
+        roll_time = DRAW_TIME
+        x_stop = DRAW_X_STOP[man.kind]
+    check_safe(action, approach, safety_limits(man.name))
+    above = approach + (0.0, 0.0, APPROACH_LIFT)
+    segments = [
+        Segment("move", TRANSIT_TIME, target=tuple(above)),
+        Segment("move", DESCENT_TIME, target=tuple(approach)),
+        Segment("pause", PAUSE),
+    ]
+    if roll_velocity is None:
+        segments.append(Segment("move", roll_time * time_scale, target=tuple(roll_end), contact=True))
+    else:
+        segments.append(
+            Segment("velocity", roll_time * time_scale, velocity=roll_velocity, contact=True,
+                    x_stop=x_stop)
+        )
+    return ActionPlan(action, man.name, tuple(approach), tuple(segments))

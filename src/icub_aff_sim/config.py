@@ -1,0 +1,184 @@
+"""Experiment configs: TOML files in experiments/, validated into dataclasses.
+
+Every problem is a ConfigError naming the file and the key: a malformed TOML, an
+unknown section or key (typos do not pass silently), an unknown manipulator, object or
+action (with the known names), a count below its minimum, a range the wrong way round.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+from .errors import ConfigError
+from .vocabulary import ACTION_NAMES, Action, manipulator, object_kind
+
+
+@dataclass(frozen=True)
+class NoiseConfig:
+    """Noise of a trial, drawn from its seed. Ranges are uniform unless said otherwise."""
+
+    #: object placement regions, root frame [m]: (x_min, x_max, y_min, y_max)
+    hand_region: tuple[float, float, float, float] = (-0.42, -0.30, -0.26, -0.14)
+    tool_region: tuple[float, float, float, float] = (-0.52, -0.42, -0.24, -0.14)
+    yaw: bool = True  # uniform yaw in [0, 2 pi)
+    offset_sd: float = 0.005  # [m] Gaussian offset of the approach and roll points, per axis
+    timing_jitter: float = 0.10  # roll time multiplied by U(1 - j, 1 + j)
+    friction_range: tuple[float, float] = (0.8, 1.2)  # multiplies the object's friction
+    mass_range: tuple[float, float] = (0.8, 1.2)  # multiplies the object's mass
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    manipulators: tuple[str, ...]
+    objects: tuple[str, ...]
+    actions: tuple[str, ...]
+    repetitions: int
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    name: str
+    seed: int
+    campaign: CampaignConfig
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    views: int = 12
+    image_size: tuple[int, int] = (320, 240)
+    source: str = ""
+
+    def digest(self) -> str:
+        """A hash of everything that shapes the trial data (not the file's name or path)."""
+        payload = {
+            "seed": self.seed,
+            "campaign": asdict(self.campaign),
+            "noise": asdict(self.noise),
+        }
+        text = json.dumps(payload, sort_keys=True, default=list)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def as_dict(self) -> dict:
+        return {
+            "experiment": {"name": self.name, "seed": self.seed},
+            "imagination": {"views": self.views, "size": f"{self.image_size[0]}x{self.image_size[1]}"},
+            "campaign": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self.campaign).items()},
+            "noise": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self.noise).items()},
+        }
+
+
+_SECTIONS = {"experiment", "imagination", "campaign", "noise"}
+
+
+def _keys(where: str, table: dict, allowed: set[str]) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
+
+
+def _int(where: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{where} must be an integer, got {value!r}")
+    if value < minimum:
+        raise ConfigError(f"{where} must be at least {minimum}, got {value}")
+    return value
+
+
+def _names(where: str, value, check) -> tuple[str, ...]:
+    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
+        raise ConfigError(f"{where} must be a non-empty list of names")
+    for v in value:
+        check(v)
+    if len(set(value)) != len(value):
+        raise ConfigError(f"{where} lists a name twice")
+    return tuple(value)
+
+
+def _range(where: str, value, lo: float = 0.0) -> tuple[float, ...]:
+    if not isinstance(value, list) or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        raise ConfigError(f"{where} must be a list of numbers")
+    return tuple(float(v) for v in value)
+
+
+def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
+    """Validate the TOML text of an experiment config."""
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source} is not valid TOML: {exc}") from None
+    _keys(source, raw, _SECTIONS)
+    exp = raw.get("experiment", {})
+    _keys(f"{source} [experiment]", exp, {"name", "seed"})
+    name = exp.get("name", Path(source).stem)
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{source} [experiment] name must be a non-empty string")
+    seed = _int(f"{source} [experiment] seed", exp.get("seed", 0), 0)
+
+    img = raw.get("imagination", {})
+    _keys(f"{source} [imagination]", img, {"views", "size"})
+    views = _int(f"{source} [imagination] views", img.get("views", 12), 1)
+    size_text = img.get("size", "320x240")
+    try:
+        w, h = (int(v) for v in str(size_text).lower().split("x"))
+    except ValueError:
+        raise ConfigError(f"{source} [imagination] size must be WIDTHxHEIGHT, got {size_text!r}") from None
+
+    if "campaign" not in raw:
+        raise ConfigError(f"{source} has no [campaign] section")
+    camp = raw["campaign"]
+    _keys(f"{source} [campaign]", camp, {"manipulators", "objects", "actions", "repetitions"})
+    for key in ("manipulators", "objects", "actions", "repetitions"):
+        if key not in camp:
+            raise ConfigError(f"{source} [campaign] lacks {key}")
+    campaign = CampaignConfig(
+        manipulators=_names(f"{source} [campaign] manipulators", camp["manipulators"], manipulator),
+        objects=_names(f"{source} [campaign] objects", camp["objects"], object_kind),
+        actions=_names(f"{source} [campaign] actions", camp["actions"], Action.parse),
+        repetitions=_int(f"{source} [campaign] repetitions", camp["repetitions"], 1),
+    )
+    campaign = CampaignConfig(
+        campaign.manipulators, campaign.objects,
+        tuple(Action.parse(a).label for a in campaign.actions), campaign.repetitions,
+    )
+
+    noise_raw = raw.get("noise", {})
+    allowed = {f.name for f in fields(NoiseConfig)}
+    _keys(f"{source} [noise]", noise_raw, allowed)
+    kwargs = {}
+    for key, value in noise_raw.items():
+        where = f"{source} [noise] {key}"
+        if key == "yaw":
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where} must be true or false")
+            kwargs[key] = value
+        elif key in ("offset_sd", "timing_jitter"):
+            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 1:
+                raise ConfigError(f"{where} must be a number in [0, 1), got {value!r}")
+            kwargs[key] = float(value)
+        else:
+            vals = _range(where, value)
+            n = 4 if key.endswith("region") else 2
+            if len(vals) != n:
+                raise ConfigError(f"{where} must have {n} numbers, got {len(vals)}")
+            pairs = [vals[i : i + 2] for i in range(0, n, 2)]
+            if any(a > b for a, b in pairs):
+                raise ConfigError(f"{where}: each range must be [low, high], got {list(vals)}")
+            if key.endswith("_range") and vals[0] <= 0:
+                raise ConfigError(f"{where}: scale factors must be positive, got {list(vals)}")
+            kwargs[key] = vals
+    return ExperimentConfig(name=name, seed=seed, campaign=campaign, noise=NoiseConfig(**kwargs),
+                            views=views, image_size=(w, h), source=source)
+
+
+def load_config(path: str | Path) -> ExperimentConfig:
+    """Read and validate an experiment config file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    return parse_config(text, str(path))
+
+
+__all__ = ["ExperimentConfig", "CampaignConfig", "load_config", "parse_config", "ACTION_NAMES"]

@@ -1,0 +1,185 @@
+"""The Cartesian controller: mink differential IK toward an end-effector target, as joint targets.
+
+Like the iCub's own Cartesian controller, it keeps a kinematic reference configuration
+of torso (3 joints) and arm (7 joints), moves it toward the target with mink (a
+FrameTask on the effector site, a PostureTask toward the home posture, configuration
+and velocity limits, every other DoF frozen), and hands those joint angles to the
+position actuators while the physics steps, so contacts and object motion come from
+the simulation, not from the kinematics.
+
+A target is *reachable* when the reference ends within ``POSITION_TOLERANCE`` [m] and
+``ORIENTATION_TOLERANCE`` [rad] of it; :meth:`CartesianController.settle` reports the
+final errors so callers can refuse an unreachable plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import mujoco
+import numpy as np
+
+from .postures import ARM_JOINTS, TORSO_JOINTS
+from .scene import ROBOT, Scene
+
+#: Joints the controller moves.
+CONTROLLED_JOINTS: tuple[str, ...] = TORSO_JOINTS + ARM_JOINTS
+#: Largest reference joint speed [rad/s] (the iCub arm moves well below this).
+MAX_JOINT_SPEED = 2.0
+#: Control period [s]: one IK solve per period, several physics steps in between.
+CONTROL_DT = 0.01
+#: A target is reached when the IK reference is this close [m], [rad].
+POSITION_TOLERANCE = 0.01
+ORIENTATION_TOLERANCE = 0.10
+#: The hand orientation of the experiment (REFERENCE section 3): columns x=(-1,0,0),
+#: y=(0,0,-1), z=(0,-1,0) in the root frame; for our palm site: fingers forward, palm down.
+HAND_ROTATION = np.column_stack([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
+
+
+def tool_rotation(yaw_deg: float = 45.0) -> np.ndarray:
+    """Effector orientation for a held tool: the hand orientation turned ``yaw_deg`` about z.
+
+    The shaft leaves the fist on the thumb side, so with the hand orientation unchanged it
+    would point straight across the workspace and the hand would have to reach far out
+    to the left. Turned 45 deg, the shaft points forward and inward, the rake's bar and
+    the hook's tip stay horizontal, and every target of the tool region is reachable.
+    """
+    a = np.radians(yaw_deg)
+    rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    return rz @ HAND_ROTATION
+
+
+def min_jerk(s: float) -> float:
+    """Minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 for s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+@dataclass
+class TrackingError:
+    position: float  # [m]
+    orientation: float  # [rad]
+
+    @property
+    def reached(self) -> bool:
+        return self.position <= POSITION_TOLERANCE and self.orientation <= ORIENTATION_TOLERANCE
+
+
+class CartesianController:
+    """mink IK on the scene's own model; joint targets go to the position actuators."""
+
+    def __init__(self, scene: Scene, rotation: np.ndarray | None = None, posture_cost: float = 1e-2):
+        self.scene = scene
+        m = scene.model
+        self.rotation = HAND_ROTATION if rotation is None else np.asarray(rotation)
+        self.configuration = mink.Configuration(m)
+        self.frame_task = mink.FrameTask(
+            scene.effector_site, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3
+        )
+        self.posture_task = mink.PostureTask(m, cost=posture_cost)
+        joint_ids = [m.joint(ROBOT + j).id for j in CONTROLLED_JOINTS]
+        self._qadr = np.array([m.jnt_qposadr[j] for j in joint_ids])
+        self._act = np.array([scene.actuator_id(j) for j in CONTROLLED_JOINTS])
+        controlled_dofs = {int(m.jnt_dofadr[j]) for j in joint_ids}
+        frozen = [i for i in range(m.nv) if i not in controlled_dofs]
+        self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
+        self.limits = [
+            mink.ConfigurationLimit(m),
+            mink.VelocityLimit(m, {ROBOT + j: MAX_JOINT_SPEED for j in CONTROLLED_JOINTS}),
+        ]
+        limited = [j for j in range(m.njnt) if m.jnt_limited[j] and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        self._limited_qadr = np.array([m.jnt_qposadr[j] for j in limited], dtype=int)
+        self._lo = m.jnt_range[limited, 0] + 1e-6
+        self._hi = m.jnt_range[limited, 1] - 1e-6
+        self.reset()
+
+    def reset(self) -> None:
+        """Take the physics' current configuration as the reference and the posture target.
+
+        The reference is clamped into the joint ranges: the physics' soft limits let a
+        joint sit a hair outside, which would make the IK's limit constraints infeasible.
+        """
+        q = self.scene.data.qpos.copy()
+        q[self._limited_qadr] = np.clip(q[self._limited_qadr], self._lo, self._hi)
+        self.configuration.update(q)
+        self.posture_task.set_target(q)
+
+    def effector_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position [m] and rotation matrix of the effector in the IK reference."""
+        pose = self.configuration.get_transform_frame_to_world(self.scene.effector_site, "site")
+        return pose.translation(), pose.rotation().as_matrix()
+
+    def actual_effector_position(self) -> np.ndarray:
+        """Effector position [m] in the simulation (where the arm really is)."""
+        return self.scene.data.site(self.scene.effector_site).xpos.copy()
+
+    def _solve(self, position: np.ndarray, rotation: np.ndarray) -> None:
+        self.frame_task.set_target(
+            mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
+        )
+        vel = mink.solve_ik(
+            self.configuration, [self.frame_task, self.posture_task], CONTROL_DT, "daqp",
+            damping=1e-4, limits=self.limits, constraints=self.constraints,
+        )
+        self.configuration.integrate_inplace(vel, CONTROL_DT)
+
+    def _step_physics(self, duration: float) -> None:
+        m, d = self.scene.model, self.scene.data
+        d.ctrl[self._act] = self.configuration.q[self._qadr]
+        for _ in range(max(1, round(duration / m.opt.timestep))):
+            mujoco.mj_step(m, d)
+
+    def move_to(self, position, duration: float, rotation: np.ndarray | None = None,
+                on_step=None) -> None:
+        """Move the effector along a minimum-jerk straight line to ``position`` in ``duration`` [s]."""
+        rot = self.rotation if rotation is None else rotation
+        start, _ = self.effector_pose()
+        goal = np.asarray(position, dtype=float)
+        steps = max(1, round(duration / CONTROL_DT))
+        for k in range(1, steps + 1):
+            target = start + (goal - start) * min_jerk(k / steps)
+            self._solve(target, rot)
+            self._step_physics(CONTROL_DT)
+            if on_step is not None:
+                on_step()
+
+    def move_velocity(self, velocity, duration: float, rotation: np.ndarray | None = None,
+                      on_step=None, x_stop: float | None = None) -> None:
+        """Move the effector target at a constant Cartesian ``velocity`` [m/s] for ``duration`` [s].
+
+        ``x_stop`` [m]: the target stops there (the end of the arm's reach), time runs on.
+        """
+        rot = self.rotation if rotation is None else rotation
+        target, _ = self.effector_pose()
+        v = np.asarray(velocity, dtype=float)
+        for _ in range(max(1, round(duration / CONTROL_DT))):
+            target = target + v * CONTROL_DT
+            if x_stop is not None:
+                target[0] = min(target[0], x_stop)
+            self._solve(target, rot)
+            self._step_physics(CONTROL_DT)
+            if on_step is not None:
+                on_step()
+
+    def hold(self, duration: float, on_step=None) -> None:
+        """Keep the current reference for ``duration`` [s] while the physics steps."""
+        for _ in range(max(1, round(duration / CONTROL_DT))):
+            self._step_physics(CONTROL_DT)
+            if on_step is not None:
+                on_step()
+
+    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 200) -> TrackingError:
+        """Solve the IK reference toward a fixed target (no physics) and report the error."""
+        rot = self.rotation if rotation is None else rotation
+        goal = np.asarray(position, dtype=float)
+        for _ in range(iterations):
+            self._solve(goal, rot)
+        return self.tracking_error(goal, rot)
+
+    def tracking_error(self, position, rotation: np.ndarray | None = None) -> TrackingError:
+        rot = self.rotation if rotation is None else rotation
+        p, r = self.effector_pose()
+        dr = r.T @ rot
+        angle = float(np.arccos(np.clip((np.trace(dr) - 1.0) / 2.0, -1.0, 1.0)))
+        return TrackingError(float(np.linalg.norm(p - np.asarray(position))), angle)

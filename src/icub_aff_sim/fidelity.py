@@ -1,0 +1,115 @@
+"""The simulator held against the real robot: per-cell effects beside the real iCub's.
+
+A cell is (manipulator, object, action). Its *main axis* is y for the taps and x for
+push and draw. A cell agrees when the simulated mean effect along the main axis has
+the real mean's sign and the same class: moving (|mean| >= 2.5 cm) or not.
+The real figures (REFERENCE section 8) ship with the package (data/real_effects.csv).
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from importlib import resources
+
+import numpy as np
+import pyarrow as pa
+
+MOVING = 0.025  # [m]
+
+
+@dataclass(frozen=True)
+class CellEffect:
+    mean_dx: float
+    sd_dx: float
+    mean_dy: float
+    sd_dy: float
+    n: int = 0
+
+
+def real_effects() -> dict[tuple[str, str, str], CellEffect]:
+    """The real iCub's mean and sd of (dx, dy) per cell [m]."""
+    text = resources.files("icub_aff_sim").joinpath("data/real_effects.csv").read_text()
+    rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
+    return {
+        (r["manipulator"], r["object"], r["action"]): CellEffect(
+            float(r["mean_dx"]), float(r["sd_dx"]), float(r["mean_dy"]), float(r["sd_dy"])
+        )
+        for r in rows
+    }
+
+
+def main_axis(action: str) -> str:
+    return "dy" if action.startswith("tap") else "dx"
+
+
+def simulated_effects(trials: pa.Table) -> dict[tuple[str, str, str], CellEffect]:
+    """Mean and sd of (dx, dy) per cell over the ``ok`` trials [m]."""
+    ok = trials.filter(pa.compute.equal(trials["status"], "ok")).to_pylist()
+    cells: dict[tuple, list] = {}
+    for r in ok:
+        cells.setdefault((r["manipulator"], r["object"], r["action"]), []).append((r["dx"], r["dy"]))
+    out = {}
+    for key, values in cells.items():
+        a = np.asarray(values)
+        sd = a.std(axis=0, ddof=1) if len(a) > 1 else np.zeros(2)
+        out[key] = CellEffect(float(a[:, 0].mean()), float(sd[0]), float(a[:, 1].mean()), float(sd[1]), len(a))
+    return out
+
+
+def agrees(sim: CellEffect, real: CellEffect, action: str) -> bool:
+    axis = main_axis(action)
+    s = sim.mean_dy if axis == "dy" else sim.mean_dx
+    r = real.mean_dy if axis == "dy" else real.mean_dx
+    moving_s, moving_r = abs(s) >= MOVING, abs(r) >= MOVING
+    if moving_s != moving_r:
+        return False
+    return (not moving_r) or np.sign(s) == np.sign(r)
+
+
+@dataclass
+class FidelityRow:
+    cell: tuple[str, str, str]
+    sim: CellEffect | None
+    real: CellEffect
+    agree: bool | None
+
+
+def fidelity(trials: pa.Table) -> list[FidelityRow]:
+    """One row per real cell; cells the run has no ok trial for have ``sim=None``."""
+    sim = simulated_effects(trials)
+    rows = []
+    for cell, real in real_effects().items():
+        s = sim.get(cell)
+        rows.append(FidelityRow(cell, s, real, None if s is None else agrees(s, real, cell[2])))
+    return rows
+
+
+def format_fidelity(rows: list[FidelityRow]) -> str:
+    lines = [
+        f"{'manipulator':<9} {'object':<6} {'action':<13} {'n':>3}  "
+        f"{'sim dx':>14} {'real dx':>14}  {'sim dy':>14} {'real dy':>14}  agree",
+    ]
+
+    def ms(mean, sd):
+        return f"{mean * 100:+6.1f}±{sd * 100:4.1f}cm"
+
+    for r in rows:
+        m, o, a = r.cell
+        if r.sim is None:
+            sim_dx = sim_dy = f"{'-':>14}"
+            n, mark = 0, "n/a"
+        else:
+            sim_dx, sim_dy = ms(r.sim.mean_dx, r.sim.sd_dx), ms(r.sim.mean_dy, r.sim.sd_dy)
+            n, mark = r.sim.n, "yes" if r.agree else "NO"
+        lines.append(
+            f"{m:<9} {o:<6} {a:<13} {n:>3}  {sim_dx:>14} {ms(r.real.mean_dx, r.real.sd_dx):>14}  "
+            f"{sim_dy:>14} {ms(r.real.mean_dy, r.real.sd_dy):>14}  {mark}"
+        )
+    have = [r for r in rows if r.agree is not None]
+    agree = sum(1 for r in have if r.agree)
+    lines.append(
+        f"agreement: {agree} of {len(have)} cells with data (of {len(rows)} real cells): main-axis "
+        f"mean of the same sign and class (moving: |mean| >= {MOVING * 100:.1f} cm)"
+    )
+    return "\n".join(lines)
