@@ -28,7 +28,7 @@
       </default>
       <default class="finger">
         <joint damping="0.02" armature="0.0005" />
-        <position kp="0.6" forcerange="-1 1" inheritrange="1" />
+        <position kp="0.08" forcerange="-0.2 0.2" inheritrange="1" />
       </default>
     </default>
   </default>

@@ -10,7 +10,7 @@
       <inertial pos="0 0 -0.0866667" mass="0.11" diaginertia="0.000619667 0.000619667 5.5e-06" />
       <geom name="shaft" type="capsule" size="0.01" fromto="0 0 0.05 0 0 -0.26" />
       <geom name="bar" type="box" size="0.05 0.008 0.008" pos="0 0 -0.26" />
-      <geom name="blade" type="box" size="0.05 0.0175 0.003" pos="0 0.0175 -0.26" />
+      <geom name="blade" type="box" size="0.05 0.0125 0.003" pos="0 0.0125 -0.26" />
       <site name="effector" pos="0 0 -0.26" size="0.006" rgba="1 0 0 1" group="5" />
     </body>
   </worldbody>

@@ -26,15 +26,25 @@ APPROACH_LIFT = 0.05
 #: Pause at the final approach point [s].
 PAUSE = 1.0
 #: Time to go from home to the initial approach point, and back [s].
-TRANSIT_TIME = 1.5
+TRANSIT_TIME = 1.0
 #: Time to go down from the initial to the final approach point [s].
 DESCENT_TIME = 0.6
 #: Draw: Cartesian velocity along +x [m/s] and duration [s]; y shift of the left arm [m].
 DRAW_SPEED = 0.10
 DRAW_TIME = 2.5
 DRAW_Y_SHIFT = -0.03
-#: Draw stops where the arm's reach ends, near the body, for hands and tools [m].
-DRAW_X_STOP = {"hand": -0.27, "tool": -0.32}
+#: How far the draw really travels [m]. The robot was commanded 0.10 m/s for 2.5 s
+#: (25 cm), but its effects (REFERENCE section 8: the rake, which catches the object at
+#: once, moved it ~10-11 cm) show that the arm covered about 13 cm before its Cartesian
+#: controller ran out of reach near the body; the simulated target stops there too.
+DRAW_TRAVEL = 0.13
+#: With the bare hand the draw ends sooner, where the arm meets its reach near the body
+#: [m]: calibrated so the arched and bent hands' draws (4-7 cm on the real robot) come
+#: out alike; a tool keeps the hand 20 cm further out, so only DRAW_TRAVEL applies.
+DRAW_HAND_X_LIMIT = -0.33
+#: Draw with a tool: the approach moves out by the head's extent toward the robot [m]
+#: (the rake's bar, turned 30 deg off the y axis, reaches 2.5 cm closer than its centre).
+TOOL_DRAW_CLEARANCE = {"stick": 0.0, "hook": 0.0, "rake": 0.035}
 #: Vertical shift of the plan for tools without a blade below their axis [m].
 TOOL_Z_SHIFT = {"stick": -0.015, "hook": -0.015, "rake": 0.0}
 
@@ -53,7 +63,7 @@ class SafetyLimits:
 
 HAND_SAFETY = SafetyLimits()
 #: Tools reach about 0.2 m further out: the x limits move out by that much.
-TOOL_SAFETY = SafetyLimits(x_min=-0.72, x_max=-0.30, push_draw_x_min=-0.67)
+TOOL_SAFETY = SafetyLimits(x_min=-0.72, x_max=-0.30, z_min=-0.15, push_draw_x_min=-0.67)
 
 
 @dataclass(frozen=True)
@@ -135,11 +145,14 @@ def plan_action(
         roll_end = c + (-(0.12 - 0.08), 0.0, 0.04)
         roll_time = 0.9
     else:  # draw
-        approach = c + (-0.03, DRAW_Y_SHIFT, 0.03)
+        clearance = TOOL_DRAW_CLEARANCE[man.name] if man.is_tool else 0.0
+        approach = c + (-0.03 - clearance, DRAW_Y_SHIFT, 0.03)
         roll_end = None
         roll_velocity = (DRAW_SPEED, 0.0, 0.0)
         roll_time = DRAW_TIME
-        x_stop = DRAW_X_STOP[man.kind]
+        x_stop = float(approach[0] + DRAW_TRAVEL)
+        if not man.is_tool:
+            x_stop = min(x_stop, DRAW_HAND_X_LIMIT)
     check_safe(action, approach, safety_limits(man.name))
     above = approach + (0.0, 0.0, APPROACH_LIFT)
     segments = [

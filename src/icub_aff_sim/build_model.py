@@ -215,7 +215,7 @@ def _defaults(root: ET.Element) -> None:
         ("torso", "5", "0.05", "800", "80"),
         ("neck", "1", "0.01", "50", "10"),
         ("arm", "1.5", "0.02", "150", "40"),
-        ("finger", "0.02", "0.0005", "0.6", "1"),
+        ("finger", "0.02", "0.0005", "0.08", "0.2"),
     ):
         d = ET.SubElement(icub, "default", {"class": cls})
         ET.SubElement(d, "joint", damping=damping, armature=armature)

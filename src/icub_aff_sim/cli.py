@@ -138,6 +138,265 @@ def _cmd_fidelity(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- learning: published data, evaluation, queries, regression (issue 4) --------------
+
+def _cmd_import_published(args: argparse.Namespace) -> int:
+    from .published import import_published
+
+    s = import_published(args.dir, args.out)
+    views = ", ".join(f"{k} {v}" for k, v in s.views.items())
+    print(f"imported {s.hand_trials} hand trials and {s.tool_trials} tool trials from {args.dir} "
+          f"into {args.out}; views: {views}")
+    for note in s.notes:
+        print(f"  note: {note}")
+    return 0
+
+
+def _cmd_export_published(args: argparse.Namespace) -> int:
+    from .published import export_published
+
+    out = args.out or Path(args.run) / "published"
+    own = out.resolve() == (Path(args.run) / "published").resolve()
+    s = export_published(args.run, out, overwrite=args.force or own)
+    print(f"exported {s.hand_trials} hand trials and {s.tool_trials} tool trials of {args.run} "
+          f"to {', '.join(str(f) for f in s.files)} (u, v pixel columns written as 0)")
+    for note in s.notes:
+        print(f"  note: {note}")
+    return 0
+
+
+def _noise(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a noise half-width in metres, got {text!r}") from None
+    if not (0.0 <= value < 1.0):
+        raise argparse.ArgumentTypeError(f"noise must be within [0, 1) m, got {text}")
+    return value
+
+
+def _add_data_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--hand-noise", type=_noise, default=0.02, metavar="M",
+                   help="uniform noise half-width added to each hand effect of each expanded "
+                   "row [m] (default 0.02, as in the paper; tool rows get none)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise and split (default 0)")
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    import json
+
+    from .evaluation import evaluate_run
+    from .report import metrics_text, write_metrics
+
+    metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction)
+    path = write_metrics(args.run, metrics)
+    if args.json:
+        print(json.dumps(metrics, indent=2))
+    else:
+        print(metrics_text(metrics))
+        print(f"\nwrote {path} ({metrics['seconds']:.2f} s)")
+    return 0
+
+
+def _query_network(args: argparse.Namespace):
+    from .evaluation import choose_training, learning_data, trained_network
+
+    data = learning_data(args.run, args.hand_noise, args.seed)
+    kind = choose_training(data, args.train)
+    name = f"{kind}_100"
+    return data, name, trained_network(args.run, name, getattr(data, kind))
+
+
+def _cmd_predict(args: argparse.Namespace) -> int:
+    import json
+
+    import numpy as np
+
+    from .evaluation import average_posterior, bin_labels, query_views
+    from .vocabulary import Action, manipulator, object_kind
+
+    action = Action.parse(args.action).label
+    manipulator(args.manipulator), object_kind(args.object)  # unknown names: before any work
+    data, name, net = _query_network(args)
+    mv, ov = query_views(data, args.manipulator, args.object)
+    p, seen = average_posterior(net, mv, ov, action)
+    px, py = p.sum(axis=1), p.sum(axis=0)
+    labels = bin_labels(net.effect_edges)
+    if args.json:
+        print(json.dumps({
+            "manipulator": args.manipulator, "object": args.object, "action": action,
+            "network": f"models/{name}.json", "effect_edges": list(net.effect_edges),
+            "posterior": p.tolist(), "p_effect_x": px.tolist(), "p_effect_y": py.tolist(),
+            "bins": [int(px.argmax()), int(py.argmax())], "views": [len(mv), len(ov)],
+            "seen_fraction": seen}, indent=2))
+        return 0
+    print(f"p(EffectX, EffectY | {args.manipulator}, {args.object}, {action}) [m], network "
+          f"{name} ({net.training_rows} training rows), averaged over {len(mv)} x {len(ov)} "
+          f"view pairs ({100 * seen:.0f}% of them in parent configurations seen in training)")
+    print("EffectX = dx (+ toward the robot), EffectY = dy (+ to the robot's right)\n")
+    w = max(len(s) for s in labels) + 2
+    print("EffectX \\ EffectY".ljust(w) + "".join(s.rjust(w) for s in labels) + "p(EffectX)".rjust(w))
+    for i, label in enumerate(labels):
+        print(label.ljust(w) + "".join(f"{v:.3f}".rjust(w) for v in p[i]) + f"{px[i]:.3f}".rjust(w))
+    print("p(EffectY)".ljust(w) + "".join(f"{v:.3f}".rjust(w) for v in py))
+    bx, by = int(np.argmax(px)), int(np.argmax(py))
+    print(f"\nmost likely: EffectX {labels[bx]} (p {px[bx]:.2f}), EffectY {labels[by]} "
+          f"(p {py[by]:.2f})")
+    return 0
+
+
+def _cmd_select(args: argparse.Namespace) -> int:
+    from .evaluation import manipulator_views, object_views, selection_scores
+    from .vocabulary import Action, object_kind
+
+    action = Action.parse(args.action).label
+    if args.object is not None:
+        object_kind(args.object)
+    data, name, net = _query_network(args)
+    tools = manipulator_views(data.views, "tool")
+    objects = object_views(data.views, "tool", only=args.object)
+    if not tools:
+        raise ConfigError(f"{args.run} has no tool views to select among")
+    if not objects:
+        raise ConfigError(f"{args.run} has no views of {args.object or 'any object'}")
+    strict = selection_scores(net, tools, objects, (action,), "strict")[action]
+    generous = selection_scores(net, tools, objects, (action,), "generous")[action]
+    ranked = sorted(tools, key=lambda t: (-strict[t], -generous[t], t))
+    print(f"tools for {action}, network {name} ({net.training_rows} training rows), over every "
+          f"(tool view x object view) of {', '.join(objects)}: the fraction of queries whose "
+          "posterior promises the effect")
+    print(f"{'rank':<6}{'tool':<8}{'strict (2 vs 3)':>17}{'generous (2 vs 2)':>19}")
+    for i, t in enumerate(ranked, start=1):
+        print(f"{i:<6}{t:<8}{strict[t]:>17.2f}{generous[t]:>19.2f}")
+    return 0
+
+
+def _cmd_regress(args: argparse.Namespace) -> int:
+    from .evaluation import compare_golden, read_golden, regression_predictions, write_golden
+
+    if not args.tolerance >= 0:
+        raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
+    current = regression_predictions(args.run, args.hand_noise, args.seed)
+    n = len(current["predictions"])
+    if args.update:
+        write_golden(args.golden, current)
+        print(f"wrote {args.golden}: {n} predictions")
+        return 0
+    changes = compare_golden(current, read_golden(args.golden), args.tolerance)
+    if changes:
+        print(f"{len(changes)} changes against {args.golden} (tolerance {args.tolerance:g}):")
+        for c in changes:
+            print(f"  {c}")
+        return 1
+    print(f"all {n} predictions match {args.golden} (tolerance {args.tolerance:g})")
+    return 0
+
+
+def _add_learning_commands(sub) -> None:
+    from .vocabulary import ACTION_NAMES
+
+    p = sub.add_parser(
+        "import-published",
+        help="import the published real-iCub dataset folder into a run directory",
+        description="Read the published hand-posture dataset (cont_desc_noheader.txt, "
+        "cont_eff_noheader.txt and, when present, tool_cont_desc_noheader.txt, "
+        "tool_cont_eff_noheader.txt) into RUN: trials/part-published.parquet, "
+        "views/views.parquet and manifest.json, so evaluate, predict, select and regress work "
+        "on the real robot's data. A malformed line is refused with file:line; an OUT that "
+        "holds another run is refused.",
+        epilog="example: icub-aff-sim import-published ~/hand-posture-affordances --out runs/real",
+    )
+    p.add_argument("dir", type=Path, metavar="DIR", help="the published dataset folder")
+    p.add_argument("--out", type=Path, required=True, help="run directory to write")
+    p.set_defaults(func=_cmd_import_published)
+
+    p = sub.add_parser(
+        "export-published",
+        help="write a run in the published plain-text format (for the original MATLAB code)",
+        description="Write the run's ok trials and views as cont_desc_noheader.txt, "
+        "cont_eff_noheader.txt, tool_cont_desc_noheader.txt and tool_cont_eff_noheader.txt "
+        "(ids of the published dataset; u, v pixel columns written as 0, since runs do not "
+        "record them; shapes without a published id left out and listed).",
+        epilog="example: icub-aff-sim export-published runs/paper --out runs/paper/published",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--out", type=Path, default=None, help="folder (default RUN/published)")
+    p.add_argument("--force", action="store_true", help="overwrite published files in --out")
+    p.set_defaults(func=_cmd_export_published)
+
+    p = sub.add_parser(
+        "evaluate",
+        help="train the affordance networks and measure accuracy and tool selection",
+        description="The three experiments of the 2017 paper on RUN: 80%% hand / 20%% hand, "
+        "80%% tool / 20%% tool (seeded random splits of the expanded rows) and 100%% hand / "
+        "100%% tool; accuracy per axis (the paper's measure) and both axes at once; tool "
+        "selection by the hand-trained (HT) and tool-trained (TT) networks, strict and "
+        "generous criteria; printed beside the paper's numbers. Writes "
+        "RUN/report/metrics.json, RUN/affordances.parquet and RUN/models/*.json (reused "
+        "while their inputs are unchanged). Experiments the run lacks data for are reported "
+        "as not available.",
+        epilog="example: icub-aff-sim evaluate runs/real --json",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--train-fraction", type=float, default=0.8,
+                   help="training share of the 80/20 experiments (default 0.8)")
+    _add_data_options(p)
+    p.set_defaults(func=_cmd_evaluate)
+
+    train_help = ("rows the network is trained on: hand, tool, or auto = hand if the run "
+                  "has hand trials, else tool (default auto)")
+    p = sub.add_parser(
+        "predict",
+        help="print the 5x5 effect posterior of a manipulator, object and action",
+        description="p(EffectX, EffectY | manipulator, object, action), averaged over every "
+        "(manipulator view x object view) pair of the run, with the effect bin edges [m].",
+        epilog="example: icub-aff-sim predict runs/real --manipulator rake --object pear "
+        "--action draw",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--manipulator", required=True, help=f"one of {', '.join(MANIPULATORS)}")
+    p.add_argument("--object", required=True, help=f"one of {', '.join(OBJECTS)}")
+    p.add_argument("--action", required=True, help=f"one of {', '.join(ACTION_NAMES)}")
+    p.add_argument("--train", default="auto", choices=("auto", "hand", "tool"), help=train_help)
+    p.add_argument("--json", action="store_true", help="print the answer as JSON")
+    _add_data_options(p)
+    p.set_defaults(func=_cmd_predict)
+
+    p = sub.add_parser(
+        "select",
+        help="rank the tools for an action by their selection score",
+        description="For each tool, the fraction of (tool view x object view) queries whose "
+        "posterior meets the action's criterion (strict: two bins vs three; generous: two vs "
+        "two); tools ranked by the strict score. By default over every object's views.",
+        epilog="example: icub-aff-sim select runs/real --action draw --object pear",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--action", required=True, help=f"one of {', '.join(ACTION_NAMES)}")
+    p.add_argument("--object", default=None, help="only this object's views (default: all)")
+    p.add_argument("--train", default="auto", choices=("auto", "hand", "tool"), help=train_help)
+    _add_data_options(p)
+    p.set_defaults(func=_cmd_select)
+
+    p = sub.add_parser(
+        "regress",
+        help="compare predicted effect bins and posteriors with a golden file",
+        description="Predict the effect bins and view-averaged posteriors of every "
+        "manipulator x object of the run's trials x every action, with the networks trained "
+        "on all hand rows and on all tool rows, and compare them with FILE: every changed "
+        "prediction is listed and the exit status is 1 if any changed beyond the tolerance. "
+        "--update rewrites FILE instead.",
+        epilog="example: icub-aff-sim regress runs/smoke --golden tests/data/smoke_golden.json",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--golden", type=Path, required=True, metavar="FILE", help="golden JSON file")
+    p.add_argument("--update", action="store_true", help="rewrite the golden file")
+    p.add_argument("--tolerance", type=float, default=1e-6,
+                   help="largest accepted change of a posterior probability (default 1e-6)")
+    _add_data_options(p)
+    p.set_defaults(func=_cmd_regress)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="icub-aff-sim",
@@ -244,6 +503,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seed (default: the config's [experiment] seed)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
+
+    _add_learning_commands(sub)
     return parser
 
 

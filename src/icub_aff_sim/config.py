@@ -22,7 +22,7 @@ class NoiseConfig:
     """Noise of a trial, drawn from its seed. Ranges are uniform unless said otherwise."""
 
     #: object placement regions, root frame [m]: (x_min, x_max, y_min, y_max)
-    hand_region: tuple[float, float, float, float] = (-0.42, -0.30, -0.26, -0.14)
+    hand_region: tuple[float, float, float, float] = (-0.42, -0.32, -0.26, -0.14)
     tool_region: tuple[float, float, float, float] = (-0.52, -0.42, -0.24, -0.14)
     yaw: bool = True  # uniform yaw in [0, 2 pi)
     offset_sd: float = 0.005  # [m] Gaussian offset of the approach and roll points, per axis

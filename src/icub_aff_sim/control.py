@@ -27,8 +27,11 @@ from .scene import ROBOT, Scene
 CONTROLLED_JOINTS: tuple[str, ...] = TORSO_JOINTS + ARM_JOINTS
 #: Largest reference joint speed [rad/s] (the iCub arm moves well below this).
 MAX_JOINT_SPEED = 2.0
-#: Control period [s]: one IK solve per period, several physics steps in between.
-CONTROL_DT = 0.01
+#: Control period [s]: one IK solve per period (50 Hz), ten physics steps in between.
+CONTROL_DT = 0.02
+#: Integration step of :meth:`CartesianController.settle` [s]: larger, so the velocity
+#: limit lets the reference converge in a few dozen solves.
+SETTLE_DT = 0.05
 #: A target is reached when the IK reference is this close [m], [rad].
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.10
@@ -37,7 +40,7 @@ ORIENTATION_TOLERANCE = 0.10
 HAND_ROTATION = np.column_stack([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
 
 
-def tool_rotation(yaw_deg: float = 45.0) -> np.ndarray:
+def tool_rotation(yaw_deg: float = 60.0) -> np.ndarray:
     """Effector orientation for a held tool: the hand orientation turned ``yaw_deg`` about z.
 
     The shaft leaves the fist on the thumb side, so with the hand orientation unchanged it
@@ -114,15 +117,15 @@ class CartesianController:
         """Effector position [m] in the simulation (where the arm really is)."""
         return self.scene.data.site(self.scene.effector_site).xpos.copy()
 
-    def _solve(self, position: np.ndarray, rotation: np.ndarray) -> None:
+    def _solve(self, position: np.ndarray, rotation: np.ndarray, dt: float = CONTROL_DT) -> None:
         self.frame_task.set_target(
             mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
         )
         vel = mink.solve_ik(
-            self.configuration, [self.frame_task, self.posture_task], CONTROL_DT, "daqp",
+            self.configuration, [self.frame_task, self.posture_task], dt, "daqp",
             damping=1e-4, limits=self.limits, constraints=self.constraints,
         )
-        self.configuration.integrate_inplace(vel, CONTROL_DT)
+        self.configuration.integrate_inplace(vel, dt)
 
     def _step_physics(self, duration: float) -> None:
         m, d = self.scene.model, self.scene.data
@@ -169,12 +172,12 @@ class CartesianController:
             if on_step is not None:
                 on_step()
 
-    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 200) -> TrackingError:
+    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 40) -> TrackingError:
         """Solve the IK reference toward a fixed target (no physics) and report the error."""
         rot = self.rotation if rotation is None else rotation
         goal = np.asarray(position, dtype=float)
         for _ in range(iterations):
-            self._solve(goal, rot)
+            self._solve(goal, rot, SETTLE_DT)
         return self.tracking_error(goal, rot)
 
     def tracking_error(self, position, rotation: np.ndarray | None = None) -> TrackingError:

@@ -41,6 +41,7 @@ EFFECT_EDGES: tuple[float, ...] = (-0.06, -0.025, 0.025, 0.06)
 #: The action states: the published action ids (tapFromRight 1, tapFromLeft 2, draw 3, push 4).
 ACTION_STATES: tuple[int, ...] = (1, 2, 3, 4)
 N_FEATURES = 12  # per block: the 12 network descriptors
+_CHUNK = 2048  # rows per matrix product in components()
 
 
 def _as_matrix(x: npt.ArrayLike, name: str, width: int) -> np.ndarray:
@@ -109,6 +110,7 @@ class AffordanceNetwork:
         self.effect_edges = tuple(float(e) for e in edges)
         self.actions = tuple(int(a) for a in actions)
         self._fitted = False
+        self._affine = None  # z-score + PCA as one affine map, built on first use
         self._bn = None  # the pgmpy network, built on demand after load
 
     # --- names ---------------------------------------------------------------------
@@ -167,15 +169,36 @@ class AffordanceNetwork:
         o = _as_matrix(obj, "object features", N_FEATURES)
         if len(h) != len(o):
             raise ModelError(f"{len(h)} manipulator rows but {len(o)} object rows")
-        z = (np.hstack([h, o]) - self._mean) / self._std
-        ph = (z[:, :N_FEATURES] - self._pca_mean[0]) @ self._pca_components[0].T
-        po = (z[:, N_FEATURES:] - self._pca_mean[1]) @ self._pca_components[1].T
-        return np.hstack([ph, po])
+        weights, offsets = self._projection()
+        blocks = []
+        for b, x in enumerate((h, o)):
+            # ((x - mean) / std - pca_mean) @ components.T, folded into x @ W + c and
+            # done in chunks of rows: BLAS then stays on one thread, where threads only
+            # slow a (n, 12) x (12, 2) product down and fight other processes for cores
+            out = np.empty((len(x), self.n_components))
+            for i in range(0, len(x), _CHUNK):
+                np.matmul(x[i:i + _CHUNK], weights[b], out=out[i:i + _CHUNK])
+            blocks.append(out + offsets[b])
+        return np.hstack(blocks)
+
+    def _projection(self) -> tuple[np.ndarray, np.ndarray]:
+        """z-score and PCA of each block as one affine map: W (2, 12, k), c (2, k)."""
+        if getattr(self, "_affine", None) is None:
+            weights, offsets = [], []
+            for b in range(2):
+                mean = self._mean[b * N_FEATURES:(b + 1) * N_FEATURES]
+                std = self._std[b * N_FEATURES:(b + 1) * N_FEATURES]
+                basis = self._pca_components[b]  # (k, 12)
+                weights.append((basis / std).T)
+                offsets.append(-((mean / std + self._pca_mean[b]) * basis).sum(axis=1))
+            self._affine = (np.stack(weights), np.stack(offsets))
+        return self._affine
 
     def _component_codes(self, comps: np.ndarray) -> np.ndarray:
-        codes = np.empty(comps.shape, dtype=np.int64)
-        for j in range(comps.shape[1]):
-            codes[:, j] = np.searchsorted(self._component_edges[j], comps[:, j], side="left")
+        # bin = number of edges strictly below the value: at or below an edge is the lower bin
+        codes = np.zeros(comps.shape, dtype=np.int64)
+        for k in range(self._component_edges.shape[1]):
+            codes += comps > self._component_edges[:, k]
         return codes
 
     def _action_codes(self, actions: npt.ArrayLike) -> np.ndarray:
@@ -204,8 +227,16 @@ class AffordanceNetwork:
         return np.column_stack([a, self._component_codes(comps)])
 
     def _configs(self, manipulator, obj, actions) -> np.ndarray:
-        ev = self.evidence(manipulator, obj, actions)
-        return np.ravel_multi_index(tuple(ev.T), self.parent_shape)
+        """Flat index of each row's parent configuration (row-major over parent_shape)."""
+        comps = self.components(manipulator, obj)
+        a = self._action_codes(actions)
+        if len(a) != len(comps):
+            raise ModelError(f"{len(a)} actions but {len(comps)} feature rows")
+        codes = self._component_codes(comps)
+        cfg = a * (self.component_bins ** codes.shape[1])
+        for j in range(codes.shape[1]):
+            cfg += codes[:, j] * self.component_bins ** (codes.shape[1] - 1 - j)
+        return cfg
 
     # --- fit -----------------------------------------------------------------------
     def fit(self, manipulator: npt.ArrayLike, obj: npt.ArrayLike, actions: npt.ArrayLike,
@@ -237,6 +268,7 @@ class AffordanceNetwork:
             bases.append(pca.components_.astype(np.float64))
         self._pca_mean = np.stack(means)
         self._pca_components = np.stack(bases)
+        self._affine = None
         self._fitted = True  # components() needs the bases
         comps = self.components(h, o)
         quantiles = np.arange(1, self.component_bins) / self.component_bins

@@ -47,7 +47,7 @@ class ToolSpec:
 TOOL_SPECS: dict[str, ToolSpec] = {
     "stick": ToolSpec("stick", 0.26, 0.05, 0.01, 0.08, "none", rgba="0.2 0.6 0.3 1"),
     "rake": ToolSpec(
-        "rake", 0.26, 0.05, 0.01, 0.11, "rake", head_length=0.10, head_drop=0.035,
+        "rake", 0.26, 0.05, 0.01, 0.11, "rake", head_length=0.10, head_drop=0.025,
         rgba="0.8 0.5 0.2 1",
     ),
     "hook": ToolSpec("hook", 0.26, 0.05, 0.01, 0.09, "hook", head_length=0.05, rgba="0.3 0.4 0.8 1"),

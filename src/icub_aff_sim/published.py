@@ -32,7 +32,6 @@ import pyarrow as pa
 
 from . import __version__
 from .dataset import (
-    VIEW_COLUMNS,
     VIEW_SET_COLUMN,
     atomic_write_bytes,
     read_trials,
@@ -217,7 +216,7 @@ def _check_out_dir(run_dir: Path, config_hash: str) -> None:
         try:
             meta = json.loads(manifest.read_text())
         except (OSError, json.JSONDecodeError, UnicodeDecodeError):
-            raise DatasetError(f"{run_dir} holds an unreadable {MANIFEST}: choose another --out")
+            raise DatasetError(f"{run_dir} holds an unreadable {MANIFEST}: choose another --out") from None
         if meta.get("source") != "published" or meta.get("config_hash") != config_hash:
             what = (f"an import of other files (config_hash {str(meta.get('config_hash'))[:12]})"
                     if meta.get("source") == "published" else "another run")
@@ -409,6 +408,16 @@ def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> E
     ok_rows = [r for r in trials.to_pylist() if r["status"] == "ok"]
     skipped = [r for r in ok_rows if r["manipulator"] not in SHAPE_TO_ID
                or r["object"] not in SHAPE_TO_ID]
+    ok_rows = [r for r in ok_rows if r["manipulator"] in SHAPE_TO_ID and r["object"] in SHAPE_TO_ID]
+    no_position = 0
+    for r in ok_rows:
+        if not all(math.isfinite(r[c]) for c in ("init_x", "init_y", "final_x", "final_y")):
+            # a trial that kept only its effect: write it as a move from (0, 0)
+            r["init_x"], r["init_y"], r["final_x"], r["final_y"] = 0.0, 0.0, r["dx"], r["dy"]
+            no_position += 1
+    if no_position:
+        summary.notes.append(f"{no_position} trials without initial/final positions written "
+                             "as moves from (0, 0)")
     if skipped:
         names = sorted({r["object"] for r in skipped} | {r["manipulator"] for r in skipped}
                        - set(SHAPE_TO_ID))
@@ -418,7 +427,7 @@ def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> E
     files = {"hand": (HAND_DESC, HAND_EFF), "tool": (TOOL_DESC, TOOL_EFF)}
     for kind, (desc_name, eff_name) in files.items():
         manips = [m.name for m in MANIPULATORS.values() if m.kind == kind]
-        kind_trials = [r for r in ok_rows if r["manipulator"] in manips and r not in skipped]
+        kind_trials = [r for r in ok_rows if r["manipulator"] in manips]
         if not kind_trials and not any(s in manips for s in shapes):
             continue
         order = sorted(
@@ -446,7 +455,6 @@ __all__ = [
     "ExportSummary",
     "ImportSummary",
     "PUBLISHED_FILES",
-    "VIEW_COLUMNS",
     "export_published",
     "import_published",
     "parse_descriptors",

@@ -98,3 +98,102 @@ def effects_figure(rows: Sequence[dict], path: Path, title: str = "") -> Path:
     plt.close(fig)
     atomic_write_bytes(path, buf.getvalue())
     return path
+
+
+# --- learning metrics ------------------------------------------------------------------
+
+_EXPERIMENT_LABELS = {
+    "hand_hand": "80% hand / 20% hand",
+    "tool_tool": "80% tool / 20% tool",
+    "hand_tool": "100% hand / 100% tool",
+}
+_SELECTION_TOOLS = ("stick", "hook", "rake")
+
+
+def _pct(x: float | None) -> str:
+    return "not available" if x is None else f"{100 * x:.1f}%"
+
+
+def _frac(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.2f}"
+
+
+def accuracy_table(metrics: dict) -> str:
+    """The effect prediction accuracies beside the paper's, as a Markdown table."""
+    paper = metrics["paper"]["accuracy"]
+    chance = metrics["chance"]
+    lines = [
+        "| train / test | accuracy (per axis) | both axes | paper | train rows | test rows |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, label in _EXPERIMENT_LABELS.items():
+        e = metrics["experiments"].get(name)
+        if e is None:
+            lines.append(f"| {label} | not available | | {_pct(paper[name])} | | |")
+        else:
+            lines.append(f"| {label} | {_pct(e['accuracy'])} | {_pct(e['accuracy_both_axes'])} | "
+                         f"{_pct(paper[name])} | {e['train_rows']} | {e['test_rows']} |")
+    lines.append(f"\nChance: {_pct(chance['per_axis'])} per axis, "
+                 f"{_pct(chance['both_axes'])} for both axes at once.")
+    return "\n".join(lines)
+
+
+def selection_table(metrics: dict, criterion: str = "strict") -> str:
+    """Tool selection scores, hand-trained (HT) and tool-trained (TT), beside the paper's
+    (the paper's are for the strict criterion only)."""
+    key = "selection" if criterion == "strict" else "selection_generous"
+    ht, tt = metrics[key].get("hand_tool"), metrics[key].get("tool_tool")
+    paper = metrics["paper"]["selection"]
+    head = "| action | tool | HT | TT |"
+    rule = "|---|---|---|---|"
+    if criterion == "strict":
+        head, rule = head + " paper HT | paper TT |", rule + "---|---|"
+    lines = [head, rule]
+    for action in paper["hand_tool"]:
+        for tool in _SELECTION_TOOLS:
+            row = [action, tool,
+                   _frac(None if ht is None else ht[action].get(tool)),
+                   _frac(None if tt is None else tt[action].get(tool))]
+            if criterion == "strict":
+                row += [_frac(paper["hand_tool"][action][tool]),
+                        _frac(paper["tool_tool"][action][tool])]
+            lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def metrics_text(metrics: dict) -> str:
+    """Everything `icub-aff-sim evaluate` prints: accuracies, both selection tables and
+    what was not available."""
+    rows = metrics["rows"]
+    s = metrics["settings"]
+    parts = [
+        f"Run {metrics['run']}: {rows['hand']} hand rows, {rows['tool']} tool rows "
+        f"(hand effect noise {s['hand_effect_noise']:g} m, seed {s['seed']}, "
+        f"train fraction {s['train_fraction']:g}).",
+        "",
+        "Effect prediction accuracy",
+        "",
+        accuracy_table(metrics),
+        "",
+        "Tool selection, strict criterion (two vs three); HT = trained on hands, "
+        "TT = trained on tools",
+        "",
+        selection_table(metrics, "strict"),
+        "",
+        "Tool selection, generous criterion (two vs two)",
+        "",
+        selection_table(metrics, "generous"),
+    ]
+    if metrics["not_available"]:
+        parts += ["", "Not available:"]
+        parts += [f"- {k}: {v}" for k, v in metrics["not_available"].items()]
+    return "\n".join(parts)
+
+
+def write_metrics(run_dir: Path, metrics: dict) -> Path:
+    """Write RUN/report/metrics.json atomically."""
+    import json
+
+    path = Path(run_dir) / "report" / "metrics.json"
+    atomic_write_bytes(path, (json.dumps(metrics, indent=2) + "\n").encode())
+    return path

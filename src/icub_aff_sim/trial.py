@@ -26,7 +26,7 @@ from .scene import TABLE_X, TABLE_Y, TABLE_Z, Scene, build_scene
 from .vocabulary import Action, manipulator
 
 #: Settling time after placing the object and after returning home [s].
-SETTLE_TIME = 0.4
+SETTLE_TIME = 0.3
 #: Height of the object point the plans are relative to, above the table [m]. The robot
 #: located objects on the table plane; REFERENCE section 1 derives the table height from
 #: exactly that (safety floor z >= -0.13 m = table + the 4 cm approach offset).
@@ -191,9 +191,9 @@ class TrialRunner:
                 return result
         # lift off, go home, settle
         lift = ctl.effector_pose()[0] + np.array([0.0, 0.0, 0.06])
-        ctl.move_to(lift, 0.5, on_step=watch_contacts)
+        ctl.move_to(lift, 0.4, on_step=watch_contacts)
         home = self._home_effector(ctl)
-        ctl.move_to(home, 1.2)
+        ctl.move_to(home, 0.8)
         ctl.hold(SETTLE_TIME)
         if (bad := self._instability(scene)) is not None:
             result.status, result.reason = "unstable", bad
@@ -221,7 +221,7 @@ class TrialRunner:
         self._home_effector(ctl)
         points = [seg.target for seg in plan.segments if seg.target is not None]
         for point in points:
-            err = ctl.settle(point, iterations=150)
+            err = ctl.settle(point)
             if not err.reached:
                 return (f"IK cannot reach {np.round(point, 3).tolist()}: error {err.position * 100:.1f} cm, "
                         f"{np.degrees(err.orientation):.0f} deg (tolerance 1 cm, 6 deg)")
