@@ -93,7 +93,7 @@ class TrialRunner:
             rot = tool_rotation() if manipulator(man).is_tool else HAND_ROTATION
             ctl = CartesianController(scene, rotation=rot)
             m = scene.model
-            body = m.body(f"{obj}/").id
+            body = int(m.geom_bodyid[scene.object_geoms[0]])  # the object's own body
             nominal = {
                 "friction": m.geom_friction[scene.object_geoms].copy(),
                 "mass": float(m.body_mass[body]),

@@ -1,0 +1,88 @@
+"""Trials in the physics: effect directions, statuses, and seeds that decide everything."""
+
+import math
+
+import numpy as np
+import pytest
+
+from icub_aff_sim.config import NoiseConfig
+from icub_aff_sim.control import CartesianController
+from icub_aff_sim.scene import TABLE_Z, build_scene
+from icub_aff_sim.trial import TrialRunner, TrialSpec
+
+
+@pytest.fixture(scope="module")
+def runner():
+    return TrialRunner()
+
+
+def spec(man, obj, action, seed=11, rep=0):
+    return TrialSpec(f"{man}-{obj}-{action}-{rep:03d}", man, obj, action, rep, seed)
+
+
+@pytest.mark.parametrize(
+    "man, action, axis, low, high",
+    [
+        ("straight", "tapFromRight", 1, -0.16, -0.05),  # to the robot's left
+        ("straight", "tapFromLeft", 1, 0.05, 0.16),  # to its right
+        ("straight", "push", 0, -0.16, -0.05),  # away from the robot
+        ("straight", "draw", 0, -0.015, 0.015),  # straight fingers do not draw
+        ("bent", "draw", 0, 0.025, 0.14),  # bent fingers draw it toward the robot
+        ("rake", "draw", 0, 0.07, 0.16),  # the rake draws further
+    ],
+)
+def test_effect_directions(runner, man, action, axis, low, high):
+    result = runner.run(spec(man, "ylego", action))
+    assert result.status == "ok", result.reason
+    assert low < result.effect[axis] < high, result.effect
+    if action != "draw" or man != "straight":
+        assert result.touched
+
+
+def test_a_trial_depends_on_its_seed_alone(runner):
+    a = runner.run(spec("arched", "pear", "tapFromLeft", seed=5)).row()
+    runner.run(spec("arched", "pear", "push", seed=6))  # the scene is reused in between
+    b = runner.run(spec("arched", "pear", "tapFromLeft", seed=5)).row()
+    fresh = TrialRunner().run(spec("arched", "pear", "tapFromLeft", seed=5)).row()
+    assert a == b == fresh
+    c = runner.run(spec("arched", "pear", "tapFromLeft", seed=8)).row()
+    assert c["init_x"] != a["init_x"]
+
+
+def test_unsafe_plans_are_recorded_not_attempted():
+    far = TrialRunner(NoiseConfig(hand_region=(-0.60, -0.58, -0.20, -0.18)))
+    result = far.run(spec("straight", "pear", "push"))
+    assert result.status == "unsafe"
+    assert "outside [-0.51, -0.23]" in result.reason
+    assert result.sim_time == 0.0 and math.isfinite(result.row()["init_x"])
+    assert result.mass > 0 and result.friction > 0
+
+
+def test_instability_is_detected():
+    scene = build_scene("straight", "pear")
+    assert TrialRunner._instability(scene) is None
+    scene.place_object(-0.35, -0.90)
+    assert "left the table" in TrialRunner._instability(scene)
+    scene.place_object(-0.35, -0.20)
+    scene.data.qvel[0] = np.nan
+    assert TrialRunner._instability(scene) == "NaN in the simulation state"
+
+
+def test_unreachable_targets_are_recorded_not_attempted():
+    far = TrialRunner(NoiseConfig(tool_region=(-0.72, -0.71, -0.40, -0.39), offset_sd=0.0))
+    result = far.run(spec("stick", "pear", "tapFromLeft"))
+    assert result.status == "unreachable", result.reason
+    assert "IK cannot reach" in result.reason and result.sim_time == 0.0
+
+
+def test_controller_reaches_a_table_target_and_reports_an_unreachable_one():
+    scene = build_scene("straight", None)
+    ctl = CartesianController(scene)
+    target = np.array([-0.36, -0.20, TABLE_Z + 0.08])
+    ctl.move_to(target, 1.0)
+    ctl.hold(0.5)
+    assert np.linalg.norm(ctl.actual_effector_position() - target) < 0.015
+    assert ctl.tracking_error(target).reached
+    ctl.reset()
+    err = ctl.settle([-0.95, -0.20, TABLE_Z + 0.05])
+    assert not err.reached and err.position > 0.2
