@@ -32,8 +32,9 @@ from .errors import ConfigError, DatasetError
 from .trial import TrialRunner, TrialSpec
 
 FORMAT_VERSION = 1
-#: Results are flushed to a part file after this many trials or this many seconds.
-FLUSH_EVERY = 24
+#: Results are flushed to a part file after this many trials or this many seconds
+#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9).
+FLUSH_EVERY = int(os.environ.get("ICUB_AFF_SIM_FLUSH_EVERY", "24"))
 FLUSH_SECONDS = 20.0
 
 

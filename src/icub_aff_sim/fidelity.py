@@ -64,7 +64,7 @@ def agrees(sim: CellEffect, real: CellEffect, action: str) -> bool:
     moving_s, moving_r = abs(s) >= MOVING, abs(r) >= MOVING
     if moving_s != moving_r:
         return False
-    return (not moving_r) or np.sign(s) == np.sign(r)
+    return bool((not moving_r) or np.sign(s) == np.sign(r))
 
 
 @dataclass

@@ -1,0 +1,69 @@
+"""Fidelity against the real robot and the effects figure."""
+
+import cv2
+import pytest
+
+from icub_aff_sim.cli import main
+from icub_aff_sim.dataset import trials_table, write_trials_part
+from icub_aff_sim.fidelity import CellEffect, agrees, fidelity, real_effects
+
+
+def row(man, obj, action, dx, dy, i=0, status="ok"):
+    return {
+        "trial_id": f"{man}-{obj}-{action}-{i:03d}", "manipulator": man, "object": obj,
+        "action": action, "repetition": i, "seed": i, "status": status, "reason": "",
+        "init_x": -0.35, "init_y": -0.2, "final_x": -0.35 + dx, "final_y": -0.2 + dy,
+        "dx": dx, "dy": dy, "touched": True, "object_yaw": 0.0, "friction": 0.5,
+        "mass": 0.05, "sim_time": 5.0,
+    }
+
+
+def test_real_table_has_the_48_published_cells():
+    real = real_effects()
+    assert len(real) == 48
+    assert real[("rake", "ylego", "draw")] == CellEffect(0.111, 0.058, 0.068, 0.095)
+
+
+@pytest.mark.parametrize(
+    "sim_main, action, expected",
+    [
+        (-0.12, "tapFromRight", True),  # real -0.129: same sign, moving
+        (0.12, "tapFromRight", False),  # wrong sign
+        (-0.01, "tapFromRight", False),  # not moving where the real one moves
+        (0.004, "draw", True),  # real -0.003: neither moves, the sign does not matter
+    ],
+)
+def test_agreement_rule(sim_main, action, expected):
+    real = real_effects()[("straight", "pear", action)]
+    sim = CellEffect(sim_main, 0, 0, 0) if action == "draw" else CellEffect(0, 0, sim_main, 0)
+    assert agrees(sim, real, action) is expected
+
+
+def test_fidelity_counts_only_ok_trials_and_cells_with_data():
+    rows = [row("straight", "pear", "push", -0.08 + 0.01 * i, 0.0, i) for i in range(3)]
+    rows.append(row("straight", "pear", "push", 0.3, 0.0, 9, status="unstable"))
+    table = trials_table(rows)
+    out = {r.cell: r for r in fidelity(table)}
+    cell = out[("straight", "pear", "push")]
+    assert cell.sim.n == 3 and cell.sim.mean_dx == pytest.approx(-0.07)
+    assert cell.agree is True
+    assert out[("rake", "pear", "draw")].sim is None
+
+
+def test_cli_fidelity_and_plot(tmp_path, capsys):
+    rows = [row(m, "ylego", a, dx, dy, i) for i, (m, a, dx, dy) in enumerate([
+        ("straight", "tapFromLeft", 0.0, 0.09), ("straight", "draw", 0.002, 0.0),
+        ("rake", "draw", 0.11, 0.01), ("rake", "push", -0.1, 0.0),
+    ])]
+    write_trials_part(trials_table(rows), tmp_path / "trials" / "part-0.parquet")
+    assert main(["fidelity", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "agreement: 4 of 4 cells with data" in out
+    assert main(["plot-effects", str(tmp_path)]) == 0
+    img = cv2.imread(str(tmp_path / "report" / "effects.png"))
+    assert img is not None and img.shape[1] > 600
+
+
+def test_cli_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
+    assert main(["fidelity", str(tmp_path)]) == 2
+    assert "is not a run directory" in capsys.readouterr().err
