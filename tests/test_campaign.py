@@ -8,7 +8,6 @@ import sys
 import time
 from pathlib import Path
 
-import pyarrow.parquet as pq
 import pytest
 
 from icub_aff_sim.campaign import run_campaign, trial_seed, trial_specs

@@ -177,3 +177,25 @@ def test_paper_numbers_are_those_of_the_reference():
     assert PAPER_ACCURACY == {"hand_hand": 0.72, "tool_tool": 0.58, "hand_tool": 0.53}
     assert PAPER_SELECTION["hand_tool"]["draw"] == {"stick": 0.54, "hook": 0.62, "rake": 1.0}
     assert PAPER_SELECTION["tool_tool"]["draw"] == {"stick": 0.15, "hook": 0.15, "rake": 0.46}
+
+
+def test_accuracy_counts_one_point_per_correct_axis_and_ties_by_expectation():
+    from icub_aff_sim.evaluation import AffordanceRows, accuracy
+    from icub_aff_sim.network import AffordanceNetwork
+
+    rng = np.random.default_rng(0)
+    h, o = rng.normal(size=(200, 12)), rng.normal(size=(200, 12))
+    a = np.where(np.arange(200) < 100, 1, 2)
+    e = np.column_stack([np.full(200, 0.0), np.where(a == 1, -0.1, 0.1)])  # bins x 2, y 0 / 4
+    net = AffordanceNetwork().fit(h, o, a, e)
+    names = np.array(["straight"] * 3, dtype=object)
+    test = AffordanceRows(h[:3], o[:3], np.array([1, 1, 1]),
+                          np.array([[0.0, -0.1], [0.0, 0.1], [0.1, 0.1]]), names, names)
+    acc = accuracy(net, test)
+    assert (acc.x, acc.y) == (pytest.approx(2 / 3), pytest.approx(1 / 3))
+    assert acc.per_axis == pytest.approx(0.5) and acc.both == pytest.approx(1 / 3)
+    unseen = AffordanceRows(h[:2], o[:2], np.array([3, 3]), np.array([[0.0, 0.0], [0.1, 0.1]]),
+                            names[:2], names[:2])
+    acc = accuracy(net, unseen)  # draw never trained: uniform posterior, 1/5 per axis
+    assert (acc.x, acc.y, acc.both, acc.unseen) == (pytest.approx(0.2), pytest.approx(0.2),
+                                                    pytest.approx(0.04), 1.0)

@@ -149,6 +149,8 @@ def test_saved_network_loads_to_identical_posteriors(trained, tmp_path):
     assert {"zscore", "pca", "component_edges", "cpds", "state_names"} <= set(data)
     back = AffordanceNetwork.load(path)
     assert np.array_equal(back.posteriors(h, o, a), net.posteriors(h, o, a))
+    # bit for bit, down to the components: a view on the median must not change bin
+    assert np.array_equal(back.components(h, o), net.components(h, o))
     assert back.training_fingerprint == net.training_fingerprint
     assert back.hyperparameters == net.hyperparameters
     # the pgmpy network rebuilt from the file answers the same
@@ -193,3 +195,16 @@ def test_a_loaded_network_predicts_without_pgmpy_or_sklearn(trained, tmp_path):
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_components_do_not_depend_on_row_position_or_layout(trained):
+    """Copies of one view must get bit-identical components wherever they sit (the bins of
+    views on the training median depend on it)."""
+    net, (h, o, a, e) = trained
+    ref = net.components(h, o)
+    shifted = net.components(h[1:], o[1:])
+    assert np.array_equal(shifted, ref[1:])
+    fortran = net.components(np.asfortranarray(h[::-1]), np.asfortranarray(o[::-1]))
+    assert np.array_equal(fortran[::-1], ref)
+    one = net.components(np.repeat(h[7:8], 4099, axis=0), np.repeat(o[7:8], 4099, axis=0))
+    assert (one == ref[7]).all()

@@ -327,9 +327,9 @@ def _add_learning_commands(sub) -> None:
     p = sub.add_parser(
         "evaluate",
         help="train the affordance networks and measure accuracy and tool selection",
-        description="The three experiments of the 2017 paper on RUN: 80%% hand / 20%% hand, "
-        "80%% tool / 20%% tool (seeded random splits of the expanded rows) and 100%% hand / "
-        "100%% tool; accuracy per axis (the paper's measure) and both axes at once; tool "
+        description="The three experiments of the 2017 paper on RUN: 80% hand / 20% hand, "
+        "80% tool / 20% tool (seeded random splits of the expanded rows) and 100% hand / "
+        "100% tool; accuracy per axis (the paper's measure) and both axes at once; tool "
         "selection by the hand-trained (HT) and tool-trained (TT) networks, strict and "
         "generous criteria; printed beside the paper's numbers. Writes "
         "RUN/report/metrics.json, RUN/affordances.parquet and RUN/models/*.json (reused "

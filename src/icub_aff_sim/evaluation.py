@@ -127,18 +127,27 @@ class Accuracy:
         return (self.x + self.y) / 2.0
 
 
+def _argmax_credit(p: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """1 where the true bin is the argmax; 1/k where it is one of k tied maxima (the
+    expected score of breaking the tie at random): a uniform posterior (an unseen
+    parent configuration) scores 1/5, as the paper's code counted it."""
+    top = p == p.max(axis=1, keepdims=True)
+    return top[np.arange(len(p)), truth] / top.sum(axis=1)
+
+
 def accuracy(network: AffordanceNetwork, rows: AffordanceRows) -> Accuracy:
-    """Accuracy of argmax p(EffectX|...) and argmax p(EffectY|...) against the true bins."""
+    """Accuracy of argmax p(EffectX|...) and argmax p(EffectY|...) against the true bins
+    (ties scored by their expected credit, see _argmax_credit)."""
     if len(rows) == 0:
         raise DatasetError("no test rows")
     h, o, a, e = rows.arrays()
     px, py = network.marginals(h, o, a)
     truth = network.effect_bins(e)
-    ok_x = px.argmax(axis=1) == truth[:, 0]
-    ok_y = py.argmax(axis=1) == truth[:, 1]
+    ok_x = _argmax_credit(px, truth[:, 0])
+    ok_y = _argmax_credit(py, truth[:, 1])
     seen = network.seen(h, o, a)
     return Accuracy(len(rows), float(ok_x.mean()), float(ok_y.mean()),
-                    float((ok_x & ok_y).mean()), float(1.0 - seen.mean()))
+                    float((ok_x * ok_y).mean()), float(1.0 - seen.mean()))
 
 
 # --- selection -----------------------------------------------------------------------

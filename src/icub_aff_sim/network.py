@@ -41,7 +41,6 @@ EFFECT_EDGES: tuple[float, ...] = (-0.06, -0.025, 0.025, 0.06)
 #: The action states: the published action ids (tapFromRight 1, tapFromLeft 2, draw 3, push 4).
 ACTION_STATES: tuple[int, ...] = (1, 2, 3, 4)
 N_FEATURES = 12  # per block: the 12 network descriptors
-_CHUNK = 2048  # rows per matrix product in components()
 
 
 def _as_matrix(x: npt.ArrayLike, name: str, width: int) -> np.ndarray:
@@ -170,16 +169,21 @@ class AffordanceNetwork:
         if len(h) != len(o):
             raise ModelError(f"{len(h)} manipulator rows but {len(o)} object rows")
         weights, offsets = self._projection()
-        blocks = []
+        out = np.empty((len(h), 2 * self.n_components))
+        tmp = np.empty(len(h))
         for b, x in enumerate((h, o)):
             # ((x - mean) / std - pca_mean) @ components.T, folded into x @ W + c and
-            # done in chunks of rows: BLAS then stays on one thread, where threads only
-            # slow a (n, 12) x (12, 2) product down and fight other processes for cores
-            out = np.empty((len(x), self.n_components))
-            for i in range(0, len(x), _CHUNK):
-                np.matmul(x[i:i + _CHUNK], weights[b], out=out[i:i + _CHUNK])
-            blocks.append(out + offsets[b])
-        return np.hstack(blocks)
+            # summed feature by feature in a fixed order. Not a BLAS product: its result
+            # depends on the row's position and memory alignment by an ulp, and copies
+            # of one view sitting on the training median would then fall in either bin.
+            xf = np.asfortranarray(x)
+            for c in range(self.n_components):
+                acc = np.full(len(x), offsets[b, c])
+                for j in range(N_FEATURES):
+                    np.multiply(xf[:, j], weights[b, j, c], out=tmp)
+                    acc += tmp
+                out[:, b * self.n_components + c] = acc
+        return out
 
     def _projection(self) -> tuple[np.ndarray, np.ndarray]:
         """z-score and PCA of each block as one affine map: W (2, 12, k), c (2, k)."""
@@ -189,8 +193,14 @@ class AffordanceNetwork:
                 mean = self._mean[b * N_FEATURES:(b + 1) * N_FEATURES]
                 std = self._std[b * N_FEATURES:(b + 1) * N_FEATURES]
                 basis = self._pca_components[b]  # (k, 12)
-                weights.append((basis / std).T)
-                offsets.append(-((mean / std + self._pca_mean[b]) * basis).sum(axis=1))
+                weights.append(np.ascontiguousarray((basis / std).T))
+                # summed in a fixed order: a numpy reduction's order (and last ulp)
+                # depends on the array's memory layout, which differs after a load
+                shift = (mean / std + self._pca_mean[b]) * basis
+                offset = np.zeros(self.n_components)
+                for j in range(N_FEATURES):
+                    offset -= shift[:, j]
+                offsets.append(offset)
             self._affine = (np.stack(weights), np.stack(offsets))
         return self._affine
 
@@ -266,8 +276,8 @@ class AffordanceNetwork:
             pca = PCA(n_components=self.n_components, svd_solver="full").fit(block)
             means.append(pca.mean_.astype(np.float64))
             bases.append(pca.components_.astype(np.float64))
-        self._pca_mean = np.stack(means)
-        self._pca_components = np.stack(bases)
+        self._pca_mean = np.ascontiguousarray(np.stack(means))
+        self._pca_components = np.ascontiguousarray(np.stack(bases))
         self._affine = None
         self._fitted = True  # components() needs the bases
         comps = self.components(h, o)

@@ -1,0 +1,79 @@
+"""Campaign throughput: trials/s and simulated seconds per wall second, side by side with
+bare ``mj_step`` of the same scenes for the same simulated time, and the 2-worker speedup.
+
+Run: ``python benchmarks/campaign_throughput.py [--repetitions 2]``. Uses the paper's
+design (6 manipulators x 2 objects x 4 actions) with fewer repetitions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+
+from icub_aff_sim.campaign import run_campaign  # noqa: E402
+from icub_aff_sim.config import load_config  # noqa: E402
+from icub_aff_sim.dataset import read_trials  # noqa: E402
+from icub_aff_sim.trial import TrialRunner  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def config_with(repetitions: int):
+    text = (ROOT / "experiments" / "paper.toml").read_text()
+    text = text.replace("repetitions = 10", f"repetitions = {repetitions}")
+    path = Path(tempfile.mkdtemp()) / "bench.toml"
+    path.write_text(text.replace('name = "paper"', 'name = "bench"'))
+    return load_config(path)
+
+
+def bare_stepping(rows: list[dict]) -> float:
+    """Wall time of plain mj_step over the same scenes and simulated time as the trials."""
+    runner = TrialRunner()
+    total = 0.0
+    for r in rows:
+        scene, _, _ = runner._scene(r["manipulator"], r["object"])
+        m, d = scene.model, scene.data
+        mujoco.mj_resetData(m, d)
+        scene.set_posture()
+        scene.place_object(r["init_x"], r["init_y"])
+        steps = round(r["sim_time"] / m.opt.timestep)
+        t = time.perf_counter()
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+        total += time.perf_counter() - t
+    return total
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repetitions", type=int, default=2)
+    args = parser.parse_args()
+    config = config_with(args.repetitions)
+    one = Path(tempfile.mkdtemp())
+    s1 = run_campaign(config, one, workers=1, progress=False)
+    two = Path(tempfile.mkdtemp())
+    s2 = run_campaign(config, two, workers=2, progress=False)
+    table = read_trials(one)
+    assert table.equals(read_trials(two)), "1 and 2 workers disagree"
+    rows = [r for r in table.to_pylist() if r["status"] == "ok"]
+    sim = sum(r["sim_time"] for r in rows)
+    bare = bare_stepping(rows)
+    print(f"machine: {os.cpu_count()} CPUs; {len(rows)} ok trials of {s1.ran} "
+          f"({sim:.0f} s simulated, {sim / max(1, len(rows)):.1f} s per trial)")
+    print(f"campaign, 1 worker:   {s1.ran / s1.seconds:6.2f} trials/s, "
+          f"{sim / s1.seconds:5.2f} simulated s per wall s (includes scene builds)")
+    print(f"bare mj_step, same scenes and simulated time: {sim / bare:5.2f} simulated s per wall s")
+    print(f"ratio campaign / bare stepping: {bare / s1.seconds:.2f} (aim >= 0.5)")
+    print(f"campaign, 2 workers:  {s2.ran / s2.seconds:6.2f} trials/s; speedup over 1 worker "
+          f"{s1.seconds / s2.seconds:.2f} (aim >= 1.8)")
+
+
+if __name__ == "__main__":
+    main()
