@@ -38,6 +38,14 @@ PERTURBED_VALUES_DEG: dict[str, tuple[float, ...]] = {
 OBJECT_VIEW_XY = (-0.35, -0.15)
 #: Fraction of the image height the manipulator's bounding sphere spans at the home pose.
 FILL = 0.55
+#: Tools are seen from behind the grip, above the plane of shaft and head, at this angle
+#: to the shaft [deg]: as the robot's eye sees a tool that points away from it over the
+#: table, the shaft foreshortened. The real tool silhouettes (REFERENCE section 4:
+#: stick eccentricity 0.20, compactness 0.31) are that squat (at 15 deg: 0.17 and 0.40);
+#: seen square-on, a 31 cm stick would be 15 times longer than wide, and the tools'
+#: moments would fall far outside the hands' range, where a network trained on hands
+#: cannot place them.
+TOOL_VIEW_ANGLE = 15.0
 #: Hands are framed tighter: the bounding spheres of their mesh geoms over-estimate them.
 HAND_FILL = 0.85
 
@@ -166,12 +174,13 @@ class Imaginer:
             return centre, centre
         d = self.scene.data
         if self.scene.manipulator in ("stick", "rake", "hook"):
-            # above the plane of shaft and head: along the tool frame's y axis
-            site = d.site(self.scene.effector_site)
-            axis = site.xmat.reshape(3, 3)[:, 1]
-            axis = axis if axis[2] > 0 else -axis
-            # the bounding sphere of a geom over-estimates a thin capsule: frame tighter
-            radius *= 0.8
+            # tool frame: y = normal of the plane of shaft and head, -z = along the shaft
+            frame = d.site(self.scene.effector_site).xmat.reshape(3, 3)
+            normal = frame[:, 1] if frame[2, 1] > 0 else -frame[:, 1]
+            back = frame[:, 2]  # from the tip toward the grip
+            a = np.radians(TOOL_VIEW_ANGLE)
+            axis = np.sin(a) * normal + np.cos(a) * back
+            axis /= np.linalg.norm(axis)
         else:
             # from the robot's eye, which looks down at the hand (neck pitch -30 deg)
             eye = d.body("icub/head").xpos + np.array([-0.06, -0.034, 0.05])
