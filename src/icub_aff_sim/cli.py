@@ -67,29 +67,13 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    import tomllib
+    from .reproduce import reproduce
 
-    from .imagination import imagine
-
-    try:
-        config = tomllib.loads(Path(args.config).read_text())
-    except OSError as exc:
-        raise ConfigError(f"cannot read config {args.config}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{args.config} is not valid TOML: {exc}") from None
-    imagination = config.get("imagination", {})
-    views = args.views if args.views is not None else int(imagination.get("views", 12))
-    seed = args.seed if args.seed is not None else int(config.get("experiment", {}).get("seed", 0))
-    out = Path(args.out)
-    views_dir = out / "views"
-    print("reproduce: stage 1 of the experiment, the imagination of every shape "
-          f"({len(SHAPES)} shapes x {views} views, seed {seed}) into {views_dir}")
-    summary = imagine(list(SHAPES), views, views_dir, seed=seed, progress=not args.quiet)
-    print(f"rendered {len(SHAPES) * views} views in {summary.seconds:.1f} s; "
-          f"{len(summary.failures)} failed; contact sheet: {views_dir / 'contact_sheet.png'}")
-    print("not yet built: the campaign of trials, the affordance table, the network and the "
-          "report (issues 3 and 4); nothing else was run")
-    return EXIT_PARTIAL if summary.failures else 0
+    summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet)
+    for name, what in summary.stages.items():
+        print(f"{name}: {what}")
+    print(f"wrote {summary.report} in {summary.seconds:.0f} s")
+    return 0
 
 
 def _cmd_collect(args: argparse.Namespace) -> int:
@@ -134,7 +118,7 @@ def _cmd_fidelity(args: argparse.Namespace) -> int:
     from .fidelity import fidelity, format_fidelity
 
     trials = _trials(args.run)
-    print(format_fidelity(fidelity(trials)))
+    print(format_fidelity(fidelity(trials), include_missing=args.all))
     return 0
 
 
@@ -484,24 +468,25 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="example: icub-aff-sim fidelity runs/paper",
     )
     p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("--all", action="store_true", help="also list real cells the run has no trial for")
     p.set_defaults(func=_cmd_fidelity)
 
     p = sub.add_parser(
         "reproduce",
-        help="run the whole experiment into a run directory (today: the imagination stage)",
-        description="Regenerate the experiment into OUT. Implemented so far: the imagination "
-        "of every manipulator and object into OUT/views/. The campaign, learning and report "
-        "stages are not built yet and are reported as such.",
-        epilog="example: icub-aff-sim reproduce --out runs/paper",
+        help="run the whole experiment into a run directory and write a report",
+        description="Regenerate the 2017 experiment into OUT: the imagination of every shape "
+        "(OUT/views), the campaign of trials (OUT/trials), the affordance table, the networks "
+        "(OUT/models), the evaluation (OUT/report/metrics.json), the published plain-text "
+        "export (OUT/published) and OUT/report/report.md with its figures. Every stage reuses "
+        "what OUT already holds, so an interrupted run is finished by the same command.",
+        epilog="example: icub-aff-sim reproduce --config experiments/paper.toml --out runs/paper",
     )
     p.add_argument("--config", type=Path, default=Path("experiments/paper.toml"),
                    help="experiment config (default experiments/paper.toml)")
     p.add_argument("--out", type=Path, required=True, help="run directory")
-    p.add_argument("--views", type=int, default=None,
-                   help="viewpoints per shape (default: the config's [imagination] views)")
-    p.add_argument("--seed", type=int, default=None,
-                   help="seed (default: the config's [experiment] seed)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
+                   help="worker processes for the campaign (default: all CPUs)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_reproduce)
 
     _add_learning_commands(sub)

@@ -85,7 +85,8 @@ def fidelity(trials: pa.Table) -> list[FidelityRow]:
     return rows
 
 
-def format_fidelity(rows: list[FidelityRow]) -> str:
+def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> str:
+    """The fidelity table as text; cells without simulated trials only with include_missing."""
     lines = [
         f"{'manipulator':<9} {'object':<6} {'action':<13} {'n':>3}  "
         f"{'sim dx':>14} {'real dx':>14}  {'sim dy':>14} {'real dy':>14}  agree",
@@ -94,8 +95,11 @@ def format_fidelity(rows: list[FidelityRow]) -> str:
     def ms(mean, sd):
         return f"{mean * 100:+6.1f}±{sd * 100:4.1f}cm"
 
+    missing = sum(1 for r in rows if r.sim is None)
     for r in rows:
         m, o, a = r.cell
+        if r.sim is None and not include_missing:
+            continue
         if r.sim is None:
             sim_dx = sim_dy = f"{'-':>14}"
             n, mark = 0, "n/a"
@@ -108,6 +112,8 @@ def format_fidelity(rows: list[FidelityRow]) -> str:
         )
     have = [r for r in rows if r.agree is not None]
     agree = sum(1 for r in have if r.agree)
+    if missing and not include_missing:
+        lines.append(f"({missing} real cells have no ok trial in this run; --all lists them)")
     lines.append(
         f"agreement: {agree} of {len(have)} cells with data (of {len(rows)} real cells): main-axis "
         f"mean of the same sign and class (moving: |mean| >= {MOVING * 100:.1f} cm)"

@@ -1,0 +1,73 @@
+"""`reproduce` end to end on the smoke campaign, and the golden test on predicted effect bins.
+
+The golden file tests/data/regress_smoke.json pins what the network predicts for every
+manipulator x object x action of the smoke campaign. A change to the simulator, the
+imagination or the learning that changes a prediction fails here; when the change is
+intended, rewrite it with
+    icub-aff-sim regress RUN --golden tests/data/regress_smoke.json --update
+(after `icub-aff-sim reproduce --config experiments/smoke.toml --out RUN`).
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from icub_aff_sim.cli import main
+from icub_aff_sim.reproduce import reproduce
+
+ROOT = Path(__file__).parents[1]
+GOLDEN = ROOT / "tests" / "data" / "regress_smoke.json"
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("smoke")
+    summary = reproduce(ROOT / "experiments" / "smoke.toml", out, workers=1, progress=False)
+    return out, summary
+
+
+def test_reproduce_writes_every_stage(run):
+    out, summary = run
+    for rel in ("views/views.parquet", "views/contact_sheet.png", "manifest.json",
+                "affordances.parquet", "report/metrics.json", "report/report.md",
+                "report/effects.png", "report/contact_sheet.png",
+                "published/cont_eff_noheader.txt", "published/tool_cont_eff_noheader.txt"):
+        assert (out / rel).exists(), rel
+    assert list((out / "trials").glob("part-*.parquet"))
+    metrics = json.loads((out / "report" / "metrics.json").read_text())
+    assert set(metrics["accuracy"]) == {"hand_hand", "tool_tool", "hand_tool"}
+    assert set(metrics["selection"]["hand_tool"]["draw"]) == {"rake"}
+    report = (out / "report" / "report.md").read_text()
+    assert "![effects](effects.png)" in report and "measured draw success" in report
+    # 2 trials per cell: the effects went the right way
+    assert "4 of 4 cells agree" in report
+
+
+def test_reproduce_again_reuses_everything(run):
+    out, _ = run
+    again = reproduce(ROOT / "experiments" / "smoke.toml", out, workers=1, progress=False)
+    assert again.stages["imagination"].startswith("reused")
+    assert "0 trials run" in again.stages["campaign"]
+
+
+def test_golden_predicted_effect_bins(run, capsys):
+    out, _ = run
+    code = main(["regress", str(out), "--golden", str(GOLDEN), "--tolerance", "1e-3"])
+    printed = capsys.readouterr()
+    assert code == 0, printed.out + printed.err
+
+
+def test_regress_lists_changed_predictions(run, tmp_path, capsys):
+    out, _ = run
+    golden = json.loads(GOLDEN.read_text())
+    tampered = tmp_path / "golden.json"
+    text = json.dumps(golden)
+    # move one prediction to another bin
+    first = next(iter(golden["predictions"])) if "predictions" in golden else None
+    assert first is not None
+    golden["predictions"][first]["bins"] = [(b + 1) % 5 for b in golden["predictions"][first]["bins"]]
+    tampered.write_text(json.dumps(golden))
+    assert text != tampered.read_text()
+    assert main(["regress", str(out), "--golden", str(tampered)]) == 1
+    assert first in capsys.readouterr().out
