@@ -53,7 +53,7 @@ def bare_stepping(rows: list[dict]) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repetitions", type=int, default=2)
+    parser.add_argument("--repetitions", type=int, default=4)
     args = parser.parse_args()
     config = config_with(args.repetitions)
     one = Path(tempfile.mkdtemp())

@@ -32,7 +32,46 @@ from .vocabulary import (  # noqa: E402
     Action,
 )
 
+# The public API beyond names and errors pulls in MuJoCo, dm_control, mink or pgmpy;
+# it is imported on first use, so `import icub_aff_sim` stays cheap.
+_LAZY = {
+    "describe": "features",
+    "build_scene": "scene",
+    "Scene": "scene",
+    "Imaginer": "imagination",
+    "imagine": "imagination",
+    "CartesianController": "control",
+    "plan_action": "actions",
+    "TrialRunner": "trial",
+    "TrialSpec": "trial",
+    "TrialResult": "trial",
+    "load_config": "config",
+    "ExperimentConfig": "config",
+    "NoiseConfig": "config",
+    "run_campaign": "campaign",
+    "trial_specs": "campaign",
+    "AffordanceNetwork": "network",
+    "evaluate_run": "evaluation",
+    "import_published": "published",
+    "export_published": "published",
+    "expand_affordances": "dataset",
+    "read_trials": "dataset",
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'icub_aff_sim' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
 __all__ = [
+    *_LAZY,
     "ACTION_NAMES",
     "DESCRIPTORS",
     "MANIPULATORS",

@@ -113,8 +113,17 @@ _RUNNER: TrialRunner | None = None
 
 
 def _init_worker(noise: NoiseConfig) -> None:
+    """Per worker: one TrialRunner, and one BLAS/OpenMP thread.
+
+    Each worker is one core's worth of work: BLAS threads would oversubscribe the
+    cores, and a thread count that differed between runs could change the rounding of
+    the IK's linear algebra, and with it the trials.
+    """
     global _RUNNER
+    from threadpoolctl import threadpool_limits
+
     os.environ.setdefault("MUJOCO_GL", "egl")
+    threadpool_limits(1)
     _RUNNER = TrialRunner(noise)
 
 

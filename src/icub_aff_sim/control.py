@@ -27,11 +27,13 @@ from .scene import ROBOT, Scene
 CONTROLLED_JOINTS: tuple[str, ...] = TORSO_JOINTS + ARM_JOINTS
 #: Largest reference joint speed [rad/s] (the iCub arm moves well below this).
 MAX_JOINT_SPEED = 2.0
-#: Control period [s]: one IK solve per period (50 Hz), ten physics steps in between.
-CONTROL_DT = 0.02
+#: Control period [s]: one IK solve per period (25 Hz); the joint targets are
+#: interpolated linearly over the physics steps in between, so the servos see a smooth
+#: reference (a real robot's controller interpolates likewise).
+CONTROL_DT = 0.04
 #: Integration step of :meth:`CartesianController.settle` [s]: larger, so the velocity
 #: limit lets the reference converge in a few dozen solves.
-SETTLE_DT = 0.05
+SETTLE_DT = 0.1
 #: A target is reached when the IK reference is this close [m], [rad].
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.10
@@ -129,8 +131,11 @@ class CartesianController:
 
     def _step_physics(self, duration: float) -> None:
         m, d = self.scene.model, self.scene.data
-        d.ctrl[self._act] = self.configuration.q[self._qadr]
-        for _ in range(max(1, round(duration / m.opt.timestep))):
+        start = d.ctrl[self._act].copy()
+        goal = self.configuration.q[self._qadr]
+        n = max(1, round(duration / m.opt.timestep))
+        for k in range(1, n + 1):
+            d.ctrl[self._act] = start + (goal - start) * (k / n)
             mujoco.mj_step(m, d)
 
     def move_to(self, position, duration: float, rotation: np.ndarray | None = None,
@@ -172,7 +177,7 @@ class CartesianController:
             if on_step is not None:
                 on_step()
 
-    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 40) -> TrackingError:
+    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 25) -> TrackingError:
         """Solve the IK reference toward a fixed target (no physics) and report the error."""
         rot = self.rotation if rotation is None else rotation
         goal = np.asarray(position, dtype=float)
