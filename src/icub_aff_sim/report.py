@@ -63,7 +63,11 @@ def effects_figure(rows: Sequence[dict], path: Path, title: str = "") -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    manipulators = list(dict.fromkeys(r["manipulator"] for r in rows)) or ["(none)"]
+    from .vocabulary import MANIPULATORS
+
+    present = set(r["manipulator"] for r in rows)
+    manipulators = [m for m in MANIPULATORS if m in present] + sorted(present - set(MANIPULATORS))
+    manipulators = manipulators or ["(none)"]
     cols = min(3, len(manipulators))
     nrows = (len(manipulators) + cols - 1) // cols
     fig, axes = plt.subplots(nrows, cols, figsize=(4.2 * cols, 4.2 * nrows), squeeze=False)
