@@ -94,7 +94,7 @@ def test_kill_9_then_rerun_gives_the_uninterrupted_table(tiny, reference, tmp_pa
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     written = read_trials(run).num_rows
-    assert 1 <= written < 4  # killed mid-campaign
+    assert 0 < written < 4  # killed mid-campaign
     assert subprocess.run(cmd, env=env).returncode == 0
     assert read_trials(run).equals(reference)
 

@@ -98,6 +98,8 @@ class CartesianController:
         self._lo = m.jnt_range[limited, 0] + 1e-6
         self._hi = m.jnt_range[limited, 1] - 1e-6
         self.reset()
+        #: Effector position at the posture the scene was built in (home) [m]
+        self.home_position = self.effector_pose()[0]
 
     def reset(self) -> None:
         """Take the physics' current configuration as the reference and the posture target.

@@ -18,7 +18,7 @@ from pathlib import Path
 import pyarrow.compute as pc
 
 from . import __version__
-from .campaign import run_campaign
+from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
 from .dataset import atomic_write_bytes, read_trials
 from .fidelity import fidelity, format_fidelity
@@ -167,9 +167,7 @@ def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = T
     out = Path(out)
     summary = ReproduceSummary(out)
     stages = summary.stages
-    # the campaign first checks (and claims) OUT, so a foreign run is refused before rendering
-    from .campaign import prepare_run
-
+    # check (and claim) OUT first, so a foreign run is refused before anything renders
     prepare_run(out, config)
     stages["imagination"] = _imagination(config, out, progress)
     camp = run_campaign(config, out, workers=workers, progress=progress)

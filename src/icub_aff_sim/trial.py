@@ -192,8 +192,7 @@ class TrialRunner:
         # lift off, go home, settle
         lift = ctl.effector_pose()[0] + np.array([0.0, 0.0, 0.06])
         ctl.move_to(lift, 0.4, on_step=watch_contacts)
-        home = self._home_effector(ctl)
-        ctl.move_to(home, 0.8)
+        ctl.move_to(ctl.home_position, 0.8)
         ctl.hold(SETTLE_TIME)
         if (bad := self._instability(scene)) is not None:
             result.status, result.reason = "unstable", bad
@@ -210,15 +209,8 @@ class TrialRunner:
         bodies = {m.geom_bodyid[g] for g in scene.hand_geoms}
         return [g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies and m.geom_contype[g] != 0]
 
-    def _home_effector(self, ctl: CartesianController) -> np.ndarray:
-        """Where the effector is at the home posture (cached per controller)."""
-        if not hasattr(ctl, "_home_position"):
-            ctl._home_position = ctl.effector_pose()[0]
-        return ctl._home_position
-
     def _check_reach(self, ctl: CartesianController, plan: ActionPlan) -> str:
         """'' when every waypoint of the plan is reachable, else the reason."""
-        self._home_effector(ctl)
         points = [seg.target for seg in plan.segments if seg.target is not None]
         for point in points:
             err = ctl.settle(point)
