@@ -196,7 +196,7 @@ EXECUTORS: dict[str, Callable[[list[TrialSpec], NoiseConfig, int], Iterable[dict
 @dataclass
 class CampaignSummary:
     total: int
-    skipped: int
+    skipped: int  # already in RUN before this call
     ran: int
     counts: Counter
     seconds: float
@@ -240,7 +240,7 @@ def run_campaign(
             part_no[0] += 1
             buffer.clear()
 
-    bar = tqdm(total=len(specs), initial=len(specs) - len(todo) if limit is None else len(done),
+    bar = tqdm(total=len(specs), initial=len(done),
                unit="trial", disable=not progress, desc="collect", smoothing=0.05)
     try:
         for row in EXECUTORS[executor](todo, config.noise, min(workers, max(1, len(todo)))):
@@ -254,5 +254,5 @@ def run_campaign(
     finally:
         flush()
         bar.close()
-    return CampaignSummary(len(specs), len(specs) - len(todo), len(todo), counts,
+    return CampaignSummary(len(specs), len(done), len(todo), counts,
                            time.perf_counter() - start)
