@@ -3,8 +3,9 @@
 Pure geometry (no MuJoCo): REFERENCE section 3. Every action (1) goes to an initial
 approach point 5 cm above the final approach point, (2) goes down to the final
 approach point, (3) pauses 1 s, (4) performs the "roll" motion through the object,
-(5) lifts off and returns home. Positions are root-frame [m]; the object centre is the
-middle of the object's height above its footprint.
+(5) lifts off and returns home. Positions are root-frame [m], relative to the object's
+reference point (trial.py gives the centre of its footprint on the table plane, where
+the robot's vision located objects).
 
 With a tool the effector is the tool's working point (the stick's tip, the rake's
 bar, the hook's bend). The stick and hook have no blade below their axis, so their

@@ -38,7 +38,8 @@ SETTLE_DT = 0.1
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.10
 #: The hand orientation of the experiment (REFERENCE section 3): columns x=(-1,0,0),
-#: y=(0,0,-1), z=(0,-1,0) in the root frame; for our palm site: fingers forward, palm down.
+#: y=(0,0,-1), z=(0,-1,0) in the root frame; for our palm site: fingers forward, thumb
+#: up, palm facing inward (+y).
 HAND_ROTATION = np.column_stack([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
 
 
@@ -46,9 +47,9 @@ def tool_rotation(yaw_deg: float = 60.0) -> np.ndarray:
     """Effector orientation for a held tool: the hand orientation turned ``yaw_deg`` about z.
 
     The shaft leaves the fist on the thumb side, so with the hand orientation unchanged it
-    would point straight across the workspace and the hand would have to reach far out
-    to the left. Turned 45 deg, the shaft points forward and inward, the rake's bar and
-    the hook's tip stay horizontal, and every target of the tool region is reachable.
+    would not point forward. Turned 60 deg, the shaft points forward and inward, the
+    rake's bar and the hook's tip stay horizontal, and every target of the tool region is
+    reachable (45 and 90 deg left parts of it out of reach).
     """
     a = np.radians(yaw_deg)
     rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
@@ -140,19 +141,23 @@ class CartesianController:
             d.ctrl[self._act] = start + (goal - start) * (k / n)
             mujoco.mj_step(m, d)
 
-    def move_to(self, position, duration: float, rotation: np.ndarray | None = None,
-                on_step=None) -> None:
-        """Move the effector along a minimum-jerk straight line to ``position`` in ``duration`` [s]."""
+    def _track(self, targets, rotation: np.ndarray | None, on_step) -> None:
+        """One IK solve and one control period of physics per target position [m]."""
         rot = self.rotation if rotation is None else rotation
-        start, _ = self.effector_pose()
-        goal = np.asarray(position, dtype=float)
-        steps = max(1, round(duration / CONTROL_DT))
-        for k in range(1, steps + 1):
-            target = start + (goal - start) * min_jerk(k / steps)
+        for target in targets:
             self._solve(target, rot)
             self._step_physics(CONTROL_DT)
             if on_step is not None:
                 on_step()
+
+    def move_to(self, position, duration: float, rotation: np.ndarray | None = None,
+                on_step=None) -> None:
+        """Move the effector along a minimum-jerk straight line to ``position`` in ``duration`` [s]."""
+        start, _ = self.effector_pose()
+        goal = np.asarray(position, dtype=float)
+        steps = max(1, round(duration / CONTROL_DT))
+        self._track((start + (goal - start) * min_jerk(k / steps) for k in range(1, steps + 1)),
+                    rotation, on_step)
 
     def move_velocity(self, velocity, duration: float, rotation: np.ndarray | None = None,
                       on_step=None, x_stop: float | None = None) -> None:
@@ -160,17 +165,18 @@ class CartesianController:
 
         ``x_stop`` [m]: the target stops there (the end of the arm's reach), time runs on.
         """
-        rot = self.rotation if rotation is None else rotation
-        target, _ = self.effector_pose()
+        start, _ = self.effector_pose()
         v = np.asarray(velocity, dtype=float)
-        for _ in range(max(1, round(duration / CONTROL_DT))):
-            target = target + v * CONTROL_DT
-            if x_stop is not None:
-                target[0] = min(target[0], x_stop)
-            self._solve(target, rot)
-            self._step_physics(CONTROL_DT)
-            if on_step is not None:
-                on_step()
+
+        def targets():
+            target = start
+            for _ in range(max(1, round(duration / CONTROL_DT))):
+                target = target + v * CONTROL_DT
+                if x_stop is not None:
+                    target[0] = min(target[0], x_stop)
+                yield target
+
+        self._track(targets(), rotation, on_step)
 
     def hold(self, duration: float, on_step=None) -> None:
         """Keep the current reference for ``duration`` [s] while the physics steps."""

@@ -11,7 +11,7 @@ friction and mass. Whatever goes wrong is a status with a reason, never an excep
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 
 import mink
 import mujoco
@@ -55,7 +55,6 @@ class TrialResult:
     friction: float = float("nan")
     mass: float = float("nan")
     sim_time: float = 0.0
-    extra: dict = field(default_factory=dict)
 
     @property
     def effect(self) -> tuple[float, float]:
@@ -85,6 +84,7 @@ class TrialRunner:
     def __init__(self, noise: NoiseConfig | None = None):
         self.noise = noise or NoiseConfig()
         self._scenes: dict[tuple[str, str], tuple[Scene, CartesianController, dict]] = {}
+        # per scene: its controller and the object's nominal parameters and geoms
 
     def _scene(self, man: str, obj: str):
         key = (man, obj)
@@ -99,6 +99,10 @@ class TrialRunner:
                 "mass": float(m.body_mass[body]),
                 "inertia": m.body_inertia[body].copy(),
                 "body": body,
+                # geoms whose contact with the object counts as a touch
+                "toucher_geoms": set(scene.tool_geoms.tolist() if manipulator(man).is_tool
+                                     else self._hand_collision(scene)),
+                "object_geoms": set(scene.object_geoms.tolist()),
             }
             self._scenes[key] = (scene, ctl, nominal)
         return self._scenes[key]
@@ -166,8 +170,7 @@ class TrialRunner:
         result.init = (float(p0[0]), float(p0[1]))
 
         touched = [False]
-        hand_geoms = set(scene.tool_geoms.tolist() if man.is_tool else self._hand_collision(scene))
-        obj_geoms = set(scene.object_geoms.tolist())
+        hand_geoms, obj_geoms = nominal["toucher_geoms"], nominal["object_geoms"]
 
         def watch_contacts():
             for i in range(d.ncon):
@@ -179,13 +182,13 @@ class TrialRunner:
                     return
 
         for seg in plan.segments:
-            cb = watch_contacts
             if seg.kind == "move":
-                ctl.move_to(seg.target, seg.duration, on_step=cb)
+                ctl.move_to(seg.target, seg.duration, on_step=watch_contacts)
             elif seg.kind == "velocity":
-                ctl.move_velocity(seg.velocity, seg.duration, on_step=cb, x_stop=seg.x_stop)
+                ctl.move_velocity(seg.velocity, seg.duration, on_step=watch_contacts,
+                                  x_stop=seg.x_stop)
             else:
-                ctl.hold(seg.duration, on_step=cb)
+                ctl.hold(seg.duration, on_step=watch_contacts)
             if (bad := self._instability(scene)) is not None:
                 result.status, result.reason = "unstable", bad
                 return result
