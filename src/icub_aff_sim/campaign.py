@@ -27,7 +27,13 @@ from pathlib import Path
 
 from . import __version__
 from .config import ExperimentConfig, NoiseConfig
-from .dataset import atomic_write_bytes, read_trials, trials_table, write_trials_part
+from .dataset import (
+    atomic_write_bytes,
+    atomic_write_json,
+    read_trials,
+    trials_table,
+    write_trials_part,
+)
 from .errors import ConfigError, DatasetError
 from .trial import TrialRunner, TrialSpec
 
@@ -97,7 +103,7 @@ def prepare_run(run_dir: Path, config: ExperimentConfig) -> None:
         raise ConfigError(f"{run_dir} has trials but no manifest.json; choose another --out")
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "trials").mkdir(exist_ok=True)
-    atomic_write_bytes(path, (json.dumps(manifest(config), indent=2) + "\n").encode())
+    atomic_write_json(path, manifest(config))
     if config.source and Path(config.source).is_file():
         atomic_write_bytes(run_dir / "config.toml", Path(config.source).read_bytes())
 

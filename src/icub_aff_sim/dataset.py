@@ -51,6 +51,13 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     _atomic(Path(path), lambda tmp: Path(tmp).write_bytes(data))
 
 
+def atomic_write_json(path: Path, obj) -> None:
+    """Write ``obj`` as indented JSON (with a final newline), atomically."""
+    import json
+
+    atomic_write_bytes(path, (json.dumps(obj, indent=2) + "\n").encode())
+
+
 def views_table(rows: Sequence[dict]) -> pa.Table:
     """The views table from rows holding ``shape``, ``view`` and the 13 descriptors."""
     missing = [c for c in VIEW_COLUMNS if rows and c not in rows[0]]

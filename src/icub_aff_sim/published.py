@@ -34,6 +34,7 @@ from . import __version__
 from .dataset import (
     VIEW_SET_COLUMN,
     atomic_write_bytes,
+    atomic_write_json,
     read_trials,
     read_views,
     trials_table,
@@ -358,7 +359,7 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
         "trials": {"hand": summary.hand_trials, "tool": summary.tool_trials},
         "views": summary.views,
     }
-    atomic_write_bytes(run_dir / MANIFEST, (json.dumps(manifest, indent=2) + "\n").encode())
+    atomic_write_json(run_dir / MANIFEST, manifest)
     return summary
 
 

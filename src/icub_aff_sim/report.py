@@ -11,7 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .dataset import atomic_write_bytes
+from .dataset import atomic_write_bytes, atomic_write_json
 
 THUMB = (128, 96)  # (width, height) [px]
 LABEL_W = 110  # [px]
@@ -196,8 +196,7 @@ def metrics_text(metrics: dict) -> str:
 
 def write_metrics(run_dir: Path, metrics: dict) -> Path:
     """Write RUN/report/metrics.json atomically."""
-    import json
 
     path = Path(run_dir) / "report" / "metrics.json"
-    atomic_write_bytes(path, (json.dumps(metrics, indent=2) + "\n").encode())
+    atomic_write_json(path, metrics)
     return path

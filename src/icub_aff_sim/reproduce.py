@@ -20,7 +20,7 @@ import pyarrow.compute as pc
 from . import __version__
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
-from .dataset import atomic_write_bytes, read_trials
+from .dataset import atomic_write_bytes, atomic_write_json, read_trials
 from .fidelity import fidelity, format_fidelity
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
 
@@ -53,7 +53,7 @@ def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
             pass
     summary = imagine(shapes, config.views, views_dir, size=config.image_size, seed=config.seed,
                       progress=progress)
-    atomic_write_bytes(stamp_path, (json.dumps(stamp, indent=2) + "\n").encode())
+    atomic_write_json(stamp_path, stamp)
     failed = f", {len(summary.failures)} failed (views/view_errors.csv)" if summary.failures else ""
     return f"rendered {len(shapes)} shapes x {config.views} views in {summary.seconds:.1f} s{failed}"
 
