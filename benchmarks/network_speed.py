@@ -37,7 +37,8 @@ from icub_aff_sim.dataset import (  # noqa: E402
     write_trials_part,
     write_views,
 )
-from icub_aff_sim.evaluation import AffordanceRows, accuracy, evaluate_run, pair_views  # noqa: E402
+from icub_aff_sim.evaluation import AffordanceRows, accuracy, pair_views  # noqa: E402
+from icub_aff_sim.learning import evaluate_run  # noqa: E402
 from icub_aff_sim.network import AffordanceNetwork  # noqa: E402
 from icub_aff_sim.vocabulary import ACTION_NAMES, DESCRIPTORS, Action  # noqa: E402
 

@@ -12,11 +12,9 @@ from icub_aff_sim.evaluation import (
     PAPER_ACCURACY,
     PAPER_SELECTION,
     criterion_met,
-    evaluate_run,
-    learning_data,
-    model_path,
     split,
 )
+from icub_aff_sim.learning import evaluate_run, learning_data, model_path
 from icub_aff_sim.published import import_published
 from icub_aff_sim.report import metrics_text, write_metrics
 from test_published import write_synthetic_published

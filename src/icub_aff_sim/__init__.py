@@ -51,7 +51,7 @@ _LAZY = {
     "run_campaign": "campaign",
     "trial_specs": "campaign",
     "AffordanceNetwork": "network",
-    "evaluate_run": "evaluation",
+    "evaluate_run": "learning",
     "import_published": "published",
     "export_published": "published",
     "expand_affordances": "dataset",

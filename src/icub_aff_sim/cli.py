@@ -169,7 +169,7 @@ def _add_data_options(p: argparse.ArgumentParser) -> None:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     import json
 
-    from .evaluation import evaluate_run
+    from .learning import evaluate_run
     from .report import metrics_text, write_metrics
 
     metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction)
@@ -183,7 +183,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _query_network(args: argparse.Namespace):
-    from .evaluation import choose_training, learning_data, trained_network
+    from .learning import choose_training, learning_data, trained_network
 
     data = learning_data(args.run, args.hand_noise, args.seed)
     kind = choose_training(data, args.train)
@@ -196,7 +196,8 @@ def _cmd_predict(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from .evaluation import average_posterior, bin_labels, query_views
+    from .evaluation import average_posterior, bin_labels
+    from .learning import query_views
     from .vocabulary import Action, manipulator, object_kind
 
     action = Action.parse(args.action).label
@@ -230,7 +231,8 @@ def _cmd_predict(args: argparse.Namespace) -> int:
 
 
 def _cmd_select(args: argparse.Namespace) -> int:
-    from .evaluation import manipulator_views, object_views, selection_scores
+    from .evaluation import selection_scores
+    from .learning import manipulator_views, object_views
     from .vocabulary import Action, object_kind
 
     action = Action.parse(args.action).label
@@ -256,7 +258,7 @@ def _cmd_select(args: argparse.Namespace) -> int:
 
 
 def _cmd_regress(args: argparse.Namespace) -> int:
-    from .evaluation import compare_golden, read_golden, regression_predictions, write_golden
+    from .regression import compare_golden, read_golden, regression_predictions, write_golden
 
     if not args.tolerance >= 0:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")

@@ -159,7 +159,7 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
 
 def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = True) -> ReproduceSummary:
     """Run every stage of the experiment of ``config_path`` into ``out``."""
-    from .evaluation import evaluate_run
+    from .learning import evaluate_run
     from .published import export_published
 
     start = time.perf_counter()

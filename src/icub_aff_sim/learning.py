@@ -1,0 +1,308 @@
+"""The run-level learning stage: affordance rows and trained networks cached in a run.
+
+Reads a run directory through dataset.py, caches the affordance table
+(RUN/affordances.parquet) and the trained networks (RUN/models/*.json) and reuses them
+while their inputs are unchanged; evaluates a run (the paper's three experiments, the
+action-only baselines, tool selection, measured success) and transfers what one run
+teaches to another (a simulated run to the real robot's, say). The metrics themselves
+are evaluation.py's.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from . import __version__
+from .dataset import (
+    AFFORDANCES_FILE,
+    expand_affordances,
+    read_affordances,
+    read_trials,
+    read_views,
+    shape_views,
+    write_affordances,
+)
+from .errors import ConfigError, DatasetError
+from .evaluation import (
+    CRITERIA,
+    EXPERIMENTS,
+    PAPER_ACCURACY,
+    PAPER_SELECTION,
+    SELECTIONS,
+    AffordanceRows,
+    accuracy,
+    selection_scores,
+    split,
+)
+from .network import AffordanceNetwork, training_fingerprint
+from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, TOOLS
+
+#: The paper's effect noise for hand data [m] (REFERENCE section 5); tool data had none.
+HAND_EFFECT_NOISE = 0.02
+MIN_ROWS = 10  # fewer expanded rows than this: an experiment is not available
+METRICS_FORMAT_VERSION = 1
+
+
+# --- a run directory ---------------------------------------------------------------
+
+@dataclass
+class LearningData:
+    """What the learning stage reads from a run: expanded rows per kind and the views."""
+
+    run_dir: Path
+    hand: AffordanceRows | None
+    tool: AffordanceRows | None
+    views: pa.Table
+    trial_manipulators: tuple[str, ...]
+    trial_objects: tuple[str, ...]
+    hand_effect_noise: float
+    seed: int
+
+
+def _digest_columns(h, table: pa.Table, columns) -> None:
+    for c in columns:
+        col = table.column(c)
+        h.update(c.encode())
+        if pa.types.is_string(col.type):
+            h.update("\x1f".join(map(str, col.to_pylist())).encode())
+        else:
+            h.update(np.ascontiguousarray(col.to_numpy(zero_copy_only=False)).tobytes())
+
+
+def _inputs_digest(trials: pa.Table, views: pa.Table) -> str:
+    h = hashlib.sha256()
+    _digest_columns(h, trials, ("trial_id", "manipulator", "object", "action", "status",
+                                "dx", "dy"))
+    _digest_columns(h, views, views.column_names)
+    return h.hexdigest()
+
+
+def load_views(run_dir: Path) -> pa.Table:
+    path = Path(run_dir) / "views" / "views.parquet"
+    if not path.exists():
+        raise DatasetError(f"{run_dir} has no views table ({path}): render the shapes with "
+                           f"`icub-aff-sim imagine ... --out {Path(run_dir) / 'views'}`")
+    return read_views(path)
+
+
+def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
+                  seed: int = 0) -> LearningData:
+    """The run's affordance rows, split by kind. Reuses RUN/affordances.parquet when it
+    was made from the same trials, views, noise and seed; otherwise expands the ok trials
+    (hand rows with uniform effect noise of half-width ``hand_effect_noise`` [m], tool
+    rows without, as in the paper) and writes it."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise DatasetError(f"run directory {run_dir} does not exist")
+    trials = read_trials(run_dir)
+    views = load_views(run_dir)
+    status = np.asarray(trials.column("status").to_pylist(), dtype=object)
+    ok = trials.filter(pa.array(status == "ok"))
+    if ok.num_rows == 0:
+        raise DatasetError(f"{run_dir} has no ok trials (RUN/trials/part-*.parquet)")
+    meta_wanted = {
+        "format_version": "1",
+        "hand_effect_noise": repr(float(hand_effect_noise)),
+        "tool_effect_noise": "0.0",
+        "seed": str(int(seed)),
+        "inputs": _inputs_digest(trials, views),
+    }
+    table = None
+    if (run_dir / AFFORDANCES_FILE).exists():
+        try:
+            cached, meta = read_affordances(run_dir)
+            if all(meta.get(k) == v for k, v in meta_wanted.items()):
+                table = cached
+        except DatasetError:
+            table = None  # unreadable cache: rebuilt below
+    if table is None:
+        kinds = np.asarray([MANIPULATORS[m].kind if m in MANIPULATORS else "?"
+                            for m in ok.column("manipulator").to_pylist()], dtype=object)
+        unknown = sorted(set(np.asarray(ok.column("manipulator").to_pylist(), dtype=object)
+                             [kinds == "?"]))
+        if unknown:
+            raise DatasetError(f"trials name unknown manipulators {unknown}; known: "
+                               f"{', '.join(MANIPULATORS)}")
+        hand = expand_affordances(ok.filter(pa.array(kinds == "hand")), views,
+                                  effect_noise=hand_effect_noise, seed=seed)
+        tool = expand_affordances(ok.filter(pa.array(kinds == "tool")), views, 0.0, seed)
+        table = pa.concat_tables([hand, tool])
+        write_affordances(table, run_dir, meta_wanted)
+    kinds = np.asarray([MANIPULATORS[m].kind for m in table.column("manipulator").to_pylist()],
+                       dtype=object)
+    rows = AffordanceRows.from_table(table)
+    hand_idx, tool_idx = np.flatnonzero(kinds == "hand"), np.flatnonzero(kinds == "tool")
+    return LearningData(
+        run_dir,
+        rows.subset(hand_idx) if len(hand_idx) else None,
+        rows.subset(tool_idx) if len(tool_idx) else None,
+        views,
+        tuple(dict.fromkeys(ok.column("manipulator").to_pylist())),
+        tuple(dict.fromkeys(ok.column("object").to_pylist())),
+        float(hand_effect_noise),
+        int(seed),
+    )
+
+
+def manipulator_views(views: pa.Table, kind: str) -> dict[str, np.ndarray]:
+    """{name: (n, 12) views} of the hand postures or tools present in the views table."""
+    names = POSTURES if kind == "hand" else TOOLS
+    present = set(views.column("shape").to_pylist())
+    return {m: shape_views(views, m)[1] for m in names if m in present}
+
+
+def object_views(views: pa.Table, kind: str, only: str | None = None) -> dict[str, np.ndarray]:
+    """{object: (n, 12) views} usable with a manipulator of ``kind`` (its view set)."""
+    present = set(views.column("shape").to_pylist())
+    names = [only] if only is not None else [o for o in OBJECTS if o in present]
+    out = {}
+    for o in names:
+        v = shape_views(views, o, kind)[1]
+        if len(v):
+            out[o] = v
+    return out
+
+
+def model_path(run_dir: Path, name: str) -> Path:
+    return Path(run_dir) / "models" / f"{name}.json"
+
+
+def trained_network(run_dir: Path, name: str, rows: AffordanceRows,
+                    network_args: dict | None = None) -> AffordanceNetwork:
+    """The network trained on ``rows``, from RUN/models/<name>.json when that file was
+    trained on exactly these rows with these hyper-parameters, else trained and saved.
+    A tampered or wrong-version cached file is refused (ModelError), not overwritten."""
+    net = AffordanceNetwork(**(network_args or {}))
+    path = model_path(run_dir, name)
+    wanted = training_fingerprint(*rows.arrays(), net.hyperparameters)
+    if path.exists():
+        cached = AffordanceNetwork.load(path)
+        if cached.training_fingerprint == wanted:
+            return cached
+    net.fit(*rows.arrays())
+    net.save(path)
+    return net
+
+
+def _pct(fraction: float) -> str:
+    return f"{round(fraction * 100):d}"
+
+
+def evaluate_run(
+    run_dir: Path,
+    hand_effect_noise: float = HAND_EFFECT_NOISE,
+    seed: int = 0,
+    train_fraction: float = 0.8,
+    network_args: dict | None = None,
+) -> dict:
+    """Run the three experiments and the selection tables on a run; returns the metrics
+    (the caller writes them, report.write_metrics). An experiment whose data the run
+    lacks is None, with the reason under ``not_available``."""
+    start = time.perf_counter()
+    data = learning_data(run_dir, hand_effect_noise, seed)
+    hyper = AffordanceNetwork(**(network_args or {})).hyperparameters
+    chance_axis = 1.0 / (len(hyper["effect_edges"]) + 1)
+    experiments: dict[str, dict | None] = dict.fromkeys(EXPERIMENTS)
+    not_available: dict[str, str] = {}
+    pct = _pct(train_fraction)
+
+    def run(name: str, train_name: str, train: AffordanceRows, test: AffordanceRows):
+        net = trained_network(run_dir, train_name, train, network_args)
+        acc = accuracy(net, test)
+        experiments[name] = {
+            "train_rows": len(train), "test_rows": len(test),
+            "accuracy": acc.per_axis, "accuracy_x": acc.x, "accuracy_y": acc.y,
+            "accuracy_both_axes": acc.both, "unseen_test_rows": acc.unseen,
+            "model": f"models/{train_name}.json",
+        }
+
+    for kind in ("hand", "tool"):
+        name = f"{kind}_{kind}"
+        rows = getattr(data, kind)
+        if rows is None or len(rows) < MIN_ROWS:
+            not_available[name] = (f"the run has no ok {kind} trials" if rows is None else
+                                   f"only {len(rows)} {kind} rows (need {MIN_ROWS})")
+            continue
+        train_idx, test_idx = split(len(rows), train_fraction, seed)
+        run(name, f"{kind}_{pct}", rows.subset(train_idx), rows.subset(test_idx))
+    if data.hand is not None and data.tool is not None:
+        run("hand_tool", "hand_100", data.hand, data.tool)
+    else:
+        missing = " and ".join(k for k in ("hand", "tool") if getattr(data, k) is None)
+        not_available["hand_tool"] = f"the run has no ok {missing} trials"
+
+    selection: dict[str, dict | None] = {c: dict.fromkeys(SELECTIONS) for c in CRITERIA}
+    for name in SELECTIONS:
+        train_kind, target_kind = name.split("_")
+        rows = getattr(data, train_kind)
+        targets = manipulator_views(data.views, target_kind)
+        objects = object_views(data.views, target_kind)
+        if rows is None:
+            not_available[f"selection_{name}"] = f"the run has no ok {train_kind} trials"
+            continue
+        if not targets or not objects:
+            not_available[f"selection_{name}"] = (
+                f"the views table has no {target_kind} views" if not targets
+                else "the views table has no object views")
+            continue
+        net = trained_network(run_dir, f"{train_kind}_100", rows, network_args)
+        for criterion in CRITERIA:
+            selection[criterion][name] = selection_scores(net, targets, objects,
+                                                          criterion=criterion)
+
+    def figure(name, key):
+        e = experiments[name]
+        return None if e is None else e[key]
+
+    return {
+        "format_version": METRICS_FORMAT_VERSION,
+        "package_version": __version__,
+        "run": str(Path(run_dir)),
+        "settings": {"hand_effect_noise": data.hand_effect_noise, "tool_effect_noise": 0.0,
+                     "seed": data.seed, "train_fraction": train_fraction, "network": hyper},
+        "rows": {"hand": 0 if data.hand is None else len(data.hand),
+                 "tool": 0 if data.tool is None else len(data.tool)},
+        "accuracy": {n: figure(n, "accuracy") for n in EXPERIMENTS},
+        "accuracy_both_axes": {n: figure(n, "accuracy_both_axes") for n in EXPERIMENTS},
+        "experiments": experiments,
+        "selection": selection["strict"],
+        "selection_generous": selection["generous"],
+        "not_available": not_available,
+        "chance": {"per_axis": chance_axis, "both_axes": chance_axis**2},
+        "paper": {"accuracy": PAPER_ACCURACY, "selection": PAPER_SELECTION},
+        "seconds": round(time.perf_counter() - start, 3),
+    }
+
+
+def choose_training(data: LearningData, train: str) -> str:
+    """Which rows a query network is trained on: ``hand``, ``tool`` or ``auto`` (hands if
+    the run has hand trials, else tools)."""
+    if train == "auto":
+        train = "hand" if data.hand is not None else "tool"
+    if train not in ("hand", "tool"):
+        raise ConfigError(f"unknown training set {train!r}; known: auto, hand, tool")
+    if getattr(data, train) is None:
+        raise DatasetError(f"the run has no ok {train} trials to train on")
+    return train
+
+
+def query_views(data: LearningData, manipulator: str, obj: str) -> tuple[np.ndarray, np.ndarray]:
+    """The views of a manipulator and of an object (from the object's view set for that
+    kind of manipulator), refusing unknown names or shapes without views."""
+    from .vocabulary import manipulator as lookup_manipulator
+    from .vocabulary import object_kind
+
+    kind = lookup_manipulator(manipulator).kind
+    object_kind(obj)
+    m = shape_views(data.views, manipulator)[1]
+    o = shape_views(data.views, obj, kind)[1]
+    for name, v in ((manipulator, m), (obj, o)):
+        if len(v) == 0:
+            raise DatasetError(f"the run's views table has no views of {name}")
+    return m, o
