@@ -18,7 +18,7 @@ import pyarrow as pa
 from .dataset import AFFORDANCE_H_COLUMNS, AFFORDANCE_O_COLUMNS
 from .errors import ConfigError, DatasetError, ModelError
 from .network import EFFECT_EDGES, AffordanceNetwork
-from .vocabulary import ACTION_NAMES, Action
+from .vocabulary import ACTION_NAMES, MANIPULATORS, Action
 
 EXPERIMENTS: tuple[str, ...] = ("hand_hand", "tool_tool", "hand_tool")
 SELECTIONS: tuple[str, ...] = ("hand_tool", "tool_tool", "hand_hand")
@@ -194,3 +194,81 @@ def bin_labels(edges: tuple[float, ...] = EFFECT_EDGES) -> list[str]:
     labels += [f"[{lo:g}, {hi:g})" for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
     return [*labels, f">= {edges[-1]:g}"]
 
+
+
+# --- what the shapes add: the action-only baseline --------------------------------------
+
+def effect_bins(effects: np.ndarray, edges: tuple[float, ...] = EFFECT_EDGES) -> np.ndarray:
+    """(n, 2) effect bin ids of (dx, dy) [m]; bins are left-closed, as the network's."""
+    e = np.asarray(effects, dtype=np.float64).reshape(-1, 2)
+    return np.searchsorted(np.asarray(edges, dtype=np.float64), e, side="right").astype(np.int64)
+
+
+def action_only_accuracy(train: AffordanceRows, test: AffordanceRows,
+                         edges: tuple[float, ...] = EFFECT_EDGES) -> Accuracy:
+    """Accuracy of predicting, for each action, the most frequent effect bin of the
+    training rows on each axis, whatever the shapes: what knowing the action alone gives.
+    Scored like ``accuracy`` (ties of the most frequent bins by their expected credit; an
+    action without training rows predicts nothing, 1/bins per axis)."""
+    if len(test) == 0:
+        raise DatasetError("no test rows")
+    n_bins = len(edges) + 1
+    train_bins, test_bins = effect_bins(train.effects, edges), effect_bins(test.effects, edges)
+    credit = []
+    for axis in (0, 1):
+        counts = np.zeros((max(int(train.actions.max(initial=0)),
+                               int(test.actions.max(initial=0))) + 1, n_bins))
+        np.add.at(counts, (train.actions, train_bins[:, axis]), 1.0)
+        credit.append(_argmax_credit(counts[test.actions], test_bins[:, axis]))
+    x, y = credit
+    return Accuracy(len(test), float(x.mean()), float(y.mean()), float((x * y).mean()),
+                    float(np.isin(test.actions, train.actions, invert=True).mean()))
+
+
+# --- ground truth: what the trials did ----------------------------------------------------
+
+def _succeeded(action: Action, bins: np.ndarray) -> np.ndarray:
+    """Whether effect bins (n, 2) lie in the two bins on the action's side (the strict
+    criterion's): draw x in the top two, push x in the bottom two, tapFromRight y in the
+    bottom two, tapFromLeft y in the top two."""
+    axis = 1 if action in (Action.TAP_FROM_RIGHT, Action.TAP_FROM_LEFT) else 0
+    low = action in (Action.TAP_FROM_RIGHT, Action.PUSH)
+    return bins[:, axis] <= 1 if low else bins[:, axis] >= 3
+
+
+def _vocabulary_order(names: set[str]) -> list[str]:
+    return [m for m in MANIPULATORS if m in names] + sorted(names - set(MANIPULATORS))
+
+
+def measured_success_counts(trials: pa.Table, edges: tuple[float, ...] = EFFECT_EDGES
+                            ) -> dict[str, dict[str, tuple[int, int]]]:
+    """{action: {manipulator: (successes, ok trials)}}: how many ok trials moved the
+    object into the strict criterion's bins in the action's direction (with the paper's
+    edges: draw dx >= +0.025 m, push dx < -0.025, tapFromRight dy < -0.025, tapFromLeft
+    dy >= +0.025). Actions and manipulators in vocabulary order (others after them)."""
+    if len(edges) != 4:
+        raise ConfigError(f"measured success needs the 5 effect bins of 4 edges, got {len(edges)} edges")
+    status = np.asarray(trials.column("status").to_pylist(), dtype=object)
+    ok = trials.filter(pa.array(status == "ok"))
+    actions = np.asarray(ok.column("action").to_pylist(), dtype=object)
+    manipulators = np.asarray(ok.column("manipulator").to_pylist(), dtype=object)
+    bins = effect_bins(np.column_stack([ok.column("dx").to_numpy(zero_copy_only=False),
+                                        ok.column("dy").to_numpy(zero_copy_only=False)]), edges)
+    out: dict[str, dict[str, tuple[int, int]]] = {}
+    for a in ACTION_NAMES:
+        rows = actions == a
+        if not rows.any():
+            continue
+        hit = _succeeded(Action.parse(a), bins)
+        out[a] = {m: (int((hit & rows & (manipulators == m)).sum()),
+                      int((rows & (manipulators == m)).sum()))
+                  for m in _vocabulary_order(set(manipulators[rows]))}
+    return out
+
+
+def measured_success(trials: pa.Table, edges: tuple[float, ...] = EFFECT_EDGES
+                     ) -> dict[str, dict[str, float]]:
+    """{action: {manipulator: fraction of its ok trials that succeeded}}
+    (see measured_success_counts)."""
+    return {a: {m: s / n for m, (s, n) in by.items()}
+            for a, by in measured_success_counts(trials, edges).items()}

@@ -37,11 +37,14 @@ from .evaluation import (
     SELECTIONS,
     AffordanceRows,
     accuracy,
+    action_only_accuracy,
+    measured_success,
+    measured_success_counts,
     selection_scores,
     split,
 )
 from .network import AffordanceNetwork, training_fingerprint
-from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, TOOLS
+from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
 
 #: The paper's effect noise for hand data [m] (REFERENCE section 5); tool data had none.
 HAND_EFFECT_NOISE = 0.02
@@ -63,6 +66,7 @@ class LearningData:
     trial_objects: tuple[str, ...]
     hand_effect_noise: float
     seed: int
+    trials: pa.Table | None = None  # every trial row of the run (ok or not)
 
 
 def _digest_columns(h, table: pa.Table, columns) -> None:
@@ -92,11 +96,12 @@ def load_views(run_dir: Path) -> pa.Table:
 
 
 def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
-                  seed: int = 0) -> LearningData:
+                  seed: int = 0, write_cache: bool = True) -> LearningData:
     """The run's affordance rows, split by kind. Reuses RUN/affordances.parquet when it
     was made from the same trials, views, noise and seed; otherwise expands the ok trials
     (hand rows with uniform effect noise of half-width ``hand_effect_noise`` [m], tool
-    rows without, as in the paper) and writes it."""
+    rows without, as in the paper) and writes it (unless ``write_cache`` is off: a run
+    only read, such as the test run of a transfer, is left as it is)."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise DatasetError(f"run directory {run_dir} does not exist")
@@ -133,7 +138,8 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
                                   effect_noise=hand_effect_noise, seed=seed)
         tool = expand_affordances(ok.filter(pa.array(kinds == "tool")), views, 0.0, seed)
         table = pa.concat_tables([hand, tool])
-        write_affordances(table, run_dir, meta_wanted)
+        if write_cache:
+            write_affordances(table, run_dir, meta_wanted)
     kinds = np.asarray([MANIPULATORS[m].kind for m in table.column("manipulator").to_pylist()],
                        dtype=object)
     rows = AffordanceRows.from_table(table)
@@ -147,6 +153,7 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
         tuple(dict.fromkeys(ok.column("object").to_pylist())),
         float(hand_effect_noise),
         int(seed),
+        trials,
     )
 
 
@@ -190,6 +197,21 @@ def trained_network(run_dir: Path, name: str, rows: AffordanceRows,
     return net
 
 
+def _scores(net: AffordanceNetwork, train: AffordanceRows, test: AffordanceRows) -> dict:
+    """The network's accuracy on ``test`` beside the action-only baseline trained on the
+    same rows (per axis, the paper's measure; and both axes at once)."""
+    acc = accuracy(net, test)
+    base = action_only_accuracy(train, test, net.effect_edges)
+    return {
+        "train_rows": len(train), "test_rows": len(test),
+        "accuracy": acc.per_axis, "accuracy_x": acc.x, "accuracy_y": acc.y,
+        "accuracy_both_axes": acc.both, "unseen_test_rows": acc.unseen,
+        "baseline_action_only": base.per_axis, "baseline_action_only_x": base.x,
+        "baseline_action_only_y": base.y, "baseline_action_only_both_axes": base.both,
+        "gain_over_baseline": acc.per_axis - base.per_axis,
+    }
+
+
 def _pct(fraction: float) -> str:
     return f"{round(fraction * 100):d}"
 
@@ -214,13 +236,7 @@ def evaluate_run(
 
     def run(name: str, train_name: str, train: AffordanceRows, test: AffordanceRows):
         net = trained_network(run_dir, train_name, train, network_args)
-        acc = accuracy(net, test)
-        experiments[name] = {
-            "train_rows": len(train), "test_rows": len(test),
-            "accuracy": acc.per_axis, "accuracy_x": acc.x, "accuracy_y": acc.y,
-            "accuracy_both_axes": acc.both, "unseen_test_rows": acc.unseen,
-            "model": f"models/{train_name}.json",
-        }
+        experiments[name] = {**_scores(net, train, test), "model": f"models/{train_name}.json"}
 
     for kind in ("hand", "tool"):
         name = f"{kind}_{kind}"
@@ -270,12 +286,175 @@ def evaluate_run(
                  "tool": 0 if data.tool is None else len(data.tool)},
         "accuracy": {n: figure(n, "accuracy") for n in EXPERIMENTS},
         "accuracy_both_axes": {n: figure(n, "accuracy_both_axes") for n in EXPERIMENTS},
+        "baseline_action_only": {n: figure(n, "baseline_action_only") for n in EXPERIMENTS},
         "experiments": experiments,
+        "measured_success": measured_success(data.trials, tuple(hyper["effect_edges"])),
         "selection": selection["strict"],
         "selection_generous": selection["generous"],
         "not_available": not_available,
         "chance": {"per_axis": chance_axis, "both_axes": chance_axis**2},
         "paper": {"accuracy": PAPER_ACCURACY, "selection": PAPER_SELECTION},
+        "seconds": round(time.perf_counter() - start, 3),
+    }
+
+
+# --- transfer: what one run teaches, asked of another -----------------------------------
+
+#: (train kind)_(test kind) pairs of a transfer, in report order.
+PAIRS: tuple[str, ...] = ("hand_hand", "hand_tool", "tool_hand", "tool_tool")
+TRANSFER_FORMAT_VERSION = 1
+
+
+def run_name(run_dir: Path) -> str:
+    """A run's name: its folder's name."""
+    return Path(run_dir).resolve().name
+
+
+def transfer_path(train_run: Path, test_run: Path) -> Path:
+    """RUN_A/report/transfer-<name of B>.json."""
+    return Path(train_run) / "report" / f"transfer-{run_name(test_run)}.json"
+
+
+def _bin_shares(p: np.ndarray) -> np.ndarray:
+    """Fraction of rows whose argmax is each bin; k tied maxima share a row by 1/k."""
+    top = p == p.max(axis=1, keepdims=True)
+    return (top / top.sum(axis=1, keepdims=True)).mean(axis=0)
+
+
+def _bins_by_action(net: AffordanceNetwork, rows: AffordanceRows) -> dict[str, dict]:
+    """Per action: the share of rows the network predicts in each effect bin (argmax per
+    axis) beside the share of rows observed there."""
+    h, o, a, e = rows.arrays()
+    px, py = net.marginals(h, o, a)
+    truth = net.effect_bins(e)
+    n = net.n_effect_bins
+    out = {}
+    for act in Action:
+        keep = a == act.value
+        if not keep.any():
+            continue
+        out[act.label] = {
+            "rows": int(keep.sum()),
+            "predicted_x": _bin_shares(px[keep]).tolist(),
+            "observed_x": (np.bincount(truth[keep, 0], minlength=n) / keep.sum()).tolist(),
+            "predicted_y": _bin_shares(py[keep]).tolist(),
+            "observed_y": (np.bincount(truth[keep, 1], minlength=n) / keep.sum()).tolist(),
+        }
+    return out
+
+
+def _refuse_published_folder(path: Path) -> None:
+    from .published import PUBLISHED_FILES
+
+    path = Path(path)
+    if path.is_dir() and not (path / "trials").exists() and any(
+            (path / f).exists() for f in PUBLISHED_FILES):
+        raise DatasetError(f"{path} is a published-format folder, not a run: import it first "
+                           f"(icub-aff-sim import-published {path} --out RUN)")
+
+
+def transfer_runs(
+    train_run: Path,
+    test_run: Path,
+    hand_effect_noise: float = HAND_EFFECT_NOISE,
+    seed: int = 0,
+    network_args: dict | None = None,
+) -> dict:
+    """Train on ``train_run``'s rows (A), test on ``test_run``'s (B), each run with its own
+    views: for each pair of kinds (hand_hand, hand_tool, tool_hand, tool_tool) both runs
+    have, the network's accuracy, the action-only baseline trained on the same rows, and
+    B's own figure (trained on B's rows of the train kind, tested on the same test rows)
+    with its baseline; A's networks' tool selection on B's tool and object views, beside
+    B's own hand-trained selection and B's measured success of each tool. Networks are
+    cached in A/models (A's as ``evaluate`` names them; B's as
+    ``transfer-<name of B>-<kind>_100``); B is only read. Returns the result; the caller
+    writes it (transfer_path)."""
+    start = time.perf_counter()
+    for run in (train_run, test_run):
+        _refuse_published_folder(run)
+    a = learning_data(train_run, hand_effect_noise, seed)
+    b = learning_data(test_run, hand_effect_noise, seed, write_cache=False)
+    name_b = run_name(test_run)
+    hyper = AffordanceNetwork(**(network_args or {})).hyperparameters
+    pairs: dict[str, dict | None] = dict.fromkeys(PAIRS)
+    references: dict[str, dict | None] = dict.fromkeys(PAIRS)
+    not_available: dict[str, str] = {}
+
+    def usable(data: LearningData, kind: str) -> AffordanceRows | None:
+        rows = getattr(data, kind)
+        return rows if rows is not None and len(rows) >= MIN_ROWS else None
+
+    def network(data: LearningData, kind: str) -> AffordanceNetwork:
+        rows = usable(data, kind)
+        name = f"{kind}_100" if data is a else f"transfer-{name_b}-{kind}_100"
+        return trained_network(train_run, name, rows, network_args)
+
+    for pair in PAIRS:
+        train_kind, test_kind = pair.split("_")
+        train, test = usable(a, train_kind), usable(b, test_kind)
+        if train is None or test is None:
+            run, kind = (train_run, train_kind) if train is None else (test_run, test_kind)
+            not_available[pair] = f"{run} has no ok {kind} trials"
+            continue
+        net = network(a, train_kind)
+        pairs[pair] = {**_scores(net, train, test), "model": f"models/{train_kind}_100.json",
+                       "bins": _bins_by_action(net, test)}
+        own = usable(b, train_kind)
+        if own is None:
+            not_available[f"reference_{pair}"] = f"{test_run} has no ok {train_kind} trials"
+            continue
+        references[pair] = {**_scores(network(b, train_kind), own, test),
+                            "model": f"models/transfer-{name_b}-{train_kind}_100.json"}
+
+    selection: dict[str, dict | None] = {}
+    reference_selection: dict[str, dict | None] = {}
+    tools, objects = manipulator_views(b.views, "tool"), object_views(b.views, "tool")
+    for name in ("hand_tool", "tool_tool"):
+        kind = name.split("_")[0]
+        selection[name] = reference_selection[name] = None
+        if not tools or not objects:
+            not_available[f"selection_{name}"] = (f"{test_run} has no "
+                                                  f"{'tool' if not tools else 'object'} views")
+            continue
+        if usable(a, kind) is not None:
+            selection[name] = selection_scores(network(a, kind), tools, objects)
+        else:
+            not_available[f"selection_{name}"] = f"{train_run} has no ok {kind} trials"
+        if usable(b, kind) is not None:
+            reference_selection[name] = selection_scores(network(b, kind), tools, objects)
+
+    counts = measured_success_counts(b.trials, tuple(hyper["effect_edges"]))
+    tool_counts = {act: {m: c for m, c in by.items() if m in TOOLS} for act, by in counts.items()}
+    tool_counts = {act: by for act, by in tool_counts.items() if by}
+
+    def figure(table: dict, key: str) -> dict:
+        return {p: None if table[p] is None else table[p][key] for p in PAIRS}
+
+    return {
+        "format_version": TRANSFER_FORMAT_VERSION,
+        "package_version": __version__,
+        "train": str(train_run),
+        "test": str(test_run),
+        "settings": {"hand_effect_noise": a.hand_effect_noise, "tool_effect_noise": 0.0,
+                     "seed": a.seed, "network": hyper},
+        "rows": {"train": {k: 0 if getattr(a, k) is None else len(getattr(a, k))
+                           for k in ("hand", "tool")},
+                 "test": {k: 0 if getattr(b, k) is None else len(getattr(b, k))
+                          for k in ("hand", "tool")}},
+        "accuracy": figure(pairs, "accuracy"),
+        "accuracy_both_axes": figure(pairs, "accuracy_both_axes"),
+        "baseline_action_only": figure(pairs, "baseline_action_only"),
+        "reference": figure(references, "accuracy"),
+        "reference_baseline_action_only": figure(references, "baseline_action_only"),
+        "pairs": pairs,
+        "references": references,
+        "selection": selection,
+        "reference_selection": reference_selection,
+        "measured_success": {act: {m: s / n for m, (s, n) in by.items()}
+                             for act, by in tool_counts.items()},
+        "measured_success_counts": {act: {m: list(c) for m, c in by.items()}
+                                    for act, by in tool_counts.items()},
+        "not_available": not_available,
         "seconds": round(time.perf_counter() - start, 3),
     }
 
@@ -306,3 +485,21 @@ def query_views(data: LearningData, manipulator: str, obj: str) -> tuple[np.ndar
         if len(v) == 0:
             raise DatasetError(f"the run's views table has no views of {name}")
     return m, o
+
+
+__all__ = [
+    "HAND_EFFECT_NOISE",
+    "LearningData",
+    "PAIRS",
+    "choose_training",
+    "evaluate_run",
+    "learning_data",
+    "manipulator_views",
+    "model_path",
+    "object_views",
+    "query_views",
+    "run_name",
+    "trained_network",
+    "transfer_path",
+    "transfer_runs",
+]
