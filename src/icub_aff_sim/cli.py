@@ -69,7 +69,8 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import reproduce
 
-    summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet)
+    summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet,
+                        real=args.real)
     for name, what in summary.stages.items():
         print(f"{name}: {what}")
     print(f"wrote {summary.report} in {summary.seconds:.0f} s")
@@ -383,6 +384,48 @@ def _add_learning_commands(sub) -> None:
     p.set_defaults(func=_cmd_regress)
 
 
+# --- transfer: from one run to another, simulation to the real robot (issue 8) --------
+
+def _cmd_transfer(args: argparse.Namespace) -> int:
+    import json
+
+    from .dataset import atomic_write_json
+    from .learning import transfer_path, transfer_runs
+    from .report import transfer_text
+
+    result = transfer_runs(args.train, args.test, args.hand_noise, args.seed)
+    path = transfer_path(args.train, args.test)
+    atomic_write_json(path, result)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(transfer_text(result))
+        print(f"\nwrote {path} ({result['seconds']:.2f} s)")
+    return 0
+
+
+def _add_transfer_command(sub) -> None:
+    p = sub.add_parser(
+        "transfer",
+        help="train on one run, test on another (a simulated run on the real robot's data)",
+        description="Train the affordance networks on RUN_A's hand rows (and tool rows when "
+        "it has them) and test them on RUN_B's hand and tool rows, each run with its own "
+        "views: per pair (hand->hand, hand->tool, tool->hand, tool->tool) the accuracy per "
+        "axis and both axes, the action-only baseline trained on the same rows, and B's own "
+        "figure (trained on B) for comparison; every action's tool selection of A's "
+        "hand-trained network on B's tool and object views beside B's measured success. "
+        "Writes RUN_A/report/transfer-<name of B>.json and caches the networks in "
+        "RUN_A/models; RUN_B is only read.",
+        epilog="example: icub-aff-sim transfer --train runs/paper --test runs/real --json",
+    )
+    p.add_argument("--train", type=Path, required=True, metavar="RUN_A", help="run to train on")
+    p.add_argument("--test", type=Path, required=True, metavar="RUN_B", help="run to test on "
+                   "(an imported published dataset, say: icub-aff-sim import-published)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    _add_data_options(p)
+    p.set_defaults(func=_cmd_transfer)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="icub-aff-sim",
@@ -489,9 +532,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
                    help="worker processes for the campaign (default: all CPUs)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--real", type=Path, default=None, metavar="PATH",
+                   help="the real robot's data (a published-format folder, imported into "
+                   "OUT/real, or an imported run): adds the transfer from this simulated run to "
+                   "it, section 'From simulation to the real robot' of report.md")
     p.set_defaults(func=_cmd_reproduce)
 
     _add_learning_commands(sub)
+    _add_transfer_command(sub)
     return parser
 
 

@@ -122,23 +122,32 @@ def _frac(x: float | None) -> str:
     return "n/a" if x is None else f"{x:.2f}"
 
 
+def _points(x: float | None, base: float | None) -> str:
+    return "" if x is None or base is None else f"{100 * (x - base):+.1f}"
+
+
 def accuracy_table(metrics: dict) -> str:
     """The effect prediction accuracies beside the paper's, as a Markdown table."""
     paper = metrics["paper"]["accuracy"]
     chance = metrics["chance"]
     lines = [
-        "| train / test | accuracy (per axis) | both axes | paper | train rows | test rows |",
-        "|---|---|---|---|---|---|",
+        "| train / test | accuracy (per axis) | both axes | paper | action-only | gain | "
+        "train rows | test rows |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, label in _EXPERIMENT_LABELS.items():
         e = metrics["experiments"].get(name)
         if e is None:
-            lines.append(f"| {label} | not available | | {_pct(paper[name])} | | |")
+            lines.append(f"| {label} | not available | | {_pct(paper[name])} | | | | |")
         else:
+            base = e.get("baseline_action_only")
             lines.append(f"| {label} | {_pct(e['accuracy'])} | {_pct(e['accuracy_both_axes'])} | "
-                         f"{_pct(paper[name])} | {e['train_rows']} | {e['test_rows']} |")
+                         f"{_pct(paper[name])} | {_pct(base)} | {_points(e['accuracy'], base)} | "
+                         f"{e['train_rows']} | {e['test_rows']} |")
     lines.append(f"\nChance: {_pct(chance['per_axis'])} per axis, "
-                 f"{_pct(chance['both_axes'])} for both axes at once.")
+                 f"{_pct(chance['both_axes'])} for both axes at once. Action-only: for each "
+                 "action, the most frequent effect bin of the training rows on each axis, "
+                 "whatever the shapes; gain: what the shapes add to it [points].")
     return "\n".join(lines)
 
 
@@ -165,6 +174,17 @@ def selection_table(metrics: dict, criterion: str = "strict") -> str:
     return "\n".join(lines)
 
 
+def measured_success_table(success: dict[str, dict[str, float]]) -> str:
+    """Measured success per action (rows) and manipulator (columns), as a Markdown table:
+    the fraction of ok trials whose effect reached the strict criterion's bins."""
+    manipulators = list(dict.fromkeys(m for by in success.values() for m in by))
+    lines = ["| action | " + " | ".join(manipulators) + " |",
+             "|---|" + "---|" * len(manipulators)]
+    for action, by in success.items():
+        lines.append(f"| {action} | " + " | ".join(_frac(by.get(m)) for m in manipulators) + " |")
+    return "\n".join(lines)
+
+
 def metrics_text(metrics: dict) -> str:
     """Everything `icub-aff-sim evaluate` prints: accuracies, both selection tables and
     what was not available."""
@@ -188,6 +208,11 @@ def metrics_text(metrics: dict) -> str:
         "",
         selection_table(metrics, "generous"),
     ]
+    if metrics.get("measured_success"):
+        parts += ["", "Measured success: the fraction of ok trials whose effect reached the strict "
+                  "criterion's bins in the action's direction (draw dx >= +2.5 cm, push "
+                  "dx < -2.5 cm, tapFromRight dy < -2.5 cm, tapFromLeft dy >= +2.5 cm)", "",
+                  measured_success_table(metrics["measured_success"])]
     if metrics["not_available"]:
         parts += ["", "Not available:"]
         parts += [f"- {k}: {v}" for k, v in metrics["not_available"].items()]
@@ -200,3 +225,151 @@ def write_metrics(run_dir: Path, metrics: dict) -> Path:
     path = Path(run_dir) / "report" / "metrics.json"
     atomic_write_json(path, metrics)
     return path
+
+
+# --- transfer between runs ------------------------------------------------------------
+
+_PAIR_LABELS = {"hand_hand": "hand -> hand", "hand_tool": "hand -> tool",
+                "tool_hand": "tool -> hand", "tool_tool": "tool -> tool"}
+
+
+def transfer_table(result: dict, train_label: str = "A", test_label: str = "B") -> str:
+    """Accuracies of a transfer (train_label's networks on test_label's rows) beside the
+    action-only baselines and test_label's own networks, as a Markdown table."""
+    lines = [f"| train -> test | {train_label} network | {train_label} action-only | gain | "
+             f"{test_label} network | {test_label} action-only | test rows |",
+             "|---|---|---|---|---|---|---|"]
+    for pair, label in _PAIR_LABELS.items():
+        p, r = result["pairs"].get(pair), result["references"].get(pair)
+        if p is None:
+            lines.append(f"| {label} | not available | | | | | |")
+            continue
+        ref = (r or {}).get("accuracy"), (r or {}).get("baseline_action_only")
+        lines.append(f"| {label} | {_pct(p['accuracy'])} | {_pct(p['baseline_action_only'])} | "
+                     f"{_points(p['accuracy'], p['baseline_action_only'])} | "
+                     f"{'n/a' if ref[0] is None else _pct(ref[0])} | "
+                     f"{'n/a' if ref[1] is None else _pct(ref[1])} | {p['test_rows']} |")
+    return "\n".join(lines)
+
+
+def transfer_selection_table(result: dict, train_label: str = "A", test_label: str = "B") -> str:
+    """Every action's tool selection (strict criterion) by train_label's hand-trained
+    network and by test_label's, on test_label's tool views, beside test_label's measured
+    success of each tool."""
+    ours = (result.get("selection") or {}).get("hand_tool")
+    theirs = (result.get("reference_selection") or {}).get("hand_tool")
+    counts = result.get("measured_success_counts", {})
+    lines = [f"| action | tool | {train_label} hand-trained | {test_label} hand-trained | "
+             f"{test_label} measured success |", "|---|---|---|---|---|"]
+    actions = list(dict.fromkeys([*(ours or {}), *(theirs or {}), *counts]))
+    for action in actions:
+        tools = list(dict.fromkeys([*((ours or {}).get(action) or {}),
+                                    *(counts.get(action) or {})]))
+        for tool in tools:
+            c = (counts.get(action) or {}).get(tool)
+            measured = "no trials" if c is None else f"{c[0] / c[1]:.2f} ({c[0]}/{c[1]})"
+            lines.append(f"| {action} | {tool} | "
+                         f"{_frac(None if ours is None else ours[action].get(tool))} | "
+                         f"{_frac(None if theirs is None else theirs[action].get(tool))} | "
+                         f"{measured} |")
+    return "\n".join(lines)
+
+
+def transfer_text(result: dict) -> str:
+    """Everything `icub-aff-sim transfer` prints."""
+    rows, s = result["rows"], result["settings"]
+    parts = [
+        f"Trained on {result['train']} ({rows['train']['hand']} hand, {rows['train']['tool']} "
+        f"tool rows), tested on {result['test']} ({rows['test']['hand']} hand, "
+        f"{rows['test']['tool']} tool rows); hand effect noise {s['hand_effect_noise']:g} m, "
+        f"seed {s['seed']}.",
+        "",
+        "Effect prediction accuracy (per axis), A = the train run, B = the test run "
+        "(B's networks trained and tested on all its rows)",
+        "",
+        transfer_table(result),
+        "",
+        "Tool selection (strict criterion) on B's tool and object views",
+        "",
+        transfer_selection_table(result),
+    ]
+    if result["not_available"]:
+        parts += ["", "Not available:"]
+        parts += [f"- {k}: {v}" for k, v in result["not_available"].items()]
+    return "\n".join(parts)
+
+
+def transfer_figure(result: dict, path: Path, pair: str = "hand_tool",
+                    train_label: str = "sim-trained network",
+                    test_label: str = "real robot") -> Path:
+    """Per action (columns) and axis (rows): the share of the test rows that the train
+    run's network predicts in each effect bin, beside the share observed there."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .evaluation import bin_labels
+
+    bins = ((result["pairs"].get(pair) or {}).get("bins")) or {}
+    actions = list(bins) or ["(none)"]
+    edges = tuple(result["settings"]["network"]["effect_edges"])
+    labels = [t.replace(", ", ",\n") for t in bin_labels(edges)]
+    fig, axes = plt.subplots(2, len(actions), figsize=(3.3 * len(actions), 6.2), squeeze=False,
+                             sharey=True)
+    x = np.arange(len(labels))
+    for j, action in enumerate(actions):
+        for i, axis in enumerate(("x", "y")):
+            ax = axes[i, j]
+            b = bins.get(action)
+            if b is not None:
+                ax.bar(x - 0.2, b[f"predicted_{axis}"], 0.4, color="#1f77b4", label=train_label)
+                ax.bar(x + 0.2, b[f"observed_{axis}"], 0.4, color="#ff7f0e", label=test_label)
+            ax.set_xticks(x, labels, fontsize=6)
+            ax.set_ylim(0, 1)
+            ax.set_title(f"{action}: d{axis} [m]" + (f" ({b['rows']} rows)" if b else ""),
+                         fontsize=9)
+    axes[0, 0].set_ylabel("share of rows")
+    axes[1, 0].set_ylabel("share of rows")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"{_PAIR_LABELS.get(pair, pair)}: effect bins predicted (argmax per axis) "
+                 "and observed", fontsize=10)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(Path(path), buf.getvalue())
+    return Path(path)
+
+
+def transfer_section(result: dict, figure: str | None = None) -> list[str]:
+    """The report.md section "From simulation to the real robot": the transfer of this
+    (simulated) run's networks to the real robot's run, with the baselines and a figure."""
+    pairs, refs = result["pairs"], result["references"]
+    lines = ["## From simulation to the real robot", "",
+             f"The networks trained on this run's simulated trials and views, asked about the "
+             f"real iCub's trials (`{result['test']}`, with the real views); beside them the "
+             "action-only baseline trained on the same simulated rows, and the networks "
+             "trained on the real robot's own rows (all rows, tested on the same rows).", "",
+             transfer_table(result, "sim", "real"), ""]
+    ht, ref = pairs.get("hand_tool"), refs.get("hand_tool")
+    if ht is not None:
+        verdict = "above" if ht["accuracy"] > ht["baseline_action_only"] else "not above"
+        ref_text = "" if ref is None else (f"; the real-hand-trained network reaches "
+                                           f"{_pct(ref['accuracy'])}")
+        lines += [f"Sim hands -> real tools: {_pct(ht['accuracy'])}, {verdict} the action-only "
+                  f"guess from the same simulated rows ({_pct(ht['baseline_action_only'])})"
+                  f"{ref_text}.", ""]
+    lines += ["Tool selection (strict criterion) on the real tool and object views, beside the "
+              "real robot's measured success:", "",
+              transfer_selection_table(result, "sim", "real"), ""]
+    if figure:
+        lines += ["Per action, the effect bins the sim-hand-trained network predicts for the real "
+                  "tool trials (argmax per axis) beside the bins the real robot observed:", "",
+                  f"![sim to real]({figure})", ""]
+    if result["not_available"]:
+        lines += ["Not available: " + "; ".join(f"{k}: {v}" for k, v in
+                                                 result["not_available"].items()) + ".", ""]
+    return lines

@@ -21,6 +21,7 @@ from . import __version__
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
 from .dataset import atomic_write_bytes, atomic_write_json, read_trials
+from .errors import DatasetError
 from .fidelity import fidelity, format_fidelity
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
 
@@ -59,16 +60,12 @@ def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
 
 
 def draw_success(trials) -> dict[str, dict]:
-    """Per manipulator: the fraction of ok draw trials that moved the object >= 2.5 cm closer."""
-    ok = trials.filter(pc.and_(pc.equal(trials["status"], "ok"), pc.equal(trials["action"], "draw")))
-    out: dict[str, dict] = {}
-    for r in ok.to_pylist():
-        d = out.setdefault(r["manipulator"], {"trials": 0, "successes": 0})
-        d["trials"] += 1
-        d["successes"] += int(r["dx"] >= DRAW_SUCCESS_DX)
-    for d in out.values():
-        d["rate"] = d["successes"] / d["trials"]
-    return out
+    """Per manipulator: the fraction of ok draw trials that moved the object >= 2.5 cm
+    closer (evaluation.measured_success_counts, the draw row)."""
+    from .evaluation import measured_success_counts
+
+    draws = measured_success_counts(trials).get("draw", {})
+    return {m: {"trials": n, "successes": k, "rate": k / n} for m, (k, n) in draws.items()}
 
 
 def _draw_table(success: dict, metrics: dict) -> str:
@@ -86,8 +83,10 @@ def _draw_table(success: dict, metrics: dict) -> str:
     return "\n".join(lines)
 
 
-def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dict[str, str]) -> Path:
-    """RUN/report/report.md with its figures."""
+def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dict[str, str],
+                 sections: list[str] | None = None) -> Path:
+    """RUN/report/report.md with its figures; ``sections``: more Markdown lines, added
+    after the draw table (the transfer to the real robot, say)."""
     report = out / "report"
     report.mkdir(parents=True, exist_ok=True)
     trials = read_trials(out)
@@ -150,6 +149,8 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
         "",
         _draw_table(success, metrics),
     ]
+    if sections:
+        text += ["", *sections]
     if metrics.get("not_available"):
         text += ["", "## Not available", ""] + [f"- {k}: {v}" for k, v in metrics["not_available"].items()]
     path = report / "report.md"
@@ -157,13 +158,60 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
     return path
 
 
-def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = True) -> ReproduceSummary:
-    """Run every stage of the experiment of ``config_path`` into ``out``."""
+def real_run(path: Path, out: Path) -> tuple[Path, str]:
+    """The real robot's run for ``reproduce --real PATH``: PATH itself when it is a run
+    directory (an imported one), else the published-format folder PATH imported into
+    OUT/real (reused when it holds that same import)."""
+    from .published import HAND_DESC, PUBLISHED_FILES, import_published
+
+    path = Path(path)
+    if (path / "trials").is_dir() and (path / "views" / "views.parquet").exists():
+        return path, f"real robot's run {path}"
+    if path.is_dir() and any((path / f).exists() for f in PUBLISHED_FILES):
+        target = Path(out) / "real"
+        s = import_published(path, target)
+        return target, (f"published dataset {path} imported into {target} ({s.hand_trials} hand, "
+                        f"{s.tool_trials} tool trials)")
+    raise DatasetError(f"--real {path} is neither a run directory (trials/, views/views.parquet) "
+                       f"nor a published-format folder ({HAND_DESC}, ...)")
+
+
+def _check_real(path: Path) -> None:
+    from .published import PUBLISHED_FILES
+
+    path = Path(path)
+    if not ((path / "trials").is_dir() or (path.is_dir() and any(
+            (path / f).exists() for f in PUBLISHED_FILES))):
+        raise DatasetError(f"--real {path} is neither a run directory (trials/, "
+                           "views/views.parquet) nor a published-format folder")
+
+
+def _transfer_to_real(out: Path, real: Path, stages: dict[str, str]) -> list[str]:
+    from .learning import run_name, transfer_path, transfer_runs
+    from .report import transfer_figure, transfer_section
+
+    run, what = real_run(real, out)
+    result = transfer_runs(out, run)
+    atomic_write_json(transfer_path(out, run), result)
+    figure = f"transfer-{run_name(run)}.png"
+    transfer_figure(result, out / "report" / figure)
+    stages["transfer"] = (f"{what}; trained here, tested there in {result['seconds']:.1f} s "
+                          f"({transfer_path(out, run)})")
+    return transfer_section(result, figure)
+
+
+def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = True,
+              real: Path | None = None) -> ReproduceSummary:
+    """Run every stage of the experiment of ``config_path`` into ``out``; with ``real``
+    (the real robot's run, or the published dataset folder), also the transfer from
+    this simulated run to it (report section "From simulation to the real robot")."""
     from .learning import evaluate_run
     from .published import export_published
 
     start = time.perf_counter()
     config = load_config(config_path)
+    if real is not None:
+        _check_real(real)  # before any work
     out = Path(out)
     summary = ReproduceSummary(out)
     stages = summary.stages
@@ -182,6 +230,7 @@ def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = T
     exported = export_published(out, out / "published", overwrite=True)
     stages["export"] = (f"published plain-text format in {out / 'published'} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
-    summary.report = write_report(out, config, metrics, stages)
+    sections = _transfer_to_real(out, real, stages) if real is not None else None
+    summary.report = write_report(out, config, metrics, stages, sections)
     summary.seconds = time.perf_counter() - start
     return summary
