@@ -71,3 +71,33 @@ def test_regress_lists_changed_predictions(run, tmp_path, capsys):
     assert text != tampered.read_text()
     assert main(["regress", str(out), "--golden", str(tampered)]) == 1
     assert first in capsys.readouterr().out
+
+
+def test_reproduce_real_adds_the_transfer_section(run, tmp_path):
+    from test_published import write_synthetic_published
+
+    out, _ = run
+    real = write_synthetic_published(tmp_path / "real-data", seed=0, reps=1)
+    summary = reproduce(ROOT / "experiments" / "smoke.toml", out, workers=1, progress=False,
+                        real=real)
+    assert "imported into" in summary.stages["transfer"]
+    report = (out / "report" / "report.md").read_text()
+    assert "## From simulation to the real robot" in report
+    assert "| hand -> tool |" in report and "![sim to real](transfer-real.png)" in report
+    assert (out / "report" / "transfer-real.png").exists()
+    result = json.loads((out / "report" / "transfer-real.json").read_text())
+    assert result["test"] == str(out / "real") and result["accuracy"]["hand_tool"] is not None
+    assert set(result["measured_success"]["draw"]) == {"stick", "hook", "rake"}
+    # the smoke run's metrics carry the baseline and the simulator's measured success
+    metrics = json.loads((out / "report" / "metrics.json").read_text())
+    assert metrics["measured_success"]["draw"]["rake"] == 1.0
+    assert metrics["baseline_action_only"]["hand_tool"] is not None
+
+
+def test_reproduce_refuses_a_bad_real_path_before_any_work(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["reproduce", "--config", str(ROOT / "experiments" / "smoke.toml"), "--out",
+                 str(out), "--real", str(tmp_path / "nothing"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--real" in err and "neither a run directory" in err
+    assert not out.exists()

@@ -391,20 +391,21 @@ def transfer_runs(
 
     for pair in PAIRS:
         train_kind, test_kind = pair.split("_")
-        train, test = usable(a, train_kind), usable(b, test_kind)
-        if train is None or test is None:
-            run, kind = (train_run, train_kind) if train is None else (test_run, test_kind)
-            not_available[pair] = f"{run} has no ok {kind} trials"
+        train, own, test = usable(a, train_kind), usable(b, train_kind), usable(b, test_kind)
+        if test is None:
+            not_available[pair] = f"{test_run} has no ok {test_kind} trials"
             continue
-        net = network(a, train_kind)
-        pairs[pair] = {**_scores(net, train, test), "model": f"models/{train_kind}_100.json",
-                       "bins": _bins_by_action(net, test)}
-        own = usable(b, train_kind)
+        if train is None:
+            not_available[pair] = f"{train_run} has no ok {train_kind} trials"
+        else:
+            net = network(a, train_kind)
+            pairs[pair] = {**_scores(net, train, test), "model": f"models/{train_kind}_100.json",
+                           "bins": _bins_by_action(net, test)}
         if own is None:
             not_available[f"reference_{pair}"] = f"{test_run} has no ok {train_kind} trials"
-            continue
-        references[pair] = {**_scores(network(b, train_kind), own, test),
-                            "model": f"models/transfer-{name_b}-{train_kind}_100.json"}
+        else:
+            references[pair] = {**_scores(network(b, train_kind), own, test),
+                                "model": f"models/transfer-{name_b}-{train_kind}_100.json"}
 
     selection: dict[str, dict | None] = {}
     reference_selection: dict[str, dict | None] = {}

@@ -240,15 +240,14 @@ def transfer_table(result: dict, train_label: str = "A", test_label: str = "B") 
              f"{test_label} network | {test_label} action-only | test rows |",
              "|---|---|---|---|---|---|---|"]
     for pair, label in _PAIR_LABELS.items():
-        p, r = result["pairs"].get(pair), result["references"].get(pair)
-        if p is None:
-            lines.append(f"| {label} | not available | | | | | |")
+        p, r = result["pairs"].get(pair) or {}, result["references"].get(pair) or {}
+        if not p and not r:
             continue
-        ref = (r or {}).get("accuracy"), (r or {}).get("baseline_action_only")
-        lines.append(f"| {label} | {_pct(p['accuracy'])} | {_pct(p['baseline_action_only'])} | "
-                     f"{_points(p['accuracy'], p['baseline_action_only'])} | "
-                     f"{'n/a' if ref[0] is None else _pct(ref[0])} | "
-                     f"{'n/a' if ref[1] is None else _pct(ref[1])} | {p['test_rows']} |")
+        acc, base = p.get("accuracy"), p.get("baseline_action_only")
+        lines.append(f"| {label} | {_pct(acc)} | {'' if base is None else _pct(base)} | "
+                     f"{_points(acc, base)} | {_pct(r.get('accuracy'))} | "
+                     f"{_pct(r.get('baseline_action_only'))} | "
+                     f"{p.get('test_rows', r.get('test_rows'))} |")
     return "\n".join(lines)
 
 
