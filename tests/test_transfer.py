@@ -133,6 +133,15 @@ def test_transfer_selection_and_measured_success(result):
     assert result["measured_success"]["draw"] == {"stick": 0.0, "rake": 1.0}
     assert result["measured_success_counts"]["draw"] == {"stick": [0, 2], "rake": [2, 2]}
     assert result["measured_success"]["push"] == {"stick": 1.0, "rake": 1.0}
+    # the diagnosis: to the hand-trained network the stick is the straight hand, the rake
+    # the arched one; the hands' effects are the same in both runs
+    looks = result["looks_like"]
+    assert looks["stick"]["straight"] == pytest.approx(1.0) and looks["stick"]["arched"] == 0.0
+    assert looks["rake"]["arched"] == pytest.approx(1.0) and looks["rake"]["straight"] == 0.0
+    cells = result["effect_cells"]
+    assert set(cells) == {"straight", "arched"}
+    assert cells["arched"]["draw"]["overlap_x"] == pytest.approx(1.0)
+    assert cells["arched"]["draw"]["test_x"] == [0, 0, 0, 0, 1.0]
     bins = result["pairs"]["hand_tool"]["bins"]["draw"]
     assert bins["observed_x"] == pytest.approx([0, 0, 0.5, 0, 0.5])
     assert bins["predicted_x"] == pytest.approx(bins["observed_x"])
@@ -209,8 +218,12 @@ def test_measured_success_thresholds():
                                        "draw": {"rake": 0.5}, "push": {"stick": 0.5}}
 
 
-def test_evaluate_reports_baselines_and_measured_success(pair, capsys):
-    _, b = pair
+def test_evaluate_reports_baselines_and_measured_success(pair, tmp_path, capsys):
+    import shutil
+
+    a, b = (shutil.copytree(p, tmp_path / p.name) for p in pair)
+    for f in (a / "models").glob("transfer-*"):
+        f.unlink()
     m = evaluate_run(b)
     assert set(m["baseline_action_only"]) == {"hand_hand", "tool_tool", "hand_tool"}
     assert m["baseline_action_only"]["hand_tool"] == pytest.approx((1 - 24 / 192 + 1) / 2)
@@ -221,6 +234,12 @@ def test_evaluate_reports_baselines_and_measured_success(pair, capsys):
     out = capsys.readouterr().out
     assert "| 100% hand / 100% tool | 100.0% | 100.0% | 53.0% | 93.8% | +6.2 |" in out
     assert "| draw | 0.00 | 1.00 | 0.00 | 1.00 |" in out
+    # B's networks, saved by its evaluate for the very rows a transfer tests on, are read
+    # from B rather than trained again into A
+    r = transfer_runs(a, b)
+    assert r["references"]["hand_tool"]["model"] == str(model_path(b, "hand_100"))
+    assert not list((a / "models").glob("transfer-*"))
+    assert r["reference"]["hand_tool"] == pytest.approx(1.0)
 
 
 # --- the real iCub's data -------------------------------------------------------------

@@ -28,7 +28,7 @@ from .dataset import (
     shape_views,
     write_affordances,
 )
-from .errors import ConfigError, DatasetError
+from .errors import ConfigError, DatasetError, ModelError
 from .evaluation import (
     CRITERIA,
     EXPERIMENTS,
@@ -38,6 +38,7 @@ from .evaluation import (
     AffordanceRows,
     accuracy,
     action_only_accuracy,
+    effect_bins,
     measured_success,
     measured_success_counts,
     selection_scores,
@@ -181,13 +182,23 @@ def model_path(run_dir: Path, name: str) -> Path:
 
 
 def trained_network(run_dir: Path, name: str, rows: AffordanceRows,
-                    network_args: dict | None = None) -> AffordanceNetwork:
+                    network_args: dict | None = None,
+                    elsewhere: Path | None = None) -> AffordanceNetwork:
     """The network trained on ``rows``, from RUN/models/<name>.json when that file was
     trained on exactly these rows with these hyper-parameters, else trained and saved.
-    A tampered or wrong-version cached file is refused (ModelError), not overwritten."""
+    A tampered or wrong-version cached file is refused (ModelError), not overwritten.
+    ``elsewhere``: a model file of another run, only read, used when it was trained on
+    these very rows (one that does not load is passed over)."""
     net = AffordanceNetwork(**(network_args or {}))
     path = model_path(run_dir, name)
     wanted = training_fingerprint(*rows.arrays(), net.hyperparameters)
+    if elsewhere is not None and Path(elsewhere).exists() and not path.exists():
+        try:
+            other = AffordanceNetwork.load(elsewhere)
+        except ModelError:
+            other = None
+        if other is not None and other.training_fingerprint == wanted:
+            return other
     if path.exists():
         cached = AffordanceNetwork.load(path)
         if cached.training_fingerprint == wanted:
@@ -343,6 +354,55 @@ def _bins_by_action(net: AffordanceNetwork, rows: AffordanceRows) -> dict[str, d
     return out
 
 
+def _manipulator_cells(net: AffordanceNetwork, views: dict[str, np.ndarray]) -> dict[str, list]:
+    """Per manipulator: the share of its views in each cell of the network's manipulator
+    component bins (the block's components depend on the manipulator's features alone)."""
+    k = net.n_components
+    n_cells = net.component_bins ** k
+    out = {}
+    for name, v in views.items():
+        codes = net.evidence(v, np.zeros_like(v), np.full(len(v), net.actions[0]))[:, 1:1 + k]
+        cell = np.ravel_multi_index(tuple(codes.T), (net.component_bins,) * k)
+        out[name] = (np.bincount(cell, minlength=n_cells) / len(v)).tolist()
+    return out
+
+
+def _overlap(p: list[float], q: list[float]) -> float:
+    """1 - total variation distance of two distributions over the same bins."""
+    return float(np.minimum(np.asarray(p), np.asarray(q)).sum())
+
+
+def _effect_cells(a: LearningData, b: LearningData, edges: tuple[float, ...]) -> dict:
+    """Per manipulator both runs have and action: the share of each run's ok trials in
+    each effect bin of dx and of dy, and their overlap per axis."""
+    def shares(trials: pa.Table) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
+        status = np.asarray(trials.column("status").to_pylist(), dtype=object)
+        ok = trials.filter(pa.array(status == "ok"))
+        m = np.asarray(ok.column("manipulator").to_pylist(), dtype=object)
+        act = np.asarray(ok.column("action").to_pylist(), dtype=object)
+        bins = effect_bins(np.column_stack([ok.column("dx").to_numpy(zero_copy_only=False),
+                                            ok.column("dy").to_numpy(zero_copy_only=False)]),
+                           edges)
+        out = {}
+        for key in set(zip(m, act, strict=True)):
+            keep = (m == key[0]) & (act == key[1])
+            out[key] = tuple(np.bincount(bins[keep, axis], minlength=len(edges) + 1) / keep.sum()
+                             for axis in (0, 1))
+        return out
+
+    sa, sb = shares(a.trials), shares(b.trials)
+    out: dict[str, dict] = {}
+    for m in MANIPULATORS:
+        for act in Action:
+            key = (m, act.label)
+            if key in sa and key in sb:
+                cell = out.setdefault(m, {})[act.label] = {}
+                for axis, (p, q) in zip("xy", zip(sa[key], sb[key], strict=True), strict=True):
+                    cell[f"train_{axis}"], cell[f"test_{axis}"] = p.tolist(), q.tolist()
+                    cell[f"overlap_{axis}"] = _overlap(p, q)
+    return out
+
+
 def _refuse_published_folder(path: Path) -> None:
     from .published import PUBLISHED_FILES
 
@@ -367,8 +427,11 @@ def transfer_runs(
     with its baseline; A's networks' tool selection on B's tool and object views, beside
     B's own hand-trained selection and B's measured success of each tool. Networks are
     cached in A/models (A's as ``evaluate`` names them; B's as
-    ``transfer-<name of B>-<kind>_100``); B is only read. Returns the result; the caller
-    writes it (transfer_path)."""
+    ``transfer-<name of B>-<kind>_100``, unless B's own evaluate saved them for these
+    rows); B is only read. Also says what limits the transfer: where A's hand-trained
+    network puts each manipulator of both runs (``manipulator_cells``, ``looks_like``)
+    and how the runs' effect bins compare cell by cell (``effect_cells``). Returns the
+    result; the caller writes it (transfer_path)."""
     start = time.perf_counter()
     for run in (train_run, test_run):
         _refuse_published_folder(run)
@@ -386,8 +449,11 @@ def transfer_runs(
 
     def network(data: LearningData, kind: str) -> AffordanceNetwork:
         rows = usable(data, kind)
-        name = f"{kind}_100" if data is a else f"transfer-{name_b}-{kind}_100"
-        return trained_network(train_run, name, rows, network_args)
+        if data is a:
+            return trained_network(train_run, f"{kind}_100", rows, network_args)
+        # B's own network: the one B's evaluate saved when it was trained on these rows
+        return trained_network(train_run, f"transfer-{name_b}-{kind}_100", rows, network_args,
+                               elsewhere=model_path(test_run, f"{kind}_100"))
 
     for pair in PAIRS:
         train_kind, test_kind = pair.split("_")
@@ -404,8 +470,10 @@ def transfer_runs(
         if own is None:
             not_available[f"reference_{pair}"] = f"{test_run} has no ok {train_kind} trials"
         else:
+            ours = model_path(train_run, f"transfer-{name_b}-{train_kind}_100")
             references[pair] = {**_scores(network(b, train_kind), own, test),
-                                "model": f"models/transfer-{name_b}-{train_kind}_100.json"}
+                                "model": str(ours if ours.exists() else
+                                             model_path(test_run, f"{train_kind}_100"))}
 
     selection: dict[str, dict | None] = {}
     reference_selection: dict[str, dict | None] = {}
@@ -423,6 +491,20 @@ def transfer_runs(
             not_available[f"selection_{name}"] = f"{train_run} has no ok {kind} trials"
         if usable(b, kind) is not None:
             reference_selection[name] = selection_scores(network(b, kind), tools, objects)
+
+    # what limits a transfer: where the hand-trained network puts each run's manipulators
+    # (B's tool that falls in the cells of A's straight hand is predicted to act like it),
+    # and how far apart the runs' effects are, cell by cell
+    cells: dict[str, dict] = {}
+    looks_like: dict[str, dict[str, float]] = {}
+    if usable(a, "hand") is not None:
+        net = network(a, "hand")
+        cells = {"train": _manipulator_cells(net, manipulator_views(a.views, "hand")),
+                 "test": _manipulator_cells(net, {**manipulator_views(b.views, "hand"),
+                                                  **manipulator_views(b.views, "tool")})}
+        looks_like = {m: {p: _overlap(c, cp) for p, cp in cells["train"].items()}
+                      for m, c in cells["test"].items()}
+    effect_cells = _effect_cells(a, b, tuple(hyper["effect_edges"]))
 
     counts = measured_success_counts(b.trials, tuple(hyper["effect_edges"]))
     tool_counts = {act: {m: c for m, c in by.items() if m in TOOLS} for act, by in counts.items()}
@@ -455,6 +537,9 @@ def transfer_runs(
                              for act, by in tool_counts.items()},
         "measured_success_counts": {act: {m: list(c) for m, c in by.items()}
                                     for act, by in tool_counts.items()},
+        "manipulator_cells": cells,
+        "looks_like": looks_like,
+        "effect_cells": effect_cells,
         "not_available": not_available,
         "seconds": round(time.perf_counter() - start, 3),
     }

@@ -274,6 +274,32 @@ def transfer_selection_table(result: dict, train_label: str = "A", test_label: s
     return "\n".join(lines)
 
 
+def transfer_limits_tables(result: dict, train_label: str = "A", test_label: str = "B") -> str:
+    """What limits a transfer, as two Markdown tables: how much each of test_label's
+    manipulators falls in the component cells of each of train_label's hand postures (to
+    train_label's hand-trained network), and the overlap of the two runs' effect bins
+    per manipulator and action (x / y)."""
+    parts = []
+    looks = result.get("looks_like") or {}
+    if looks:
+        postures = list(next(iter(looks.values())))
+        parts += [f"| {test_label} manipulator | " + " | ".join(
+                      f"like {train_label} {p}" for p in postures) + " |",
+                  "|---|" + "---|" * len(postures)]
+        parts += [f"| {m} | " + " | ".join(f"{by[p]:.2f}" for p in postures) + " |"
+                  for m, by in looks.items()]
+    cells = result.get("effect_cells") or {}
+    if cells:
+        actions = list(dict.fromkeys(a for by in cells.values() for a in by))
+        parts += ["", "| manipulator | " + " | ".join(f"{a} (x / y)" for a in actions) + " |",
+                  "|---|" + "---|" * len(actions)]
+        for m, by in cells.items():
+            parts.append(f"| {m} | " + " | ".join(
+                "" if a not in by else f"{by[a]['overlap_x']:.2f} / {by[a]['overlap_y']:.2f}"
+                for a in actions) + " |")
+    return "\n".join(parts).strip("\n")
+
+
 def transfer_text(result: dict) -> str:
     """Everything `icub-aff-sim transfer` prints."""
     rows, s = result["rows"], result["settings"]
@@ -292,6 +318,12 @@ def transfer_text(result: dict) -> str:
         "",
         transfer_selection_table(result),
     ]
+    limits = transfer_limits_tables(result)
+    if limits:
+        parts += ["", "What limits it: the share of each B manipulator's views in the component "
+                  "cells of each A hand posture (to A's hand-trained network; 1 = the same "
+                  "cells), then the overlap of A's and B's effect bins per cell (1 = the same "
+                  "distribution)", "", limits]
     if result["not_available"]:
         parts += ["", "Not available:"]
         parts += [f"- {k}: {v}" for k, v in result["not_available"].items()]
@@ -364,6 +396,13 @@ def transfer_section(result: dict, figure: str | None = None) -> list[str]:
     lines += ["Tool selection (strict criterion) on the real tool and object views, beside the "
               "real robot's measured success:", "",
               transfer_selection_table(result, "sim", "real"), ""]
+    limits = transfer_limits_tables(result, "sim", "real")
+    if limits:
+        lines += ["What limits it. First, how the sim-hand-trained network sees the real "
+                  "manipulators: the share of each one's views that fall in the same "
+                  "component cells as each simulated hand posture's (1 = seen as that "
+                  "posture). Then, cell by cell, the overlap of the simulated and the real "
+                  "effect-bin distributions, dx / dy (1 = the same).", "", limits, ""]
     if figure:
         lines += ["Per action, the effect bins the sim-hand-trained network predicts for the real "
                   "tool trials (argmax per axis) beside the bins the real robot observed:", "",
