@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -294,3 +295,63 @@ def test_real_robot_within_itself(real_run):
     assert r["baseline_action_only"]["hand_hand"] == pytest.approx(0.683, abs=0.005)
     assert r["baseline_action_only"]["tool_tool"] == pytest.approx(0.541, abs=0.005)
     assert r["baseline_action_only"]["hand_tool"] == pytest.approx(0.507, abs=0.005)
+
+
+# --- the learning settings in the experiment config -------------------------------------
+
+_CAMPAIGN = """
+[campaign]
+manipulators = ["straight", "arched", "stick", "rake"]
+objects = ["pear"]
+actions = ["tapFromRight", "tapFromLeft", "draw", "push"]
+repetitions = 2
+"""
+
+
+def test_learning_section_defaults_and_validation():
+    from icub_aff_sim.config import LearningConfig, parse_config
+    from icub_aff_sim.errors import ConfigError
+
+    plain = parse_config(_CAMPAIGN)
+    assert plain.learning == LearningConfig()
+    assert (plain.learning.hand_effect_noise, plain.learning.tool_effect_noise,
+            plain.learning.seed, plain.learning.train_fraction, plain.learning.components,
+            plain.learning.bins, plain.learning.effect_edges) == (
+        0.02, 0.0, 0, 0.8, 2, 2, (-0.06, -0.025, 0.025, 0.06))  # the paper's
+    tuned = parse_config(_CAMPAIGN + "[learning]\nseed = 4\nhand_effect_noise = 0\ncomponents = 3\n")
+    assert tuned.learning.seed == 4 and tuned.learning.hand_effect_noise == 0.0
+    assert tuned.learning.network_args()["n_components"] == 3
+    assert tuned.digest() == plain.digest()  # the trials are the same experiment
+    assert tuned.as_dict()["learning"]["seed"] == 4
+    for line, message in (("bins = 1", "bins must be at least 2"),
+                          ("train_fraction = 1.0", "train_fraction must be a number in [0, 1)"),
+                          ("effect_edges = [0.1, 0.0, 0.2, 0.3]", "effect_edges must be 4 increasing"),
+                          ("components = 13", "components must be at most 12"),
+                          ("hand_effect_noise = -0.1", "hand_effect_noise must be a number"),
+                          ("noise = 0.1", "unknown key(s) noise")):
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            parse_config(_CAMPAIGN + f"[learning]\n{line}\n", "x.toml")
+
+
+def test_evaluate_reads_the_runs_learning_settings_and_records_overrides(pair, tmp_path, capsys):
+    import shutil
+
+    b = shutil.copytree(pair[1], tmp_path / "robot")
+    (b / "config.toml").write_text(_CAMPAIGN + "[learning]\nseed = 3\nhand_effect_noise = 0.0\n")
+    m = evaluate_run(b)
+    s = m["settings"]
+    assert (s["seed"], s["hand_effect_noise"], s["overridden"]) == (3, 0.0, {})
+    assert s["from"].endswith("config.toml [learning]")
+    assert main(["evaluate", str(b), "--seed", "5", "--train-fraction", "0.5", "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)["settings"]
+    assert (s["seed"], s["train_fraction"], s["hand_effect_noise"]) == (5, 0.5, 0.0)
+    assert s["overridden"] == {"seed": 5, "train_fraction": 0.5}
+    saved = json.loads((b / "report" / "metrics.json").read_text())
+    assert saved["settings"]["overridden"] == {"seed": 5, "train_fraction": 0.5}
+    assert saved["experiments"]["hand_hand"]["train_rows"] == 18 * 12 // 2
+    # a run without a config (an import) learns with the paper's values
+    plain = shutil.copytree(pair[1], tmp_path / "plain")
+    assert evaluate_run(plain)["settings"]["from"].startswith("the paper's values")
+    assert main(["evaluate", str(b), "--train-fraction", "1.5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "train_fraction must be a number in [0, 1)" in err

@@ -161,10 +161,17 @@ def _noise(text: str) -> float:
 
 
 def _add_data_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--hand-noise", type=_noise, default=0.02, metavar="M",
+    # defaults: the run's config.toml [learning] (the paper's values where it has none);
+    # a flag given overrides it and metrics.json records the override
+    p.add_argument("--hand-noise", type=_noise, default=None, metavar="M",
                    help="uniform noise half-width added to each hand effect of each expanded "
-                   "row [m] (default 0.02, as in the paper; tool rows get none)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the noise and split (default 0)")
+                   "row [m] (default: the run's [learning] hand_effect_noise, else 0.02 as in "
+                   "the paper)")
+    p.add_argument("--tool-noise", type=_noise, default=None, metavar="M",
+                   help="the same for tool rows [m] (default: the run's [learning] "
+                   "tool_effect_noise, else 0, as in the paper)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the noise and split (default: the run's [learning] seed, else 0)")
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
@@ -173,7 +180,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .learning import evaluate_run
     from .report import metrics_text, write_metrics
 
-    metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction)
+    metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction,
+                           tool_effect_noise=args.tool_noise)
     path = write_metrics(args.run, metrics)
     if args.json:
         print(json.dumps(metrics, indent=2))
@@ -184,12 +192,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _query_network(args: argparse.Namespace):
-    from .learning import choose_training, learning_data, trained_network
+    from .learning import choose_training, learning_settings, run_learning_data, trained_network
 
-    data = learning_data(args.run, args.hand_noise, args.seed)
+    cfg, _ = learning_settings(args.run, hand_effect_noise=args.hand_noise,
+                               tool_effect_noise=args.tool_noise, seed=args.seed)
+    data = run_learning_data(args.run, cfg)
     kind = choose_training(data, args.train)
     name = f"{kind}_100"
-    return data, name, trained_network(args.run, name, getattr(data, kind))
+    return data, name, trained_network(args.run, name, getattr(data, kind), cfg.network_args())
 
 
 def _cmd_predict(args: argparse.Namespace) -> int:
@@ -263,7 +273,8 @@ def _cmd_regress(args: argparse.Namespace) -> int:
 
     if not args.tolerance >= 0:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
-    current = regression_predictions(args.run, args.hand_noise, args.seed)
+    current = regression_predictions(args.run, args.hand_noise, args.seed,
+                                     tool_effect_noise=args.tool_noise)
     n = len(current["predictions"])
     if args.update:
         write_golden(args.golden, current)
@@ -326,8 +337,9 @@ def _add_learning_commands(sub) -> None:
     )
     p.add_argument("run", type=Path, help="run directory")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
-    p.add_argument("--train-fraction", type=float, default=0.8,
-                   help="training share of the 80/20 experiments (default 0.8)")
+    p.add_argument("--train-fraction", type=float, default=None,
+                   help="training share of the 80/20 experiments (default: the run's "
+                   "[learning] train_fraction, else 0.8)")
     _add_data_options(p)
     p.set_defaults(func=_cmd_evaluate)
 
@@ -393,7 +405,8 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
     from .learning import transfer_path, transfer_runs
     from .report import transfer_text
 
-    result = transfer_runs(args.train, args.test, args.hand_noise, args.seed)
+    result = transfer_runs(args.train, args.test, args.hand_noise, args.seed,
+                           tool_effect_noise=args.tool_noise)
     path = transfer_path(args.train, args.test)
     atomic_write_json(path, result)
     if args.json:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -32,6 +33,26 @@ class NoiseConfig:
 
 
 @dataclass(frozen=True)
+class LearningConfig:
+    """How the affordance network learns from a run (REFERENCE sections 5-7); the
+    defaults are the paper's. Not part of the config's digest: it shapes the networks,
+    not the trials, so changing it retrains on the same run."""
+
+    hand_effect_noise: float = 0.02  # [m] half-width of the uniform noise on each hand effect of each expanded row
+    tool_effect_noise: float = 0.0  # [m] the same for tool rows (the paper: none)
+    seed: int = 0  # of the effect noise and of the train/test split
+    train_fraction: float = 0.8  # training share of the hand/hand and tool/tool experiments
+    components: int = 2  # PCA components kept per block (manipulator, object)
+    bins: int = 2  # equal-frequency bins per component (2: the median split)
+    effect_edges: tuple[float, float, float, float] = (-0.06, -0.025, 0.025, 0.06)  # [m], 5 bins
+
+    def network_args(self) -> dict:
+        """The AffordanceNetwork hyper-parameters these settings name."""
+        return {"n_components": self.components, "component_bins": self.bins,
+                "effect_edges": tuple(self.effect_edges)}
+
+
+@dataclass(frozen=True)
 class CampaignConfig:
     manipulators: tuple[str, ...]
     objects: tuple[str, ...]
@@ -45,6 +66,7 @@ class ExperimentConfig:
     seed: int
     campaign: CampaignConfig
     noise: NoiseConfig = field(default_factory=NoiseConfig)
+    learning: LearningConfig = field(default_factory=LearningConfig)
     views: int = 12
     image_size: tuple[int, int] = (320, 240)
     source: str = ""
@@ -65,10 +87,12 @@ class ExperimentConfig:
             "imagination": {"views": self.views, "size": f"{self.image_size[0]}x{self.image_size[1]}"},
             "campaign": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self.campaign).items()},
             "noise": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self.noise).items()},
+            "learning": {k: list(v) if isinstance(v, tuple) else v
+                         for k, v in asdict(self.learning).items()},
         }
 
 
-_SECTIONS = {"experiment", "imagination", "campaign", "noise"}
+_SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning"}
 
 
 def _keys(where: str, table: dict, allowed: set[str]) -> None:
@@ -168,7 +192,50 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
                 raise ConfigError(f"{where}: scale factors must be positive, got {list(vals)}")
             kwargs[key] = vals
     return ExperimentConfig(name=name, seed=seed, campaign=campaign, noise=NoiseConfig(**kwargs),
+                            learning=parse_learning(raw.get("learning", {}), source),
                             views=views, image_size=(w, h), source=source)
+
+
+def _number(where: str, value, lo: float, hi: float, closed_hi: bool = False) -> float:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    if not ok or not (lo <= value and (value <= hi if closed_hi else value < hi)):
+        raise ConfigError(f"{where} must be a number in [{lo:g}, {hi:g}{']' if closed_hi else ')'}, "
+                          f"got {value!r}")
+    return float(value)
+
+
+def parse_learning(table: dict, source: str = "<config>") -> LearningConfig:
+    """Validate a ``[learning]`` table; missing keys take the paper's values."""
+    where = f"{source} [learning]"
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table")
+    _keys(where, table, {f.name for f in fields(LearningConfig)})
+    kwargs: dict = {}
+    for key in ("hand_effect_noise", "tool_effect_noise"):
+        if key in table:
+            kwargs[key] = _number(f"{where} {key}", table[key], 0.0, 1.0)
+    if "seed" in table:
+        kwargs["seed"] = _int(f"{where} seed", table["seed"], 0)
+    if "train_fraction" in table:
+        value = _number(f"{where} train_fraction", table["train_fraction"], 0.0, 1.0)
+        if value == 0.0:
+            raise ConfigError(f"{where} train_fraction must be within (0, 1), got 0")
+        kwargs["train_fraction"] = value
+    if "components" in table:
+        kwargs["components"] = _int(f"{where} components", table["components"], 1)
+        if kwargs["components"] > 12:
+            raise ConfigError(f"{where} components must be at most 12 (the descriptors per "
+                              f"block), got {kwargs['components']}")
+    if "bins" in table:
+        kwargs["bins"] = _int(f"{where} bins", table["bins"], 2)
+    if "effect_edges" in table:
+        edges = _range(f"{where} effect_edges", table["effect_edges"])
+        if (len(edges) != 4 or not all(math.isfinite(e) for e in edges)
+                or any(b <= a for a, b in zip(edges, edges[1:], strict=False))):
+            raise ConfigError(f"{where} effect_edges must be 4 increasing numbers [m] (5 bins, "
+                              f"as the selection criteria need), got {list(edges)}")
+        kwargs["effect_edges"] = edges
+    return LearningConfig(**kwargs)
 
 
 def load_config(path: str | Path) -> ExperimentConfig:
@@ -181,4 +248,5 @@ def load_config(path: str | Path) -> ExperimentConfig:
     return parse_config(text, str(path))
 
 
-__all__ = ["ExperimentConfig", "CampaignConfig", "load_config", "parse_config", "ACTION_NAMES"]
+__all__ = ["ExperimentConfig", "CampaignConfig", "LearningConfig", "load_config", "parse_config",
+           "parse_learning", "ACTION_NAMES"]

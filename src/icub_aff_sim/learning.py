@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import hashlib
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 
 from . import __version__
+from .config import LearningConfig, load_config, parse_learning
 from .dataset import (
     AFFORDANCES_FILE,
     expand_affordances,
@@ -48,7 +49,7 @@ from .network import AffordanceNetwork, training_fingerprint
 from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
 
 #: The paper's effect noise for hand data [m] (REFERENCE section 5); tool data had none.
-HAND_EFFECT_NOISE = 0.02
+HAND_EFFECT_NOISE = LearningConfig.hand_effect_noise
 MIN_ROWS = 10  # fewer expanded rows than this: an experiment is not available
 METRICS_FORMAT_VERSION = 1
 
@@ -68,6 +69,7 @@ class LearningData:
     hand_effect_noise: float
     seed: int
     trials: pa.Table | None = None  # every trial row of the run (ok or not)
+    tool_effect_noise: float = 0.0
 
 
 def _digest_columns(h, table: pa.Table, columns) -> None:
@@ -97,11 +99,12 @@ def load_views(run_dir: Path) -> pa.Table:
 
 
 def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
-                  seed: int = 0, write_cache: bool = True) -> LearningData:
+                  seed: int = 0, write_cache: bool = True,
+                  tool_effect_noise: float = 0.0) -> LearningData:
     """The run's affordance rows, split by kind. Reuses RUN/affordances.parquet when it
     was made from the same trials, views, noise and seed; otherwise expands the ok trials
     (hand rows with uniform effect noise of half-width ``hand_effect_noise`` [m], tool
-    rows without, as in the paper) and writes it (unless ``write_cache`` is off: a run
+    rows with ``tool_effect_noise``, none in the paper) and writes it (unless ``write_cache`` is off: a run
     only read, such as the test run of a transfer, is left as it is)."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -115,7 +118,7 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
     meta_wanted = {
         "format_version": "1",
         "hand_effect_noise": repr(float(hand_effect_noise)),
-        "tool_effect_noise": "0.0",
+        "tool_effect_noise": repr(float(tool_effect_noise)),
         "seed": str(int(seed)),
         "inputs": _inputs_digest(trials, views),
     }
@@ -137,7 +140,8 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
                                f"{', '.join(MANIPULATORS)}")
         hand = expand_affordances(ok.filter(pa.array(kinds == "hand")), views,
                                   effect_noise=hand_effect_noise, seed=seed)
-        tool = expand_affordances(ok.filter(pa.array(kinds == "tool")), views, 0.0, seed)
+        tool = expand_affordances(ok.filter(pa.array(kinds == "tool")), views,
+                                  tool_effect_noise, seed)
         table = pa.concat_tables([hand, tool])
         if write_cache:
             write_affordances(table, run_dir, meta_wanted)
@@ -155,7 +159,47 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
         float(hand_effect_noise),
         int(seed),
         trials,
+        float(tool_effect_noise),
     )
+
+
+def run_learning_config(run_dir: Path) -> tuple[LearningConfig, str]:
+    """The ``[learning]`` settings of a run's experiment config (RUN/config.toml), or the
+    paper's values for a run without one (an imported dataset); and where they came from."""
+    path = Path(run_dir) / "config.toml"
+    if path.is_file():
+        return load_config(path).learning, f"{path} [learning]"
+    return LearningConfig(), "the paper's values (the run has no config.toml)"
+
+
+def learning_settings(run_dir: Path, settings: LearningConfig | None = None,
+                      **overrides) -> tuple[LearningConfig, dict]:
+    """The learning settings to use on a run: ``settings`` if given, else the run's own
+    (run_learning_config), with every override that is not None applied and validated
+    (keys of LearningConfig). Returns them and a record for metrics.json:
+    ``{"from": where they came from, "overridden": {key: value}}``."""
+    if settings is None:
+        settings, origin = run_learning_config(run_dir)
+    else:
+        origin = "given by the caller"
+    changed = {k: v for k, v in overrides.items() if v is not None}
+    if changed:
+        table = {k: list(v) if isinstance(v, tuple) else v
+                 for k, v in {**asdict(settings), **changed}.items()}
+        settings = parse_learning(table, "overrides:")
+    return settings, {"from": origin, "overridden": changed}
+
+
+def _settings_record(cfg: LearningConfig, origin: dict, hyper: dict, **more) -> dict:
+    return {"hand_effect_noise": cfg.hand_effect_noise, "tool_effect_noise": cfg.tool_effect_noise,
+            "seed": cfg.seed, **more, "network": hyper, "from": origin["from"],
+            "overridden": origin["overridden"]}
+
+
+def run_learning_data(run_dir: Path, cfg: LearningConfig, write_cache: bool = True) -> LearningData:
+    """learning_data() with the noise and seed of ``cfg``."""
+    return learning_data(run_dir, cfg.hand_effect_noise, cfg.seed, write_cache,
+                         cfg.tool_effect_noise)
 
 
 def manipulator_views(views: pa.Table, kind: str) -> dict[str, np.ndarray]:
@@ -229,17 +273,29 @@ def _pct(fraction: float) -> str:
 
 def evaluate_run(
     run_dir: Path,
-    hand_effect_noise: float = HAND_EFFECT_NOISE,
-    seed: int = 0,
-    train_fraction: float = 0.8,
+    hand_effect_noise: float | None = None,
+    seed: int | None = None,
+    train_fraction: float | None = None,
     network_args: dict | None = None,
+    settings: LearningConfig | None = None,
+    tool_effect_noise: float | None = None,
 ) -> dict:
     """Run the three experiments and the selection tables on a run; returns the metrics
-    (the caller writes them, report.write_metrics). An experiment whose data the run
-    lacks is None, with the reason under ``not_available``."""
+    (the caller writes them, report.write_metrics). The learning settings are the run's
+    own ``[learning]`` (or ``settings``); the arguments that are not None override them,
+    and metrics.json records which. An experiment whose data the run lacks is None,
+    with the reason under ``not_available``."""
     start = time.perf_counter()
-    data = learning_data(run_dir, hand_effect_noise, seed)
-    hyper = AffordanceNetwork(**(network_args or {})).hyperparameters
+    cfg, origin = learning_settings(run_dir, settings, hand_effect_noise=hand_effect_noise,
+                                    tool_effect_noise=tool_effect_noise, seed=seed,
+                                    train_fraction=train_fraction)
+    if network_args is not None:
+        origin["overridden"]["network"] = dict(network_args)
+    else:
+        network_args = cfg.network_args()
+    seed, train_fraction = cfg.seed, cfg.train_fraction
+    data = run_learning_data(run_dir, cfg)
+    hyper = AffordanceNetwork(**network_args).hyperparameters
     chance_axis = 1.0 / (len(hyper["effect_edges"]) + 1)
     experiments: dict[str, dict | None] = dict.fromkeys(EXPERIMENTS)
     not_available: dict[str, str] = {}
@@ -291,8 +347,7 @@ def evaluate_run(
         "format_version": METRICS_FORMAT_VERSION,
         "package_version": __version__,
         "run": str(Path(run_dir)),
-        "settings": {"hand_effect_noise": data.hand_effect_noise, "tool_effect_noise": 0.0,
-                     "seed": data.seed, "train_fraction": train_fraction, "network": hyper},
+        "settings": _settings_record(cfg, origin, hyper, train_fraction=train_fraction),
         "rows": {"hand": 0 if data.hand is None else len(data.hand),
                  "tool": 0 if data.tool is None else len(data.tool)},
         "accuracy": {n: figure(n, "accuracy") for n in EXPERIMENTS},
@@ -416,9 +471,11 @@ def _refuse_published_folder(path: Path) -> None:
 def transfer_runs(
     train_run: Path,
     test_run: Path,
-    hand_effect_noise: float = HAND_EFFECT_NOISE,
-    seed: int = 0,
+    hand_effect_noise: float | None = None,
+    seed: int | None = None,
     network_args: dict | None = None,
+    settings: LearningConfig | None = None,
+    tool_effect_noise: float | None = None,
 ) -> dict:
     """Train on ``train_run``'s rows (A), test on ``test_run``'s (B), each run with its own
     views: for each pair of kinds (hand_hand, hand_tool, tool_hand, tool_tool) both runs
@@ -431,14 +488,22 @@ def transfer_runs(
     rows); B is only read. Also says what limits the transfer: where A's hand-trained
     network puts each manipulator of both runs (``manipulator_cells``, ``looks_like``)
     and how the runs' effect bins compare cell by cell (``effect_cells``). Returns the
-    result; the caller writes it (transfer_path)."""
+    result; the caller writes it (transfer_path). The learning settings are A's (its
+    ``[learning]``, or ``settings``, with the arguments that are not None overriding
+    them), for both runs' rows."""
     start = time.perf_counter()
     for run in (train_run, test_run):
         _refuse_published_folder(run)
-    a = learning_data(train_run, hand_effect_noise, seed)
-    b = learning_data(test_run, hand_effect_noise, seed, write_cache=False)
+    cfg, origin = learning_settings(train_run, settings, hand_effect_noise=hand_effect_noise,
+                                    tool_effect_noise=tool_effect_noise, seed=seed)
+    if network_args is not None:
+        origin["overridden"]["network"] = dict(network_args)
+    else:
+        network_args = cfg.network_args()
+    a = run_learning_data(train_run, cfg)
+    b = run_learning_data(test_run, cfg, write_cache=False)
     name_b = run_name(test_run)
-    hyper = AffordanceNetwork(**(network_args or {})).hyperparameters
+    hyper = AffordanceNetwork(**network_args).hyperparameters
     pairs: dict[str, dict | None] = dict.fromkeys(PAIRS)
     references: dict[str, dict | None] = dict.fromkeys(PAIRS)
     not_available: dict[str, str] = {}
@@ -518,8 +583,7 @@ def transfer_runs(
         "package_version": __version__,
         "train": str(train_run),
         "test": str(test_run),
-        "settings": {"hand_effect_noise": a.hand_effect_noise, "tool_effect_noise": 0.0,
-                     "seed": a.seed, "network": hyper},
+        "settings": _settings_record(cfg, origin, hyper),
         "rows": {"train": {k: 0 if getattr(a, k) is None else len(getattr(a, k))
                            for k in ("hand", "tool")},
                  "test": {k: 0 if getattr(b, k) is None else len(getattr(b, k))
@@ -580,10 +644,13 @@ __all__ = [
     "choose_training",
     "evaluate_run",
     "learning_data",
+    "learning_settings",
     "manipulator_views",
     "model_path",
     "object_views",
     "query_views",
+    "run_learning_config",
+    "run_learning_data",
     "run_name",
     "trained_network",
     "transfer_path",

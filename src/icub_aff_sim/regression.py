@@ -13,23 +13,32 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import LearningConfig
 from .dataset import atomic_write_bytes
 from .errors import DatasetError
 from .evaluation import average_posterior
-from .learning import HAND_EFFECT_NOISE, learning_data, query_views, trained_network
+from .learning import learning_settings, query_views, run_learning_data, trained_network
 from .network import AffordanceNetwork
 from .vocabulary import ACTION_NAMES
 
 GOLDEN_FORMAT_VERSION = 1
 
 
-def regression_predictions(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
-                           seed: int = 0, network_args: dict | None = None) -> dict:
+def regression_predictions(run_dir: Path, hand_effect_noise: float | None = None,
+                           seed: int | None = None, network_args: dict | None = None,
+                           settings: LearningConfig | None = None,
+                           tool_effect_noise: float | None = None) -> dict:
     """Predicted effect bins and view-averaged posteriors for the fixed query set:
     every manipulator x object of the run's ok trials x every action, asked of the
     network trained on all hand rows and of the one trained on all tool rows (those the
-    run has). Keys ``<network>/<manipulator>/<object>/<action>``."""
-    data = learning_data(run_dir, hand_effect_noise, seed)
+    run has). Keys ``<network>/<manipulator>/<object>/<action>``. Learning settings as
+    in learning.evaluate_run (the run's ``[learning]``, overridden by the arguments that
+    are not None); a tool effect noise is recorded only when it is not 0, so golden files
+    written before it was a setting stay valid."""
+    cfg, _ = learning_settings(run_dir, settings, hand_effect_noise=hand_effect_noise,
+                               tool_effect_noise=tool_effect_noise, seed=seed)
+    network_args = cfg.network_args() if network_args is None else network_args
+    data = run_learning_data(run_dir, cfg)
     predictions = {}
     for kind in ("hand", "tool"):
         rows = getattr(data, kind)
@@ -45,10 +54,13 @@ def regression_predictions(run_dir: Path, hand_effect_noise: float = HAND_EFFECT
                         "bins": [int(p.sum(axis=1).argmax()), int(p.sum(axis=0).argmax())],
                         "posterior": np.round(p, 10).tolist(),
                     }
+    recorded = {"hand_effect_noise": data.hand_effect_noise, "seed": data.seed,
+                "network": AffordanceNetwork(**network_args).hyperparameters}
+    if data.tool_effect_noise:
+        recorded["tool_effect_noise"] = data.tool_effect_noise
     return {
         "format_version": GOLDEN_FORMAT_VERSION,
-        "settings": {"hand_effect_noise": data.hand_effect_noise, "seed": data.seed,
-                     "network": AffordanceNetwork(**(network_args or {})).hyperparameters},
+        "settings": recorded,
         "predictions": dict(sorted(predictions.items())),
     }
 
