@@ -52,6 +52,8 @@ _LAZY = {
     "trial_specs": "campaign",
     "AffordanceNetwork": "network",
     "evaluate_run": "learning",
+    "transfer_runs": "learning",
+    "LearningConfig": "config",
     "import_published": "published",
     "export_published": "published",
     "expand_affordances": "dataset",
