@@ -88,6 +88,12 @@ def test_reproduce_real_adds_the_transfer_section(run, tmp_path):
     result = json.loads((out / "report" / "transfer-real.json").read_text())
     assert result["test"] == str(out / "real") and result["accuracy"]["hand_tool"] is not None
     assert set(result["measured_success"]["draw"]) == {"stick", "hook", "rake"}
+    # an imported run is used as it is
+    again = reproduce(ROOT / "experiments" / "smoke.toml", out, workers=1, progress=False,
+                      real=out / "real")
+    assert again.stages["transfer"].startswith(f"real robot's run {out / 'real'}")
+    assert json.loads((out / "report" / "transfer-real.json").read_text())["accuracy"] == \
+        result["accuracy"]
     # the smoke run's metrics carry the baseline and the simulator's measured success
     metrics = json.loads((out / "report" / "metrics.json").read_text())
     assert metrics["measured_success"]["draw"]["rake"] == 1.0
