@@ -66,10 +66,10 @@ class ExperimentConfig:
     seed: int
     campaign: CampaignConfig
     noise: NoiseConfig = field(default_factory=NoiseConfig)
-    learning: LearningConfig = field(default_factory=LearningConfig)
     views: int = 12
     image_size: tuple[int, int] = (320, 240)
     source: str = ""
+    learning: LearningConfig = field(default_factory=LearningConfig)
 
     def digest(self) -> str:
         """A hash of everything that shapes the trial data (not the file's name or path)."""
