@@ -2,12 +2,16 @@
 
 Measures, side by side in one run and on the same scenes and viewpoints:
 
-- bare: set the arm (or object) pose, update the scene, render the segmentation;
-- full: the same plus mask extraction, the 13 descriptors, PNG encoding and the
-  atomic write of the silhouette (what ``icub-aff-sim imagine`` does per view).
+- bare: pose the scene (arm, object, the head's gaze, a held tool's IK), update the
+  scene, render the segmentation from the left eye;
+- full: the same plus mask extraction (and the hands' closing), the 13 descriptors,
+  PNG encoding and the atomic write of the silhouette (what ``icub-aff-sim imagine``
+  does per view).
 
-Prints silhouettes/s for both and the share of the full time spent beyond rendering
-(aim: under 25 %). Run: ``python benchmarks/imagination_throughput.py [--views 24]``.
+Prints silhouettes/s for both, the share of the full time spent beyond rendering
+(aim: under 25 %), and the wall time of ``imagine`` of the 10 shapes with the
+published views (aim: under 60 s on 2 cores), scene building included.
+Run: ``python benchmarks/imagination_throughput.py [--views published|N]``.
 """
 
 from __future__ import annotations
@@ -25,28 +29,22 @@ import numpy as np  # noqa: E402
 
 from icub_aff_sim import features  # noqa: E402
 from icub_aff_sim.dataset import atomic_write_bytes  # noqa: E402
-from icub_aff_sim.imagination import Imaginer, _free_camera, view_plan  # noqa: E402
+from icub_aff_sim.imagination import Imaginer, imagine, view_plan  # noqa: E402
 
-SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego"]
+SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego", "lemon", "wball"]
 
 
 def bare_render(im: Imaginer, view) -> None:
-    """Pose + segmentation render, nothing else (mirrors Imaginer.render without the mask)."""
-    if im.is_object:
-        im.scene.place_object(-0.35 + view.object_offset[0], -0.15 + view.object_offset[1],
-                              view.object_yaw)
-        centre, radius = im._geom_sphere()
-        cam = _free_camera(centre + np.array([0, 0, 0.4]), centre)
-    else:
-        im.scene.set_posture(arm_deg=view.arm_deg)
-        cam = _free_camera(*im._home_camera)
-    im.renderer.update_scene(im.scene.data, camera=cam)
+    """Pose (with the gaze and, for tools, the IK) + segmentation render from the eye,
+    nothing else (Imaginer.render without the mask and its closing)."""
+    im.pose(view)
+    im.renderer.update_scene(im.scene.data, camera=im.camera)
     im.renderer.render()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--views", type=int, default=24)
+    parser.add_argument("--views", default="published")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     out = Path(tempfile.mkdtemp(prefix="imagine-bench-"))
@@ -54,7 +52,8 @@ def main() -> None:
     n = 0
     for shape in SHAPES:
         im = Imaginer(shape)
-        plan = view_plan(shape, args.views, seed=0)
+        views = args.views if args.views == "published" else int(args.views)
+        plan = view_plan(shape, views, seed=0)
         bare_render(im, plan[0])  # warm up the context
         for _ in range(args.repeats):
             t = time.perf_counter()
@@ -72,11 +71,15 @@ def main() -> None:
             n += len(plan)
         im.close()
     print(f"machine: {os.cpu_count()} CPUs, MUJOCO_GL={os.environ['MUJOCO_GL']}, 320x240 px")
-    print(f"views measured:              {n} ({len(SHAPES)} shapes x {args.views} x {args.repeats})")
+    print(f"views measured:              {n} ({len(SHAPES)} shapes, {args.views} views, x {args.repeats})")
     print(f"bare segmentation rendering: {n / bare_t:8.1f} silhouettes/s")
     print(f"imagination (full):          {n / full_t:8.1f} silhouettes/s")
     print(f"beyond rendering (descriptors, mask, PNG, I/O): "
           f"{100 * (full_t - bare_t) / full_t:.1f} % of the full time (aim < 25 %)")
+    t = time.perf_counter()
+    result = imagine(SHAPES, "published", progress=False)
+    print(f"imagine of the {len(SHAPES)} shapes, published views ({len(result.views)} views, "
+          f"scenes included): {time.perf_counter() - t:.1f} s (aim < 60 s)")
 
 
 if __name__ == "__main__":

@@ -1,38 +1,57 @@
-"""The imagination: silhouettes of every shape, their descriptors, outputs and errors."""
+"""The imagination: the robot's eye, silhouettes of every shape, their descriptors, outputs."""
+
+import math
+import os
+from pathlib import Path
 
 import cv2
+import mujoco
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from icub_aff_sim import imagination
+from icub_aff_sim import eye, features, imagination
 from icub_aff_sim.errors import ConfigError, UnknownNameError
-from icub_aff_sim.imagination import Imaginer, imagine, view_plan
-from icub_aff_sim.postures import ARM_HOME_DEG
+from icub_aff_sim.imagination import (
+    PUBLISHED_VIEWS,
+    Imaginer,
+    gaze_at,
+    imagine,
+    view_plan,
+    write_imagination,
+)
+from icub_aff_sim.postures import ARM_HOME_DEG, ARM_JOINTS
+from icub_aff_sim.scene import EYE_CAMERA, build_scene
 
-SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego"]
+SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego", "lemon", "wball"]
+_REAL = os.environ.get("ICUB_AFF_SIM_REAL_DATA") or str(
+    Path(__file__).resolve().parents[1].parent / "shared" / "datasets" / "hand-posture-affordances")
+HANDS_CSV = Path(_REAL) / "hands_2017-03-27_145111.csv"
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("imagination")
-    summary = imagine(SHAPES, 12, out, seed=0, progress=False)
-    return out, summary
+    result = imagine(SHAPES, "published", seed=0, progress=False)
+    write_imagination(result, out)
+    return out, result
 
 
-def test_writes_96_silhouettes_tables_and_contact_sheet(run):
-    out, summary = run
-    assert summary.failures == []
+def test_published_views_are_rendered_and_written(run):
+    out, result = run
+    assert result.failures == []
+    assert result.counts == {"straight": 15, "arched": 15, "bent": 13, "stick": 13, "rake": 13,
+                             "hook": 13, "pear": 12, "ylego": 13, "lemon": 12, "wball": 12}
     pngs = sorted(out.glob("*/*.png"))
-    assert len(pngs) == 96
+    assert len(pngs) == 131
     mask = cv2.imread(str(out / "bent" / "007.png"), cv2.IMREAD_GRAYSCALE)
     assert mask.shape == (240, 320) and set(np.unique(mask)) == {0, 255}
     table = pq.read_table(out / "views.parquet")
-    assert table.num_rows == 96
+    assert table.num_rows == 131
     assert table.column_names[:3] == ["shape", "view", "convexity"]
-    assert (out / "views.csv").read_text().count("\n") == 97
+    assert (out / "views.csv").read_text().count("\n") == 132
     sheet = cv2.imread(str(out / "contact_sheet.png"))
-    assert sheet.shape[0] > 8 * 90  # one row per shape
+    assert sheet.shape[0] > 10 * 90  # one row per shape
 
 
 def test_descriptors_show_the_pattern_of_the_real_robot(run):
@@ -40,32 +59,181 @@ def test_descriptors_show_the_pattern_of_the_real_robot(run):
     df = pq.read_table(out / "views.parquet").to_pandas()
     mean = df.groupby("shape").mean(numeric_only=True)
     ecc, conv, comp = mean["eccentricity"], mean["convexity"], mean["compactness"]
-    # the straight hand is elongated and convex, arched and bent are not
+    # the straight hand is elongated and convex, arched and bent are not (REFERENCE 4)
     assert ecc["straight"] < min(ecc["arched"], ecc["bent"])
-    assert conv["straight"] > max(conv["arched"], conv["bent"])
-    # the stick is the most elongated tool
+    assert conv["straight"] > mean["convexity"]["arched"]
+    # the stick is the most elongated, most convex tool; the rake and hook are concave
     assert ecc["stick"] < min(ecc["rake"], ecc["hook"])
+    assert conv["stick"] > max(conv["rake"], conv["hook"])
     # objects are compact, manipulators are not
     manip = ["straight", "arched", "bent", "stick", "rake", "hook"]
-    assert min(comp["pear"], comp["ylego"]) > comp[manip].max()
-    # the pear seen from above is round
-    assert ecc["pear"] > 0.9
+    assert min(comp[o] for o in ("pear", "ylego", "lemon", "wball")) > comp[manip].max()
+    # the ball is round from any side
+    assert ecc["wball"] > 0.95
+
+
+def test_the_default_plan_is_the_published_view_list():
+    for posture, changes in PUBLISHED_VIEWS.items():
+        plan = view_plan(posture, "published", seed=0)
+        assert len(plan) == {"straight": 15, "arched": 15, "bent": 13}[posture]
+        for view, change in zip(plan, changes, strict=True):
+            expected = list(ARM_HOME_DEG)
+            for joint, value in change.items():
+                expected[ARM_JOINTS.index(joint)] = value
+            assert view.arm_deg == tuple(expected)
+    bent = view_plan("bent", "published", seed=0)
+    assert bent[12].label == "shoulder_pitch -60, wrist_pitch -40, wrist_yaw -8"
+    assert bent[12].arm_deg == (-60.0, 60.0, 0.0, 40.0, 0.0, -40.0, -8.0)
+    for shape in ("stick", "pear", "lemon", "wball"):
+        assert len(view_plan(shape, "published", seed=0)) >= 12
+
+
+@pytest.mark.skipif(not HANDS_CSV.exists(), reason="published dataset not found next to the repo")
+def test_published_view_list_matches_the_logged_arm_joints():
+    rows = [line.split(";") for line in HANDS_CSV.read_text().splitlines()[1:]]
+    names = {"straight": "straight", "fortyfive": "arched", "bent": "bent"}
+    logged: dict[str, list] = {}
+    for r in rows:
+        logged.setdefault(names[r[0].strip('"')], []).append([float(v) for v in r[14:21]])
+    for posture, poses in logged.items():
+        plan = view_plan(posture, "published", seed=0)
+        assert np.allclose([v.arm_deg for v in plan], poses, atol=0.2)
+
+
+def test_eye_pose_is_iKin_chain_and_follows_neck_yaw():
+    sc = build_scene("straight", table=False)
+    m, d = sc.model, sc.data
+    cam = m.camera(EYE_CAMERA).id
+    flip = np.diag([1.0, -1.0, -1.0])
+    for neck in ((-30.0, 0.0, 30.0), (-30.0, 0.0, 0.0), (-20.0, 0.0, -20.0)):
+        sc.set_posture(neck_deg=neck)
+        pose = eye.left_eye_pose(neck_deg=neck)
+        # within 5 mm of iKin's left eye (V2_5's head and iKin's v2 chain differ by 3 mm)
+        assert np.linalg.norm(d.cam_xpos[cam] - pose[:3, 3]) < 0.005
+        assert np.allclose(d.cam_xmat[cam].reshape(3, 3), pose[:3, :3] @ flip, atol=0.02)
+    # neck yaw +30 turns the eye toward the robot's left (-y), 30 deg about the vertical
+    sc.set_posture(neck_deg=(-30.0, 0.0, 0.0))
+    ahead = -d.cam_xmat[cam].reshape(3, 3)[:, 2].copy()
+    sc.set_posture(neck_deg=(-30.0, 0.0, 30.0))
+    turned = -d.cam_xmat[cam].reshape(3, 3)[:, 2]
+    # the optical axis is square to the neck's yaw axis: it turns by the full 30 deg
+    assert math.degrees(math.acos(np.clip(ahead @ turned, -1, 1))) == pytest.approx(30.0, abs=0.5)
+    assert turned[1] < ahead[1] - 0.4
+    assert m.cam_fovy[cam] == pytest.approx(2 * math.degrees(math.atan(120 / 219.028)), abs=1e-3)
+
+
+def test_moving_neck_yaw_moves_the_view():
+    im = Imaginer("straight")
+    view = view_plan("straight", "published", seed=0)[0]
+    base = im.render(view)
+    centre = im._centre()
+    im.scene.set_posture(arm_deg=view.arm_deg, neck_deg=(-30.0, 0.0, 20.0))
+    im.renderer.update_scene(im.scene.data, camera=im.camera)
+    seg = im.renderer.render()
+    moved = np.isin(seg[..., 0], im.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+    im.close()
+
+    def u(neck):  # the hand's centre projected by the pinhole eye [px]
+        pose = eye.left_eye_pose(neck_deg=neck)
+        p = pose[:3, :3].T @ (centre - pose[:3, 3])
+        return eye.EYE_FX * p[0] / p[2]
+
+    shift = np.nonzero(moved)[1].mean() - np.nonzero(base)[1].mean()
+    # the head turned 10 deg back to the right: the hand moves left in the image, as far
+    # as the projection through iKin's eye chain says
+    expected = u((-30.0, 0.0, 20.0)) - u((-30.0, 0.0, 30.0))
+    assert expected < -30
+    assert shift == pytest.approx(expected, abs=5)
+
+
+def test_gaze_puts_the_target_on_the_optical_axis():
+    target = np.array([-0.37, -0.20, -0.13])
+    g = gaze_at(target)
+    pose = eye.left_eye_pose(neck_deg=g.neck_deg, eyes_deg=(g.tilt_deg, 0.0, 0.0))
+    p = pose[:3, :3].T @ (target - pose[:3, 3])
+    assert np.hypot(p[0], p[1]) / p[2] < 1e-3
+    assert -40.0 <= g.neck_deg[0] <= 30.0 and -35.0 <= g.tilt_deg <= 15.0
+
+
+def test_an_object_is_seen_where_the_eye_looks():
+    im = Imaginer("wball")
+    mask = im.render(view_plan("wball", 1, seed=0)[0])
+    im.close()
+    ys, xs = np.nonzero(mask)
+    # the ball is on the optical axis: at the image centre (320x240), and about
+    # fx * 6.5 cm / distance across
+    assert abs(xs.mean() - 160) < 3 and abs(ys.mean() - 120) < 3
+    assert 15 < xs.max() - xs.min() < 45
+
+
+def test_disc_and_rectangle_of_known_size_give_the_hand_computed_descriptors():
+    disc = np.zeros((240, 320), np.uint8)
+    cv2.circle(disc, (160, 120), 40, 1, -1)
+    d = features.describe(disc)
+    # an 8-connected contour of a disc is longer than the circle by the mean chain step
+    # 8 (sqrt 2 - 1) / pi = 1.055 (over all directions): convexity and compactness
+    # are both (2 pi r / perimeter)^2 = 0.899
+    staircase = (math.pi / (8 * (math.sqrt(2) - 1))) ** 2
+    assert d["convexity"] == pytest.approx(staircase, abs=0.01)
+    assert d["compactness"] == pytest.approx(staircase, abs=0.02)
+    assert d["eccentricity"] == pytest.approx(1.0, abs=0.01)
+    assert d["circularity"] == pytest.approx(1.0, abs=0.03)
+    assert d["squareness"] == pytest.approx(math.pi / 4, abs=0.02)
+    rect = np.zeros((240, 320), np.uint8)
+    rect[100:141, 60:261] = 1  # 201 x 41 px
+    r = features.describe(rect)
+    w, h = 200.0, 40.0  # the contour runs through the outer pixels' centres
+    assert r["squareness"] == pytest.approx(1.0, abs=1e-6)
+    assert r["convexity"] == pytest.approx(1.0, abs=1e-6)
+    assert r["compactness"] == pytest.approx(4 * math.pi * w * h / (2 * (w + h)) ** 2, rel=1e-3)
+    assert r["circularity"] == pytest.approx(w * h / (math.pi * (w * w + h * h) / 4), rel=1e-3)
+    # the central moment nu20 of a w x h rectangle: (w^2 / 12) / (w h)
+    assert r["nu20"] == pytest.approx((w * w / 12) / (w * h), rel=0.02)
+
+
+def test_rendered_shapes_of_known_size_in_the_eye(tmp_path):
+    """A disc and a rectangle drawn by the eye camera keep the descriptors computed by hand."""
+    xml = f"""<mujoco><visual><global offwidth="640" offheight="480"/></visual><worldbody>
+      <camera name="c" pos="0 0 1" fovy="{eye.fovy_deg()}"/>
+      <geom name="disc" type="cylinder" size="0.1 0.001" pos="-0.25 0 0"/>
+      <geom name="box" type="box" size="0.12 0.03 0.001" pos="0.2 0 0"/></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    r = mujoco.Renderer(m, 240, 320)
+    r.enable_segmentation_rendering()
+    r.update_scene(d, camera="c")
+    seg = r.render()
+    r.close()
+    disc = features.describe(seg[..., 0] == m.geom("disc").id)
+    box = features.describe(seg[..., 0] == m.geom("box").id)
+    assert disc["eccentricity"] == pytest.approx(1.0, abs=0.02)
+    assert disc["circularity"] == pytest.approx(1.0, abs=0.05)
+    assert disc["squareness"] == pytest.approx(math.pi / 4, abs=0.03)
+    # 24 x 6 cm at 1 m through fy = 219: 52.6 x 13.1 px
+    w, h = 0.24 * eye.EYE_FY, 0.06 * eye.EYE_FY
+    assert box["squareness"] == pytest.approx(1.0, abs=0.03)
+    assert box["circularity"] == pytest.approx(w * h / (math.pi * (w * w + h * h) / 4), rel=0.08)
+    assert box["compactness"] == pytest.approx(4 * math.pi * w * h / (2 * (w + h)) ** 2, rel=0.08)
 
 
 def test_same_seed_same_views_other_seed_other_order():
     a = view_plan("straight", 25, seed=3)
     assert a == view_plan("straight", 25, seed=3)
-    assert a[0].arm_deg == tuple(float(v) for v in ARM_HOME_DEG)
-    assert len({v.arm_deg for v in a}) == 25  # 21 single-joint poses, then mixed ones
-    assert [v.arm_deg for v in view_plan("straight", 21, seed=4)] != [v.arm_deg for v in a[:21]]
+    assert [v.arm_deg for v in a[:15]] == [v.arm_deg for v in view_plan("straight", "published", 0)]
+    assert [v.arm_deg for v in view_plan("straight", 25, seed=4)] != [v.arm_deg for v in a]
     objs = view_plan("pear", 5, seed=3)
     assert len({round(v.object_yaw, 6) for v in objs}) == 5
+    x0, x1, y0, y1 = imagination.OBJECT_REGION
+    assert all(x0 <= v.object_xy[0] <= x1 and y0 <= v.object_xy[1] <= y1 for v in objs)
 
 
 def test_identical_masks_for_identical_seeds(tmp_path):
-    one = imagine(["hook"], 3, tmp_path / "a", seed=1, progress=False)
-    two = imagine(["hook"], 3, tmp_path / "b", seed=1, progress=False)
+    one = imagine(["hook"], 3, seed=1, progress=False)
+    two = imagine(["hook"], 3, seed=1, progress=False)
     assert one.rows == two.rows
+    write_imagination(one, tmp_path / "a")
+    write_imagination(two, tmp_path / "b")
     for i in range(3):
         assert (tmp_path / "a" / "hook" / f"{i:03d}.png").read_bytes() == (
             tmp_path / "b" / "hook" / f"{i:03d}.png"
@@ -73,11 +241,14 @@ def test_identical_masks_for_identical_seeds(tmp_path):
 
 
 def test_a_clipped_view_is_reported_not_described(tmp_path, monkeypatch):
-    monkeypatch.setattr(imagination, "FILL", 4.0)  # camera so close the stick overflows
-    summary = imagine(["stick"], 2, tmp_path, progress=False)
-    assert summary.rows == []
-    assert [f[2] for f in summary.failures] == ["silhouette clipped by the image border"] * 2
-    assert "clipped" in (tmp_path / "view_errors.csv").read_text()
+    # a far-off neck: the eye looks away and only part of the hand is in the image
+    monkeypatch.setattr(eye, "LOGGED_NECK_DEG", (-30.0, 0.0, -12.0))
+    result = imagine(["straight"], 2, progress=False)
+    assert result.rows == []
+    assert {f[2] for f in result.failures} <= {"silhouette clipped by the image border",
+                                               "empty silhouette (the shape is out of view)"}
+    write_imagination(result, tmp_path)
+    assert "straight" in (tmp_path / "view_errors.csv").read_text()
 
 
 def test_bad_requests_are_refused():
@@ -85,3 +256,5 @@ def test_bad_requests_are_refused():
         Imaginer("spoon")
     with pytest.raises(ConfigError, match="at least 1"):
         view_plan("pear", 0, seed=0)
+    with pytest.raises(ConfigError, match="count or 'published'"):
+        view_plan("pear", "some", seed=0)

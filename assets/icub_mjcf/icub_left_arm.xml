@@ -93,7 +93,7 @@
                     <inertial pos="-0.000574158 0.113511 -0.0075392" mass="1.50691" fullinertia="0.00680478 0.00634736 0.00478116 -1.60267e-05 7.28166e-05 0.000292091" />
                     <joint name="neck_yaw" class="neck" axis="0 1 0" range="-0.872665 0.872665" />
                     <geom class="visual" mesh="sim_sea_2-5_head_prt-binary" pos="0 -0.067153 -0.0295008" />
-                    <camera name="eye" pos="0 0.05 0.06" xyaxes="-1 0 0 0 0.5 0.866" fovy="60" />
+                    <camera name="eye" pos="0.0364247 0.102175 0.0467002" quat="4.58897e-16 -2.61819e-16 1 2.11752e-16" fovy="57.4345" />
                   </body>
                 </body>
               </body>

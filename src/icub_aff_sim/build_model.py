@@ -24,7 +24,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from . import assets, props
+from . import assets, eye, props
 from .postures import (
     ARM_HOME_DEG,
     ARM_JOINTS,
@@ -94,6 +94,29 @@ def _hand_quat() -> np.ndarray:
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, (ry @ rx).reshape(-1))
     return quat
+
+
+def _eye_in_head(robot: mujoco.MjSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Pose (pos, quat) of the left eye camera in V2_5's ``head`` frame.
+
+    The eye's pose in the root frame is iKin's left eye chain at the logged head joints
+    (:func:`icub_aff_sim.eye.left_eye_pose`); the head's is V2_5's at the same joints.
+    MuJoCo cameras look along their -z with +y up in the image, the iKin eye frame
+    along +z with +y down: a half turn about x between the two.
+    """
+    model = robot.compile()
+    data = mujoco.MjData(model)
+    for name, value in zip(NECK_JOINTS, eye.LOGGED_NECK_DEG, strict=True):
+        data.qpos[model.jnt_qposadr[model.joint(name).id]] = math.radians(value)
+    mujoco.mj_kinematics(model, data)
+    head_pos = data.body("head").xpos
+    head_rot = data.body("head").xmat.reshape(3, 3)
+    pose = eye.left_eye_pose(neck_deg=eye.LOGGED_NECK_DEG)
+    cam_rot = pose[:3, :3] @ np.diag([1.0, -1.0, -1.0])
+    pos = head_rot.T @ (pose[:3, 3] - head_pos)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, (head_rot.T @ cam_rot).reshape(-1))
+    return pos, quat
 
 
 def _mk3_link_inertia(spec_body, mesh_dir: Path) -> np.ndarray | None:
@@ -261,10 +284,11 @@ def build_icub_xml() -> str:
         # the position actuators only track (the real iCub holds its posture)
         el.set("gravcomp", "1")
         elements[name] = el
-    # The head carries the robot's eye camera, looking down at the workspace.
+    # The head carries the robot's left eye camera (iKin's eye chain, icub_aff_sim.eye).
+    eye_pos, eye_quat = _eye_in_head(robot)
     ET.SubElement(
-        elements["head"], "camera", name="eye", pos="0 0.05 0.06", xyaxes="-1 0 0 0 0.5 0.866",
-        fovy="60",
+        elements["head"], "camera", name="eye", pos=_fmt(eye_pos), quat=_fmt(eye_quat),
+        fovy=_fmt(eye.fovy_deg()),
     )
 
     # The mk3 hand, its own writer so its meshes join the same asset list.

@@ -31,12 +31,22 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _cmd_imagine(args: argparse.Namespace) -> int:
-    from .imagination import imagine
+def _views(text: str) -> int | str:
+    if text == "published":
+        return text
+    try:
+        return int(text)  # imagine checks the count (one-line error, exit 2)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a count or 'published', got {text!r}") from None
 
-    summary = imagine(args.shapes, args.views, args.out, size=args.size, seed=args.seed,
+
+def _cmd_imagine(args: argparse.Namespace) -> int:
+    from .imagination import imagine, write_imagination
+
+    summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
                       progress=not args.quiet)
-    total = len(dict.fromkeys(args.shapes)) * args.views
+    write_imagination(summary, args.out)
+    total = len(summary.views)
     print(f"rendered {total} views of {len(dict.fromkeys(args.shapes))} shapes in "
           f"{summary.seconds:.1f} s: {len(summary.rows)} silhouettes described, "
           f"{len(summary.failures)} failed")
@@ -117,9 +127,33 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
 def _cmd_fidelity(args: argparse.Namespace) -> int:
     from .fidelity import fidelity, format_fidelity
 
-    trials = _trials(args.run)
-    print(format_fidelity(fidelity(trials), include_missing=args.all))
+    if args.run is None and args.views is None:
+        raise ConfigError("give a run directory, --views RUN_OR_VIEWS_DIR, or both")
+    if args.run is not None:
+        trials = _trials(args.run)
+        print(format_fidelity(fidelity(trials), include_missing=args.all))
+    if args.views is not None:
+        if args.run is not None:
+            print()
+        print(_view_fidelity_text(args.views))
     return 0
+
+
+def _view_fidelity_text(path: Path) -> str:
+    """The descriptor table of the views in PATH (a run, or a folder imagine wrote)."""
+    from .dataset import read_views
+    from .fidelity import format_view_fidelity, view_fidelity
+
+    path = Path(path)
+    table = path / "views" / "views.parquet" if (path / "views" / "views.parquet").exists() \
+        else path / "views.parquet"
+    if not table.exists():
+        raise ConfigError(f"{path} holds no views.parquet (nor views/views.parquet); run "
+                          "`icub-aff-sim imagine ... --out DIR` first")
+    rows = view_fidelity(read_views(table))
+    if not rows:
+        raise ConfigError(f"{table} has no views of a shape with published descriptors")
+    return format_view_fidelity(rows)
 
 
 # --- learning: published data, evaluation, queries, regression (issue 4) --------------
@@ -394,16 +428,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "imagine",
         help="render silhouettes of hand postures, tools or objects from many viewpoints",
-        description="Render N viewpoints per shape offscreen (EGL) and describe each silhouette. "
-        "Hands and tools: the arm perturbation scheme of the 2017 experiment, seen from above "
-        "the hand; objects: on the table, seen from above at varied poses. Writes "
+        description="Render the viewpoints of each shape offscreen (EGL) from the robot's left eye "
+        "(iKin's eye chain, the iCub camera's intrinsics) and describe each silhouette. "
+        "Hands: the published arm perturbations of the 2017 imagination, head at the logged "
+        "joints (neck pitch -30, yaw +30); tools: held over the table as in the trials; objects: "
+        "on the table at the trials' positions; the head looks at tools and objects. Writes "
         "DIR/<shape>/NNN.png, DIR/views.parquet, DIR/views.csv and DIR/contact_sheet.png. "
         f"Shapes: {', '.join(SHAPES)}.",
         epilog="example: icub-aff-sim imagine straight arched bent stick rake hook pear ylego "
-        "--views 12 --out runs/imagination",
+        "lemon wball --out runs/imagination",
     )
     p.add_argument("shapes", nargs="+", metavar="SHAPE", help="manipulator or object names")
-    p.add_argument("--views", type=int, default=12, help="viewpoints per shape (default 12)")
+    p.add_argument("--views", type=_views, default="published",
+                   help="viewpoints per shape, or 'published' (default): the published arm "
+                   "perturbations of each hand posture (15, 15, 13), 12-13 per tool and object")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--size", type=_size, default=(320, 240), help="image size WxH (default 320x240)")
     p.add_argument("--seed", type=int, default=0, help="seed of the viewpoint order (default 0)")
@@ -465,10 +503,14 @@ def build_parser() -> argparse.ArgumentParser:
         "beside the real iCub's (2017 datasets). A cell agrees when the mean along the "
         "action's main axis (y for taps, x for push and draw) has the real sign and class "
         "(moving: |mean| >= 2.5 cm).",
-        epilog="example: icub-aff-sim fidelity runs/paper",
+        epilog="example: icub-aff-sim fidelity runs/paper --views runs/paper",
     )
-    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("run", type=Path, nargs="?", default=None, help="run directory")
     p.add_argument("--all", action="store_true", help="also list real cells the run has no trial for")
+    p.add_argument("--views", type=Path, default=None, metavar="RUN_OR_VIEWS_DIR",
+                   help="also (or only) compare the views' descriptor means with the published "
+                   "means and spreads: distance in published sd; within tolerance: hands within "
+                   "0.05, tools and objects within 1 sd")
     p.set_defaults(func=_cmd_fidelity)
 
     p = sub.add_parser(

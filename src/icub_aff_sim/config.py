@@ -45,7 +45,7 @@ class ExperimentConfig:
     seed: int
     campaign: CampaignConfig
     noise: NoiseConfig = field(default_factory=NoiseConfig)
-    views: int = 12
+    views: int | str = 12  # a count per shape, or "published" (the published view list)
     image_size: tuple[int, int] = (320, 240)
     source: str = ""
 
@@ -117,7 +117,12 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
 
     img = raw.get("imagination", {})
     _keys(f"{source} [imagination]", img, {"views", "size"})
-    views = _int(f"{source} [imagination] views", img.get("views", 12), 1)
+    views = img.get("views", 12)
+    if views != "published":  # the published view list of each shape (imagination.view_plan)
+        if isinstance(views, str):
+            raise ConfigError(f"{source} [imagination] views must be a count or \"published\", "
+                              f"got {views!r}")
+        views = _int(f"{source} [imagination] views", views, 1)
     size_text = img.get("size", "320x240")
     try:
         w, h = (int(v) for v in str(size_text).lower().split("x"))

@@ -119,3 +119,107 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
         f"mean of the same sign and class (moving: |mean| >= {MOVING * 100:.1f} cm)"
     )
     return "\n".join(lines)
+
+
+# --- the imagination against the real robot's views (REFERENCE section 4) -------------
+
+#: The five shape descriptors whose published means and spreads are compared.
+SHAPE_DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
+#: A hand mean is within tolerance when within this of the published mean: the hands
+#: come from one CAD model, so their published spreads (0.01-0.04) are tighter than any
+#: stand-in hand can be held to.
+HAND_TOLERANCE = 0.05
+#: A tool or object mean is within tolerance when within this many published sd.
+SD_TOLERANCE = 1.0
+#: The tools and objects of the 2017 trials (the others have published views only).
+CAMPAIGN_SHAPES = ("stick", "rake", "hook", "pear", "ylego")
+
+
+@dataclass(frozen=True)
+class PublishedDescriptor:
+    views: int
+    mean: float
+    sd: float
+
+
+@dataclass(frozen=True)
+class DescriptorRow:
+    """One shape's descriptor: simulated mean and sd over its views, published mean and sd."""
+
+    shape: str
+    descriptor: str
+    n: int
+    mean: float
+    sd: float
+    real: PublishedDescriptor
+    is_hand: bool
+
+    @property
+    def distance_sd(self) -> float:
+        """|simulated mean - published mean| in published standard deviations."""
+        return abs(self.mean - self.real.mean) / self.real.sd
+
+    @property
+    def within(self) -> bool:
+        if self.is_hand:
+            return abs(self.mean - self.real.mean) <= HAND_TOLERANCE + 1e-9
+        return self.distance_sd <= SD_TOLERANCE
+
+
+def published_descriptors() -> dict[tuple[str, str], PublishedDescriptor]:
+    """The real robot's descriptor mean and sd per (shape, descriptor)."""
+    text = resources.files("icub_aff_sim").joinpath("data/real_descriptors.csv").read_text()
+    rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
+    return {
+        (r["shape"], r["descriptor"]): PublishedDescriptor(int(r["views"]), float(r["mean"]), float(r["sd"]))
+        for r in rows
+    }
+
+
+def view_fidelity(views: pa.Table) -> list[DescriptorRow]:
+    """One row per (shape with published descriptors and views here) x descriptor."""
+    from .vocabulary import POSTURES
+
+    real = published_descriptors()
+    shapes = views.column("shape").to_pylist()
+    out = []
+    for shape in dict.fromkeys(s for s, _ in real):
+        keep = [i for i, s in enumerate(shapes) if s == shape]
+        if not keep:
+            continue
+        for d in SHAPE_DESCRIPTORS:
+            a = np.asarray(views.column(d).take(keep).to_pylist(), dtype=float)
+            sd = float(a.std(ddof=1)) if len(a) > 1 else 0.0
+            out.append(DescriptorRow(shape, d, len(a), float(a.mean()), sd, real[(shape, d)],
+                                     shape in POSTURES))
+    return out
+
+
+def view_fidelity_counts(rows: list[DescriptorRow]) -> dict[str, tuple[int, int]]:
+    """(within tolerance, compared) for the hands and for the tools and objects."""
+    hands = [r for r in rows if r.is_hand]
+    others = [r for r in rows if not r.is_hand]
+    return {"hands": (sum(r.within for r in hands), len(hands)),
+            "tools_objects": (sum(r.within for r in others), len(others))}
+
+
+def format_view_fidelity(rows: list[DescriptorRow]) -> str:
+    """The descriptor table as text, with the counts within tolerance."""
+    lines = [f"{'shape':<9} {'descriptor':<13} {'n':>3}  {'sim':>12} {'real':>12}  {'|d|/sd':>6}  within"]
+    for r in rows:
+        lines.append(
+            f"{r.shape:<9} {r.descriptor:<13} {r.n:>3}  {r.mean:6.3f}±{r.sd:5.3f} "
+            f"{r.real.mean:6.3f}±{r.real.sd:5.3f}  {r.distance_sd:6.1f}  {'yes' if r.within else 'NO'}"
+        )
+    counts = view_fidelity_counts(rows)
+    lines.append(
+        f"hands: {counts['hands'][0]} of {counts['hands'][1]} means within "
+        f"{HAND_TOLERANCE} of the published; tools and objects: {counts['tools_objects'][0]} of "
+        f"{counts['tools_objects'][1]} within {SD_TOLERANCE:g} published sd"
+    )
+    campaign = [r for r in rows if r.shape in CAMPAIGN_SHAPES and not r.is_hand]
+    if campaign and len(campaign) != counts["tools_objects"][1]:
+        lines.append(f"  of which the 2017 campaign's tools and objects "
+                     f"({', '.join(s for s in CAMPAIGN_SHAPES if any(r.shape == s for r in campaign))}): "
+                     f"{sum(r.within for r in campaign)} of {len(campaign)}")
+    return "\n".join(lines)

@@ -1,32 +1,86 @@
-"""The imagination: offscreen EGL renders of a manipulator or object from many viewpoints.
+"""The imagination: offscreen EGL renders of a manipulator or object from the robot's left eye.
 
-Hands and tools follow the arm perturbation scheme of REFERENCE section 2: the arm at
-the imagination pose (shoulder -50/60/0, elbow 40, wrist 0/0/0, head pitch -30), one
-view per perturbation of one arm joint, seen by a fixed camera above the hand (for a
-hand, from the robot's eye; for a tool, from above the plane of its shaft and head).
-Objects stand on the table and are seen from above at varied yaws, offsets and camera
-tilts. Each view is a binary segmentation mask holding the manipulator (palm and
-fingers, or the tool alone) or the object, with every other geom hidden.
+Every view is what the iCub's left eye camera (``scene.EYE_CAMERA``: iKin's eye chain
+on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) sees:
+
+- hands: the arm at the imagination pose (shoulder -50/60/0, elbow 40, wrist 0/0/0)
+  perturbed as in the published views (REFERENCE section 2: 15, 15 and 13 per posture),
+  the head at the logged joints (neck pitch -30, roll 0, yaw +30, eyes 0);
+- tools: held in the hand at perturbed arm poses, the head turned to look at the tool;
+- objects: on the table at seeded positions of the trials' hand region, seeded yaw, the
+  head turned to look at the object (a gaze, as the robot fixated what it segmented).
+
+Each view is a binary segmentation mask of the manipulator (palm and fingers, or the
+tool alone) or the object, every other geom hidden. Hands are rendered with an
+imagination-only finger mapping (:data:`IMAGINATION_FINGERS_DEG`) and a morphological
+closing (:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in
+for the classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md).
+The acting hand of the trials is not touched.
+
+Compute returns, edges write: :func:`imagine` returns the views (masks and
+descriptors); :func:`write_imagination` writes PNG masks, views tables and the contact
+sheet.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import cv2  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import features  # noqa: E402
+from . import eye, features  # noqa: E402
 from .errors import ConfigError, FeatureError, RenderError  # noqa: E402
-from .postures import ARM_HOME_DEG, ARM_JOINTS  # noqa: E402
-from .scene import Scene, build_scene  # noqa: E402
-from .vocabulary import MANIPULATORS, OBJECTS, check_shape  # noqa: E402
+from .postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS  # noqa: E402
+from .scene import EYE_CAMERA, TABLE_Z, Scene, build_scene  # noqa: E402
+from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, check_shape  # noqa: E402
 
-#: Single-joint perturbations of the imagination pose [deg] (REFERENCE section 2).
+#: The published views of the hand imagination (REFERENCE section 2; the joints logged
+#: in the dataset's hands_2017-03-27 file): per posture, (joint = value [deg]) changes
+#: from the imagination pose, in the published order.
+PUBLISHED_VIEWS: dict[str, tuple[dict[str, float], ...]] = {
+    "straight": (
+        {},
+        {"l_wrist_prosup": 10}, {"l_wrist_prosup": 20}, {"l_wrist_prosup": -10}, {"l_wrist_prosup": -20},
+        {"l_elbow": 30}, {"l_elbow": 50},
+        {"l_elbow": 50, "l_wrist_prosup": 20}, {"l_elbow": 50, "l_wrist_prosup": -20},
+        {"l_wrist_pitch": 10}, {"l_wrist_pitch": -10}, {"l_wrist_pitch": -20}, {"l_wrist_pitch": 20},
+        {"l_wrist_pitch": 40},
+        {},
+    ),
+    "arched": (
+        {},
+        {"l_wrist_prosup": 10}, {"l_wrist_prosup": -10}, {"l_wrist_prosup": 20}, {"l_wrist_prosup": -20},
+        {"l_wrist_yaw": -10}, {"l_wrist_yaw": 10},
+        {"l_wrist_yaw": 10, "l_wrist_pitch": 30}, {"l_wrist_yaw": 10, "l_wrist_pitch": 45},
+        *({"l_shoulder_pitch": -60, "l_wrist_pitch": v} for v in (-10, -15, -20, -30)),
+        *({"l_shoulder_pitch": -60, "l_wrist_pitch": -30, "l_wrist_prosup": v} for v in (-10, -20)),
+    ),
+    "bent": (
+        {},
+        {"l_wrist_prosup": 10}, {"l_wrist_prosup": -10},
+        {"l_wrist_pitch": 15}, {"l_wrist_pitch": -15},
+        {"l_wrist_yaw": -10},
+        {"l_wrist_yaw": -15, "l_wrist_pitch": -10}, {"l_wrist_yaw": -15, "l_wrist_pitch": -30},
+        {"l_wrist_yaw": -10, "l_wrist_pitch": -30},
+        *({"l_shoulder_pitch": -60, "l_wrist_pitch": -30, "l_wrist_yaw": v} for v in (0, 8, -8)),
+        {"l_shoulder_pitch": -60, "l_wrist_pitch": -40, "l_wrist_yaw": -8},
+    ),
+}
+#: Views per tool and object in the published data (REFERENCE section 4), at least 12.
+PUBLISHED_VIEW_COUNTS: dict[str, int] = {
+    "stick": 13, "rake": 13, "hook": 13, "pear": 12, "lemon": 12, "wball": 12, "ylego": 13, "ycup": 12,
+}
+#: The value of ``views`` that asks for the published view list.
+PUBLISHED = "published"
+
+#: Single-joint perturbations of the imagination pose [deg], for ``--views N`` plans and
+#: the tool views.
 PERTURBED_VALUES_DEG: dict[str, tuple[float, ...]] = {
     "l_wrist_prosup": (-20, -10, 0, 10, 20),
     "l_wrist_pitch": (-40, -30, -20, -10, 0, 10, 20, 30, 40),
@@ -34,77 +88,168 @@ PERTURBED_VALUES_DEG: dict[str, tuple[float, ...]] = {
     "l_elbow": (30, 40, 50),
     "l_shoulder_pitch": (-60, -50),
 }
-#: Where the object stands for its views, root frame [m].
-OBJECT_VIEW_XY = (-0.35, -0.15)
-#: Fraction of the image height the manipulator's bounding sphere spans at the home pose.
-FILL = 0.55
-#: Tools are seen from behind the grip, above the plane of shaft and head, at this angle
-#: to the shaft [deg]: as the robot's eye sees a tool that points away from it over the
-#: table, the shaft foreshortened. The real tool silhouettes (REFERENCE section 4:
-#: stick eccentricity 0.20, compactness 0.31) are that squat (at 15 deg: 0.17 and 0.40);
-#: seen square-on, a 31 cm stick would be 15 times longer than wide, and the tools'
-#: moments would fall far outside the hands' range, where a network trained on hands
-#: cannot place them.
-TOOL_VIEW_ANGLE = 15.0
-#: Hands are framed tighter: the bounding spheres of their mesh geoms over-estimate them.
-HAND_FILL = 0.85
+#: Where objects stand for their views: the trials' hand region, root frame [m]
+#: (x_min, x_max, y_min, y_max; ``config.NoiseConfig.hand_region``).
+OBJECT_REGION = (-0.42, -0.32, -0.26, -0.14)
+#: Where a held tool's working point is for its views: the trials' tool region, root
+#: frame [m] (``config.NoiseConfig.tool_region``), and its height above the table [m]
+#: (the actions' approach points are 3 to 9 cm above it).
+TOOL_REGION = (-0.52, -0.42, -0.24, -0.14)
+TOOL_HEIGHT = (0.03, 0.09)
+
+#: Imagination-only finger joints of the mk3 hand [deg], replacing the acting posture's
+#: thumb: opposition 40 and no rotation lay the mk3 thumb along the index, as the
+#: classic hand's thumb (j8 10, j9 55, j10 33) lies in its CAD imagination; the finger
+#: adduction stays closed (j7 0). Measured against the published means
+#: (assets/icub_mjcf/README.md); the trials never use these.
+IMAGINATION_FINGERS_DEG: dict[str, float] = {
+    "l_hand_thumb_rotation_joint": 0.0,
+    "l_hand_metacarpus_joint": 40.0,
+    "l_hand_index_adduction_joint": 0.0,
+}
+#: Diameter of the elliptic closing applied to hand masks at 240 px image height [px]
+#: (scaled with the height): merges the mk3 fingers' gaps and serrations into the
+#: smooth outline of the classic hand's CAD fingers.
+HAND_CLOSING_PX = 15
+#: A tool's silhouette is the tool alone (True: with the fist that holds it; measured
+#: worse against the published stick, whose convexity it drops from 0.87 to 0.71).
+TOOL_WITH_HAND = False
+#: Neck limits for the gaze at tools and objects [deg] (pitch, yaw), within V2_5's.
+_NECK_PITCH = (-40.0, 30.0)
+_NECK_YAW = (-55.0, 55.0)
+#: Eyes tilt range [deg] (iKin's eye chain).
+_EYE_TILT = (-35.0, 15.0)
 
 
 @dataclass(frozen=True)
 class View:
-    """One viewpoint: the arm pose [deg] for manipulators, object and camera pose for objects."""
+    """One viewpoint: the arm pose [deg]; for objects, where the object stands and its yaw."""
 
     index: int
     arm_deg: tuple[float, ...] = ARM_HOME_DEG
+    object_xy: tuple[float, float] = (-0.37, -0.20)  # [m], root frame
     object_yaw: float = 0.0  # [rad]
-    object_offset: tuple[float, float] = (0.0, 0.0)  # [m]
-    camera_tilt: float = 0.0  # [deg] away from straight down
-    camera_azimuth: float = 0.0  # [deg]
+    label: str = "home"
+    #: for tools: where the arm holds the tool's working point, root frame [m] (the arm
+    #: pose is then the IK solution of the trials' controller, with the tool orientation)
+    effector_xyz: tuple[float, float, float] | None = None
 
 
-def _single_joint_views() -> list[tuple[float, ...]]:
-    """The distinct arm poses that perturb one joint of the home pose, home first."""
-    home = tuple(float(v) for v in ARM_HOME_DEG)
-    poses = [home]
+def _pose(changes: dict[str, float]) -> tuple[float, ...]:
+    pose = [float(v) for v in ARM_HOME_DEG]
+    for joint, value in changes.items():
+        pose[ARM_JOINTS.index(joint)] = float(value)
+    return tuple(pose)
+
+
+def _label(changes: dict[str, float]) -> str:
+    return ", ".join(f"{j.removeprefix('l_')} {v:g}" for j, v in changes.items()) or "home"
+
+
+def _single_joint_views() -> list[dict[str, float]]:
+    """The distinct single-joint perturbations of the imagination pose, home first."""
+    home = {j: float(v) for j, v in zip(ARM_JOINTS, ARM_HOME_DEG, strict=True)}
+    out: list[dict[str, float]] = [{}]
     for joint, values in PERTURBED_VALUES_DEG.items():
-        i = ARM_JOINTS.index(joint)
         for v in values:
-            pose = list(home)
-            pose[i] = float(v)
-            if tuple(pose) not in poses:
-                poses.append(tuple(pose))
-    return poses
+            if float(v) != home[joint]:
+                out.append({joint: float(v)})
+    return out
 
 
-def view_plan(shape: str, n_views: int, seed: int) -> list[View]:
-    """The ``n_views`` viewpoints of ``shape``, a pure function of (shape, n_views, seed).
+def published_view_count(shape: str) -> int:
+    """How many views the published list has for ``shape`` (at least 12 for tools, objects)."""
+    check_shape(shape)
+    if shape in PUBLISHED_VIEWS:
+        return len(PUBLISHED_VIEWS[shape])
+    return PUBLISHED_VIEW_COUNTS.get(shape, 12)
 
-    Manipulators: view 0 is the home pose, then the 20 single-joint perturbations in a
-    seeded order; beyond those, poses that draw every perturbed joint at once.
-    Objects: seeded yaw in [0, 2 pi), offset within 2 cm, camera tilt up to 20 deg.
-    """
+
+def check_views(n_views: int | str) -> int | str:
+    """``n_views`` if it is a count >= 1 or ``"published"``, else ConfigError."""
+    if n_views == PUBLISHED:
+        return n_views
+    if isinstance(n_views, bool) or not isinstance(n_views, int):
+        raise ConfigError(f"views must be a count or {PUBLISHED!r}, got {n_views!r}")
     if n_views < 1:
         raise ConfigError(f"--views must be at least 1, got {n_views}")
+    return n_views
+
+
+def view_plan(shape: str, n_views: int | str, seed: int) -> list[View]:
+    """The viewpoints of ``shape``, a pure function of (shape, n_views, seed).
+
+    ``n_views="published"``: hands get the published perturbations (15, 15, 13), tools
+    and objects :func:`published_view_count` views. With a count, hands take the
+    published list first, then the single-joint perturbations in a seeded order, then
+    poses drawing every perturbed joint at once. Tools: held with the trials' tool
+    orientation, the working point at seeded places of :data:`TOOL_REGION` and heights
+    :data:`TOOL_HEIGHT` over the table. Objects: seeded positions in
+    :data:`OBJECT_REGION` and seeded yaws.
+    """
+    check_shape(shape)
+    check_views(n_views)
+    n = published_view_count(shape) if n_views == PUBLISHED else int(n_views)
     rng = np.random.default_rng([seed, sum(map(ord, shape)), len(shape)])
     if shape in OBJECTS:
+        x0, x1, y0, y1 = OBJECT_REGION
         return [
-            View(
-                index=i,
-                object_yaw=float(rng.uniform(0, 2 * np.pi)),
-                object_offset=(float(rng.uniform(-0.02, 0.02)), float(rng.uniform(-0.02, 0.02))),
-                camera_tilt=0.0 if i == 0 else float(rng.uniform(0, 20)),
-                camera_azimuth=float(rng.uniform(0, 360)),
-            )
-            for i in range(n_views)
+            View(index=i, object_xy=(float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))),
+                 object_yaw=float(rng.uniform(0, 2 * np.pi)), label="table")
+            for i in range(n)
         ]
-    poses = _single_joint_views()
-    ordered = [poses[0]] + [poses[1 + k] for k in rng.permutation(len(poses) - 1)]
-    while len(ordered) < n_views:
-        pose = list(ARM_HOME_DEG)
-        for joint, values in PERTURBED_VALUES_DEG.items():
-            pose[ARM_JOINTS.index(joint)] = float(rng.uniform(min(values), max(values)))
-        ordered.append(tuple(pose))
-    return [View(index=i, arm_deg=pose) for i, pose in enumerate(ordered[:n_views])]
+    if shape not in PUBLISHED_VIEWS:  # a tool, held over the table as in the trials
+        x0, x1, y0, y1 = TOOL_REGION
+        return [
+            View(index=i, effector_xyz=(float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)),
+                                        TABLE_Z + float(rng.uniform(*TOOL_HEIGHT)))
+                 , label="over the table")
+            for i in range(n)
+        ]
+    singles = _single_joint_views()
+    ordered = list(PUBLISHED_VIEWS[shape]) + [singles[k] for k in rng.permutation(len(singles))]
+    while len(ordered) < n:
+        ordered.append({j: float(rng.uniform(min(v), max(v))) for j, v in PERTURBED_VALUES_DEG.items()})
+    return [View(index=i, arm_deg=_pose(c), label=_label(c)) for i, c in enumerate(ordered[:n])]
+
+
+@dataclass(frozen=True)
+class Gaze:
+    """Head joints of one view [deg]: neck (pitch, roll, yaw) and eyes tilt."""
+
+    neck_deg: tuple[float, float, float] = eye.LOGGED_NECK_DEG
+    tilt_deg: float = 0.0
+
+
+def _eye_error(gaze: np.ndarray, target: np.ndarray) -> np.ndarray:
+    pitch, yaw, tilt = gaze
+    h = eye.left_eye_pose(neck_deg=(pitch, 0.0, yaw), eyes_deg=(tilt, 0.0, 0.0))
+    p = h[:3, :3].T @ (target - h[:3, 3])  # the target in the eye frame
+    return p[:2] / max(p[2], 1e-6)  # normalised image coordinates
+
+
+def gaze_at(target, iterations: int = 10) -> Gaze:
+    """The head joints that put ``target`` (root frame [m]) on the left eye's optical axis.
+
+    Like the iCub's gaze controller, the neck turns first (pitch and yaw, roll 0) and the
+    eyes tilt for what the neck's range leaves (version and vergence stay 0): damped
+    Gauss-Newton on iKin's eye chain within the neck and eye limits.
+    """
+    target = np.asarray(target, dtype=float)
+    g = np.array([eye.LOGGED_NECK_DEG[0], eye.LOGGED_NECK_DEG[2], 0.0])
+    lo, hi = np.array([_NECK_PITCH[0], _NECK_YAW[0], _EYE_TILT[0]]), np.array(
+        [_NECK_PITCH[1], _NECK_YAW[1], _EYE_TILT[1]])
+    for free in ((0, 1), (1, 2)):  # the neck first, then yaw with the eyes' tilt
+        for _ in range(iterations):
+            e = _eye_error(g, target)
+            jac = np.zeros((2, len(free)))
+            for k, i in enumerate(free):
+                step = np.zeros(3)
+                step[i] = 1e-3
+                jac[:, k] = (_eye_error(g + step, target) - e) / 1e-3
+            g[list(free)] -= np.linalg.lstsq(jac, e, rcond=None)[0]
+            g = np.clip(g, lo, hi)
+    return Gaze((float(g[0]), 0.0, float(g[1])), float(g[2]))
 
 
 @dataclass
@@ -114,22 +259,11 @@ class RenderedView:
     mask: np.ndarray | None
     descriptors: dict[str, float] | None
     error: str | None
-
-
-def _free_camera(position: np.ndarray, target: np.ndarray) -> mujoco.MjvCamera:
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    v = np.asarray(target) - np.asarray(position)
-    dist = float(np.linalg.norm(v))
-    cam.lookat[:] = target
-    cam.distance = dist
-    cam.azimuth = float(np.degrees(np.arctan2(v[1], v[0])))
-    cam.elevation = float(np.degrees(np.arcsin(np.clip(v[2] / dist, -1, 1))))
-    return cam
+    label: str = ""
 
 
 class Imaginer:
-    """Renders the silhouettes of one shape. Makes its own EGL context (one per process)."""
+    """Renders the silhouettes of one shape from the left eye. Makes its own EGL context."""
 
     def __init__(self, shape: str, width: int = 320, height: int = 240):
         check_shape(shape)
@@ -137,15 +271,28 @@ class Imaginer:
             raise ConfigError(f"image size must be within 16..4096 px, got {width}x{height}")
         self.shape = shape
         self.is_object = shape in OBJECTS
+        self.is_hand = shape in POSTURES
         self.scene: Scene = build_scene(
             MANIPULATORS["straight"].name if self.is_object else shape,
             shape if self.is_object else None,
-            object_xy=OBJECT_VIEW_XY,
             table=self.is_object,
             image_size=(width, height),
         )
         m = self.scene.model
-        self.geoms = self.scene.object_geoms if self.is_object else self.scene.manipulator_geoms
+        self.camera = m.camera(EYE_CAMERA).id
+        # the eye's vertical field of view at this image height (fy scales with height)
+        m.cam_fovy[self.camera] = eye.fovy_deg(height)
+        self.closing = round(HAND_CLOSING_PX * height / eye.EYE_IMAGE_SIZE[1]) if self.is_hand else 0
+        self._cam_pos0 = m.cam_pos[self.camera].copy()
+        self._cam_rot0 = np.zeros(9)
+        mujoco.mju_quat2Mat(self._cam_rot0, m.cam_quat[self.camera])
+        self._cam_rot0 = self._cam_rot0.reshape(3, 3)
+        if self.is_object:
+            self.geoms = self.scene.object_geoms
+        elif self.is_hand or not TOOL_WITH_HAND:
+            self.geoms = self.scene.manipulator_geoms
+        else:
+            self.geoms = np.concatenate([self.scene.tool_geoms, self.scene.hand_geoms])
         hidden = np.ones(m.ngeom, bool)
         hidden[self.geoms] = False
         m.geom_rgba[hidden, 3] = 0.0  # MuJoCo draws no geom whose alpha is 0
@@ -157,59 +304,71 @@ class Imaginer:
                 "Mesa's EGL (Debian: libegl1 libegl-mesa0 libgl1-mesa-dri)"
             ) from None
         self.renderer.enable_segmentation_rendering()
-        self.fovy = float(m.vis.global_.fovy)
-        self._home_camera = self._camera_at_home()
+        self._controller = None
 
-    def _geom_sphere(self) -> tuple[np.ndarray, float]:
+    def arm_deg(self, view: View) -> tuple[float, ...]:
+        """The arm joints of ``view`` [deg]: its own, or for a held tool the trials' IK
+        solution that brings the tool's working point to ``view.effector_xyz``."""
+        if view.effector_xyz is None:
+            return view.arm_deg
+        from .control import CartesianController, tool_rotation
+
+        sc = self.scene
+        sc.set_posture()
+        if self._controller is None:
+            self._controller = CartesianController(sc, rotation=tool_rotation())
+        self._controller.reset()
+        self._controller.settle(view.effector_xyz, iterations=60)
+        q = self._controller.configuration.q
+        return tuple(float(np.degrees(q[sc.joint_qpos_adr(j)])) for j in ARM_JOINTS)
+
+    def _centre(self) -> np.ndarray:
         d, m = self.scene.data, self.scene.model
-        centres = d.geom_xpos[self.geoms]
-        radius = np.max(np.linalg.norm(centres - centres.mean(0), axis=1) + m.geom_rbound[self.geoms])
-        return centres.mean(0), float(radius)
+        w = m.geom_rbound[self.geoms] + 1e-9
+        return (d.geom_xpos[self.geoms] * w[:, None]).sum(0) / w.sum()
 
-    def _camera_at_home(self) -> tuple[np.ndarray, np.ndarray]:
-        """Camera position and target fixed at the home pose; the arm moves under it."""
-        self.scene.set_posture()
-        centre, radius = self._geom_sphere()
+    def _set_eye_tilt(self, tilt_deg: float) -> None:
+        """Turn the eye camera on the head by the eyes' tilt (iKin's eye chain)."""
+        m = self.scene.model
+        flip = np.diag([1.0, -1.0, -1.0])  # iKin eye frame <-> MuJoCo camera frame
+        e0 = eye.left_eye_pose(eyes_deg=(0.0, 0.0, 0.0))
+        e1 = eye.left_eye_pose(eyes_deg=(tilt_deg, 0.0, 0.0))
+        delta = np.linalg.inv(e0) @ e1  # the eye's motion, in its own frame
+        rot = self._cam_rot0 @ flip @ delta[:3, :3] @ flip
+        m.cam_pos[self.camera] = self._cam_pos0 + self._cam_rot0 @ flip @ delta[:3, 3]
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, rot.reshape(-1))
+        m.cam_quat[self.camera] = quat
+
+    def pose(self, view: View) -> Gaze:
+        """Put the scene at ``view``, the head at the logged joints (hands) or gazing at
+        the shape (tools, objects); returns the head joints used."""
+        sc = self.scene
+        arm = self.arm_deg(view)
+        sc.set_posture(arm_deg=arm, neck_deg=eye.LOGGED_NECK_DEG)
         if self.is_object:
-            return centre, centre
-        d = self.scene.data
-        if self.scene.manipulator in ("stick", "rake", "hook"):
-            # tool frame: y = normal of the plane of shaft and head, -z = along the shaft
-            frame = d.site(self.scene.effector_site).xmat.reshape(3, 3)
-            normal = frame[:, 1] if frame[2, 1] > 0 else -frame[:, 1]
-            back = frame[:, 2]  # from the tip toward the grip
-            a = np.radians(TOOL_VIEW_ANGLE)
-            axis = np.sin(a) * normal + np.cos(a) * back
-            axis /= np.linalg.norm(axis)
+            sc.place_object(*view.object_xy, view.object_yaw)
+        gaze = Gaze(eye.LOGGED_NECK_DEG) if self.is_hand else gaze_at(self._centre())
+        self._set_eye_tilt(gaze.tilt_deg)
+        sc.set_posture(arm_deg=arm, neck_deg=gaze.neck_deg)
+        if self.is_hand:
+            sc.set_joint_targets({j: np.radians(v) for j, v in IMAGINATION_FINGERS_DEG.items()})
+        if self.is_object:
+            sc.place_object(*view.object_xy, view.object_yaw)
         else:
-            # from the robot's eye, which looks down at the hand (neck pitch -30 deg)
-            eye = d.body("icub/head").xpos + np.array([-0.06, -0.034, 0.05])
-            axis = (eye - centre) / np.linalg.norm(eye - centre)
-        fill = FILL if self.scene.manipulator in ("stick", "rake", "hook") else HAND_FILL
-        dist = radius / np.tan(np.radians(self.fovy) / 2) / fill
-        return centre + axis * dist, centre
+            mujoco.mj_forward(sc.model, sc.data)
+        return gaze
 
     def render(self, view: View) -> np.ndarray:
-        """The binary mask of one view."""
-        sc = self.scene
-        if self.is_object:
-            x = OBJECT_VIEW_XY[0] + view.object_offset[0]
-            y = OBJECT_VIEW_XY[1] + view.object_offset[1]
-            sc.place_object(x, y, view.object_yaw)
-            centre, radius = self._geom_sphere()
-            dist = radius / np.tan(np.radians(self.fovy) / 2) / (FILL * 1.4)
-            tilt, az = np.radians(view.camera_tilt), np.radians(view.camera_azimuth)
-            offset = np.array([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)])
-            cam = _free_camera(centre + offset * dist, centre)
-            if view.camera_tilt < 1e-6:
-                cam.elevation = -90.0
-                cam.azimuth = 180.0  # image up = forward (-x), as from the robot
-        else:
-            sc.set_posture(arm_deg=view.arm_deg)
-            cam = _free_camera(*self._home_camera)
-        self.renderer.update_scene(sc.data, camera=cam)
+        """The binary mask of one view, as the left eye sees it."""
+        self.pose(view)
+        self.renderer.update_scene(self.scene.data, camera=self.camera)
         seg = self.renderer.render()
-        return np.isin(seg[..., 0], self.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+        mask = np.isin(seg[..., 0], self.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+        if self.closing > 1 and mask.any():
+            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (self.closing, self.closing))
+            mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
+        return mask
 
     def views(self, plan: list[View]) -> Iterator[RenderedView]:
         for view in plan:
@@ -219,80 +378,108 @@ class Imaginer:
                     raise FeatureError("empty silhouette (the shape is out of view)")
                 if features.touches_border(mask):
                     raise FeatureError("silhouette clipped by the image border")
-                yield RenderedView(self.shape, view.index, mask, features.describe(mask), None)
+                yield RenderedView(self.shape, view.index, mask, features.describe(mask), None, view.label)
             except FeatureError as exc:
-                yield RenderedView(self.shape, view.index, mask, None, str(exc))
+                yield RenderedView(self.shape, view.index, mask, None, str(exc), view.label)
 
     def close(self) -> None:
         self.renderer.close()
 
 
 @dataclass
-class ImaginationSummary:
-    """What :func:`imagine` wrote: good rows, failed views (shape, view, reason), paths."""
+class Imagination:
+    """What :func:`imagine` computed: every rendered view, in shape then view order."""
 
-    rows: list[dict]
-    failures: list[tuple[str, int, str]]
-    out_dir: object
-    seconds: float
+    views: list[RenderedView] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def rows(self) -> list[dict]:
+        """One row per described view: shape, view and the 13 descriptors."""
+        return [{"shape": v.shape, "view": v.view, **v.descriptors} for v in self.views if v.error is None]
+
+    @property
+    def failures(self) -> list[tuple[str, int, str]]:
+        """(shape, view, reason) of every view that could not be described."""
+        return [(v.shape, v.view, v.error) for v in self.views if v.error is not None]
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Views rendered per shape."""
+        out: dict[str, int] = {}
+        for v in self.views:
+            out[v.shape] = out.get(v.shape, 0) + 1
+        return out
+
+
+#: Kept for callers of the former name.
+ImaginationSummary = Imagination
 
 
 def imagine(
     shapes: list[str],
-    n_views: int,
-    out_dir,
-    size: tuple[int, int] = (320, 240),
+    n_views: int | str = PUBLISHED,
+    size: tuple[int, int] = eye.EYE_IMAGE_SIZE,
     seed: int = 0,
     progress: bool = True,
-) -> ImaginationSummary:
-    """Render ``n_views`` silhouettes of every shape into ``out_dir``.
+) -> Imagination:
+    """Render and describe the views of every shape (``n_views``: a count or "published").
 
-    Writes ``<shape>/NNN.png`` (binary masks, 0/255), ``views.parquet`` and ``views.csv``
-    (one row per good view), ``view_errors.csv`` when a view failed, and
-    ``contact_sheet.png``. Names and sizes are checked before anything renders.
+    Names and the view count are checked before anything renders. Writes nothing: see
+    :func:`write_imagination`.
     """
     import time
-    from pathlib import Path
 
-    import cv2
     from tqdm import tqdm
+
+    for shape in shapes:
+        check_shape(shape)
+    check_views(n_views)
+    start = time.perf_counter()
+    plans = {shape: view_plan(shape, n_views, seed) for shape in dict.fromkeys(shapes)}
+    result = Imagination()
+    bar = tqdm(total=sum(map(len, plans.values())), unit="view", disable=not progress, desc="imagine")
+    for shape, plan in plans.items():
+        imaginer = Imaginer(shape, *size)
+        try:
+            for rv in imaginer.views(plan):
+                result.views.append(rv)
+                bar.update(1)
+                bar.set_postfix(shape=shape, failed=len(result.failures))
+        finally:
+            imaginer.close()
+    bar.close()
+    result.seconds = time.perf_counter() - start
+    return result
+
+
+def write_imagination(result: Imagination, out_dir) -> None:
+    """Write ``<shape>/NNN.png`` (binary masks, 0/255), ``views.parquet`` and ``views.csv``
+    (one row per good view), ``view_errors.csv`` when a view failed, ``contact_sheet.png``.
+    """
+    from pathlib import Path
 
     from .dataset import atomic_write_bytes, views_table, write_views
     from .report import contact_sheet
 
-    for shape in shapes:
-        check_shape(shape)
-    if n_views < 1:
-        raise ConfigError(f"--views must be at least 1, got {n_views}")
     out = Path(out_dir)
-    start = time.perf_counter()
-    rows: list[dict] = []
-    failures: list[tuple[str, int, str]] = []
     sheet: dict[str, list] = {}
-    bar = tqdm(total=len(shapes) * n_views, unit="view", disable=not progress, desc="imagine")
-    for shape in dict.fromkeys(shapes):
-        imaginer = Imaginer(shape, *size)
-        sheet[shape] = []
-        (out / shape).mkdir(parents=True, exist_ok=True)
-        for rv in imaginer.views(view_plan(shape, n_views, seed)):
-            ok, png = cv2.imencode(".png", rv.mask.astype(np.uint8) * 255)
-            atomic_write_bytes(out / shape / f"{rv.view:03d}.png", png.tobytes())
-            if rv.error:
-                failures.append((shape, rv.view, rv.error))
-                sheet[shape].append(None)
-            else:
-                rows.append({"shape": shape, "view": rv.view, **rv.descriptors})
-                sheet[shape].append(rv.mask)
-            bar.update(1)
-            bar.set_postfix(shape=shape, failed=len(failures))
-        imaginer.close()
-    bar.close()
-    write_views(views_table(rows), out)
+    for rv in result.views:
+        (out / rv.shape).mkdir(parents=True, exist_ok=True)
+        _, png = cv2.imencode(".png", rv.mask.astype(np.uint8) * 255)
+        atomic_write_bytes(out / rv.shape / f"{rv.view:03d}.png", png.tobytes())
+        sheet.setdefault(rv.shape, []).append(None if rv.error else rv.mask)
+    write_views(views_table(result.rows), out)
     errors_csv = out / "view_errors.csv"
-    if failures:
-        text = "shape,view,reason\n" + "".join(f"{s},{v},{r}\n" for s, v, r in failures)
+    if result.failures:
+        text = "shape,view,reason\n" + "".join(f"{s},{v},{r}\n" for s, v, r in result.failures)
         atomic_write_bytes(errors_csv, text.encode())
     else:
         errors_csv.unlink(missing_ok=True)
     contact_sheet(sheet, out / "contact_sheet.png")
-    return ImaginationSummary(rows, failures, out, time.perf_counter() - start)
+
+
+__all__ = [
+    "PUBLISHED", "PUBLISHED_VIEWS", "View", "view_plan", "Imaginer", "Imagination", "imagine",
+    "write_imagination", "gaze_at", "Gaze", "NECK_JOINTS", "TABLE_Z",
+]

@@ -38,7 +38,7 @@ class ReproduceSummary:
 
 
 def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
-    from .imagination import imagine
+    from .imagination import imagine, write_imagination
 
     shapes = list(dict.fromkeys(config.campaign.manipulators + config.campaign.objects))
     views_dir = out / "views"
@@ -51,8 +51,9 @@ def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
                 return f"reused {len(shapes)} shapes x {config.views} views in {views_dir}"
         except json.JSONDecodeError:
             pass
-    summary = imagine(shapes, config.views, views_dir, size=config.image_size, seed=config.seed,
+    summary = imagine(shapes, config.views, size=config.image_size, seed=config.seed,
                       progress=progress)
+    write_imagination(summary, views_dir)
     atomic_write_json(stamp_path, stamp)
     failed = f", {len(summary.failures)} failed (views/view_errors.csv)" if summary.failures else ""
     return f"rendered {len(shapes)} shapes x {config.views} views in {summary.seconds:.1f} s{failed}"
@@ -84,6 +85,31 @@ def _draw_table(success: dict, metrics: dict) -> str:
         lines.append(f"| {tool} | {rate} | {'n/a' if h is None else f'{h:.2f}'} | "
                      f"{'n/a' if t is None else f'{t:.2f}'} |")
     return "\n".join(lines)
+
+
+def _view_fidelity_section(out: Path) -> list[str]:
+    """report.md lines: the views' descriptor means beside the published (none without views)."""
+    from .dataset import read_views
+    from .fidelity import HAND_TOLERANCE, SD_TOLERANCE, format_view_fidelity, view_fidelity
+
+    table = out / "views" / "views.parquet"
+    if not table.exists():
+        return []
+    rows = view_fidelity(read_views(table))
+    if not rows:
+        return []
+    return [
+        "## The silhouettes against the real iCub's",
+        "",
+        "Descriptor means over each shape's views beside the published means and spreads "
+        f"(REFERENCE section 4); within tolerance: hands within {HAND_TOLERANCE} of the "
+        f"published mean, tools and objects within {SD_TOLERANCE:g} published sd.",
+        "",
+        "```",
+        format_view_fidelity(rows),
+        "```",
+        "",
+    ]
 
 
 def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dict[str, str]) -> Path:
@@ -131,6 +157,7 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
         format_fidelity(fid),
         "```",
         "",
+        *_view_fidelity_section(out),
         "## Effect prediction",
         "",
         accuracy_table(metrics),

@@ -40,6 +40,11 @@ TABLE_Y = (-0.60, 0.40)
 TABLE_THICKNESS = 0.04
 
 ROBOT = "icub/"  # prefix PyMJCF gives the robot's names
+#: The robot's left eye camera (on the head; iKin's eye chain, icub_aff_sim.eye): what
+#: the robot sees. Every imagination view is rendered from it.
+EYE_CAMERA = ROBOT + "eye"
+#: An optional camera above the table (``build_scene(..., overview_camera=True)``).
+OVERVIEW_CAMERA = "overview"
 
 
 @cache
@@ -149,6 +154,7 @@ def build_scene(
     object_xy: tuple[float, float] = (-0.35, -0.15),
     table: bool = True,
     image_size: tuple[int, int] = (640, 480),
+    overview_camera: bool = False,
 ) -> Scene:
     """Compose and compile a scene.
 
@@ -158,6 +164,8 @@ def build_scene(
         object_xy: where the object stands on the table, root frame [m].
         table: include the table (the hand imagination renders without it).
         image_size: the largest offscreen image (width, height) [px] this scene will render.
+        overview_camera: also add :data:`OVERVIEW_CAMERA` above the table (not the robot's
+            view; the robot's left eye is always there as :data:`EYE_CAMERA`).
     """
     man = manipulator(manipulator_name)
     if object_name is not None:
@@ -173,13 +181,8 @@ def build_scene(
     arena.worldbody.add("light", pos=(-0.4, 0.0, 1.5), dir=(0, 0, -1), directional=True)
 
     robot = robot_model()
-    # the robot's eye camera for the hand imagination: from the head, tracking the palm
-    palm_body = robot.find("body", "l_hand_palm_link")
-    head = robot.find("body", "head")
-    if palm_body is None or head is None:
-        raise AssetError("the iCub model lacks l_hand_palm_link or head; regenerate it")
-    head.add("camera", name="hand_view", mode="targetbody", target=palm_body, pos=(0, 0.05, 0.06),
-             fovy=40)
+    if robot.find("camera", "eye") is None:
+        raise AssetError("the iCub model lacks the eye camera; run `python -m icub_aff_sim.build_model`")
     if man.is_tool:
         mount = robot.find("site", "tool_mount")
         mount.attach(_load(assets.tools_dir() / f"{man.name}.xml"))
@@ -198,9 +201,10 @@ def build_scene(
         frame = arena.attach(obj)
         frame.add("freejoint")
         frame.pos = (object_xy[0], object_xy[1], TABLE_Z)
-    # a camera above the table for the object imagination; moved per view
-    arena.worldbody.add("camera", name="top", pos=(-0.35, -0.15, TABLE_Z + 0.45),
-                        xyaxes=(0, 1, 0, -1, 0, 0), fovy=30)
+    if overview_camera:
+        # not the robot's view: a camera above the table, for a person watching a trial
+        arena.worldbody.add("camera", name=OVERVIEW_CAMERA, pos=(-0.35, -0.15, TABLE_Z + 0.6),
+                            xyaxes=(0, 1, 0, -1, 0, 0), fovy=45)
 
     try:
         physics = mjcf.Physics.from_mjcf_model(arena)
@@ -235,4 +239,4 @@ def known_objects() -> tuple[str, ...]:
     return tuple(OBJECTS)
 
 
-__all__ = ["Scene", "build_scene", "TABLE_Z", "FINGER_JOINTS"]
+__all__ = ["Scene", "build_scene", "TABLE_Z", "FINGER_JOINTS", "EYE_CAMERA", "OVERVIEW_CAMERA"]
