@@ -12,8 +12,8 @@ on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) s
 
 Each view is a binary segmentation mask of the manipulator (palm and fingers, or the
 tool alone) or the object, every other geom hidden. Hands are rendered with an
-imagination-only finger mapping (:data:`IMAGINATION_FINGERS_DEG`) and a morphological
-closing (:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in
+imagination-only thumb (:data:`IMAGINATION_FINGERS_DEG`) and a morphological closing
+and opening (:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in
 for the classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md).
 The acting hand of the trials is not touched.
 
@@ -107,10 +107,13 @@ IMAGINATION_FINGERS_DEG: dict[str, float] = {
     "l_hand_metacarpus_joint": 40.0,
     "l_hand_index_adduction_joint": 0.0,
 }
-#: Diameter of the elliptic closing applied to hand masks at 240 px image height [px]
-#: (scaled with the height): merges the mk3 fingers' gaps and serrations into the
-#: smooth outline of the classic hand's CAD fingers.
-HAND_CLOSING_PX = 15
+#: Diameters of the elliptic closing, then opening, applied to hand masks at 240 px
+#: image height [px] (scaled with the height): the closing merges the mk3 fingers' gaps
+#: and serrations into the smooth outline of the classic hand's CAD fingers; an
+#: opening would trim the slivers it leaves (off by default, see below).
+HAND_CLOSING_PX = 17
+HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30): 12 of 15 hand means, but
+# the hand-trained network then selects the hook for draw at 0.62 (measured 0.90)
 #: A tool's silhouette is the tool alone (True: with the fist that holds it; measured
 #: worse against the published stick, whose convexity it drops from 0.87 to 0.71).
 TOOL_WITH_HAND = False
@@ -282,7 +285,9 @@ class Imaginer:
         self.camera = m.camera(EYE_CAMERA).id
         # the eye's vertical field of view at this image height (fy scales with height)
         m.cam_fovy[self.camera] = eye.fovy_deg(height)
-        self.closing = round(HAND_CLOSING_PX * height / eye.EYE_IMAGE_SIZE[1]) if self.is_hand else 0
+        scale = height / eye.EYE_IMAGE_SIZE[1]
+        self.closing = round(HAND_CLOSING_PX * scale) if self.is_hand else 0
+        self.opening = round(HAND_OPENING_PX * scale) if self.is_hand else 0
         self._cam_pos0 = m.cam_pos[self.camera].copy()
         self._cam_rot0 = np.zeros(9)
         mujoco.mju_quat2Mat(self._cam_rot0, m.cam_quat[self.camera])
@@ -365,10 +370,17 @@ class Imaginer:
         self.renderer.update_scene(self.scene.data, camera=self.camera)
         seg = self.renderer.render()
         mask = np.isin(seg[..., 0], self.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
-        if self.closing > 1 and mask.any():
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (self.closing, self.closing))
-            mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel) > 0
-        return mask
+        return self.smooth(mask)
+
+    def smooth(self, mask: np.ndarray) -> np.ndarray:
+        """The hands' closing and opening (:data:`HAND_CLOSING_PX`); other shapes as they are."""
+        if not mask.any():
+            return mask
+        out = mask.astype(np.uint8)
+        for size, op in ((self.closing, cv2.MORPH_CLOSE), (self.opening, cv2.MORPH_OPEN)):
+            if size > 1:
+                out = cv2.morphologyEx(out, op, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
+        return out > 0
 
     def views(self, plan: list[View]) -> Iterator[RenderedView]:
         for view in plan:
