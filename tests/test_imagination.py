@@ -61,7 +61,7 @@ def test_descriptors_show_the_pattern_of_the_real_robot(run):
     ecc, conv, comp = mean["eccentricity"], mean["convexity"], mean["compactness"]
     # the straight hand is elongated and convex, arched and bent are not (REFERENCE 4)
     assert ecc["straight"] < min(ecc["arched"], ecc["bent"])
-    assert conv["straight"] > mean["convexity"]["arched"]
+    assert conv["straight"] > max(conv["arched"], conv["bent"])
     # the stick is the most elongated, most convex tool; the rake and hook are concave
     assert ecc["stick"] < min(ecc["rake"], ecc["hook"])
     assert conv["stick"] > max(conv["rake"], conv["hook"])
