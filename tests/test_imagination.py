@@ -258,3 +258,28 @@ def test_bad_requests_are_refused():
         view_plan("pear", 0, seed=0)
     with pytest.raises(ConfigError, match="count or 'published'"):
         view_plan("pear", "some", seed=0)
+
+
+def test_fidelity_views_table_counts_what_matches(run, capsys):
+    from icub_aff_sim.cli import main
+
+    out, _ = run
+    assert main(["fidelity", "--views", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.count("\n") == 1 + 50 + 2  # header, 10 shapes x 5 descriptors, counts
+    hands = int(text.split("hands: ")[1].split(" of 15")[0])
+    assert hands >= 11  # measured: 11 of 15 hand means within 0.05 (README)
+    assert "of which the 2017 campaign's tools and objects (stick, rake, hook, pear, ylego)" in text
+    assert main(["fidelity", "--views", str(out / "nothing")]) == 2
+
+
+def test_config_views_published_or_a_count():
+    from icub_aff_sim.config import parse_config
+
+    base = "[campaign]\nmanipulators=['straight']\nobjects=['pear']\nactions=['draw']\nrepetitions=1\n"
+    assert parse_config("[imagination]\nviews = 'published'\n" + base).views == "published"
+    assert parse_config("[imagination]\nviews = 5\n" + base).views == 5
+    with pytest.raises(ConfigError, match='count or "published"'):
+        parse_config("[imagination]\nviews = 'all'\n" + base)
+    paper = Path(__file__).resolve().parents[1] / "experiments" / "paper.toml"
+    assert parse_config(paper.read_text(), str(paper)).views == "published"

@@ -42,6 +42,9 @@ def test_reproduce_writes_every_stage(run):
     assert "![effects](effects.png)" in report and "measured draw success" in report
     # 2 trials per cell: the effects went the right way
     assert "4 of 4 cells agree" in report
+    # the views' descriptor means beside the published ones, next to the effect table
+    assert "## The silhouettes against the real iCub's" in report
+    assert "hands: " in report and " of 5 means within 0.05" in report
 
 
 def test_reproduce_again_reuses_everything(run):
