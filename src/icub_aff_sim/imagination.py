@@ -114,8 +114,10 @@ IMAGINATION_FINGERS_DEG: dict[str, float] = {
 HAND_CLOSING_PX = 17
 HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30): 12 of 15 hand means, but
 # the hand-trained network then selects the hook for draw at 0.62 (measured 0.90)
-#: A tool's silhouette is the tool alone (True: with the fist that holds it; measured
-#: worse against the published stick, whose convexity it drops from 0.87 to 0.71).
+#: A tool's silhouette is the tool alone. True adds the fist that holds it: measured, 10
+#: instead of 7 of the 25 tool and object means within one published sd, but the stick's
+#: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
+#: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1).
 TOOL_WITH_HAND = False
 #: Neck limits for the gaze at tools and objects [deg] (pitch, yaw), within V2_5's.
 _NECK_PITCH = (-40.0, 30.0)
