@@ -469,7 +469,8 @@ def imagine(
 
 def write_imagination(result: Imagination, out_dir) -> None:
     """Write ``<shape>/NNN.png`` (binary masks, 0/255), ``views.parquet`` and ``views.csv``
-    (one row per good view), ``view_errors.csv`` when a view failed, ``contact_sheet.png``.
+    (one row per good view), ``view_errors.csv`` when a view failed, ``contact_sheet.png``
+    (each tile cut to its silhouette: hands span about 90 px of the eye's 320x240).
     """
     from pathlib import Path
 
@@ -490,7 +491,7 @@ def write_imagination(result: Imagination, out_dir) -> None:
         atomic_write_bytes(errors_csv, text.encode())
     else:
         errors_csv.unlink(missing_ok=True)
-    contact_sheet(sheet, out / "contact_sheet.png")
+    contact_sheet(sheet, out / "contact_sheet.png", crop=True)
 
 
 __all__ = [

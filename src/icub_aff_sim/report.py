@@ -17,10 +17,29 @@ THUMB = (128, 96)  # (width, height) [px]
 LABEL_W = 110  # [px]
 
 
+def _crop(mask: np.ndarray, thumb: tuple[int, int], margin: float = 0.15) -> np.ndarray:
+    """``mask`` cut to its foreground's box (plus ``margin``) at the thumbnail's aspect."""
+    ys, xs = np.nonzero(mask)
+    if not len(xs):
+        return mask
+    cx, cy = (xs.min() + xs.max()) / 2, (ys.min() + ys.max()) / 2
+    half_w = max(xs.max() - xs.min() + 1, (ys.max() - ys.min() + 1) * thumb[0] / thumb[1]) * (0.5 + margin)
+    half_h = half_w * thumb[1] / thumb[0]
+    x0, x1 = int(round(cx - half_w)), int(round(cx + half_w))
+    y0, y1 = int(round(cy - half_h)), int(round(cy + half_h))
+    out = np.zeros((y1 - y0, x1 - x0), mask.dtype)
+    sx0, sy0 = max(x0, 0), max(y0, 0)
+    sx1, sy1 = min(x1, mask.shape[1]), min(y1, mask.shape[0])
+    out[sy0 - y0 : sy1 - y0, sx0 - x0 : sx1 - x0] = mask[sy0:sy1, sx0:sx1]
+    return out
+
+
 def contact_sheet(
-    masks: Mapping[str, Sequence[np.ndarray | None]], path: Path, thumb: tuple[int, int] = THUMB
+    masks: Mapping[str, Sequence[np.ndarray | None]], path: Path, thumb: tuple[int, int] = THUMB,
+    crop: bool = False,
 ) -> Path:
-    """One row of thumbnails per shape (label on the left); failed views drawn crossed out."""
+    """One row of thumbnails per shape (label on the left); failed views drawn crossed out.
+    With ``crop`` each tile shows its silhouette's box (the silhouettes' scale differs)."""
     w, h = thumb
     n = max((len(v) for v in masks.values()), default=1)
     rows = []
@@ -34,7 +53,8 @@ def contact_sheet(
                 cv2.line(tile, (0, 0), (w - 1, h - 1), 90, 2)
                 cv2.line(tile, (0, h - 1), (w - 1, 0), 90, 2)
             else:
-                tile = 255 - cv2.resize(mask.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_AREA)
+                shown = _crop(mask, thumb) if crop else mask
+                tile = 255 - cv2.resize(shown.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_AREA)
             row[:, x : x + w] = tile
         rows.append(row)
         rows.append(np.full((2, row.shape[1]), 180, np.uint8))
