@@ -9,6 +9,10 @@
   every few trials; a campaign killed at any moment (even ``kill -9``) loses at most the
   trials not yet written, and the same command finishes it: trials already in RUN are
   skipped, so every trial id ends up in exactly one row.
+- With ``record``, each trial's per-step trajectory (trajectory.py, 25 Hz) goes to
+  ``RUN/trajectories/part-*.parquet``, written just before the trial rows of the same
+  trials, so a trial row always has its trajectory; a rerun with ``record`` also
+  records the trials already in RUN without one (re-simulated: the rows are equal).
 - ``RUN/manifest.json`` records the format version, package version and config hash;
   a RUN holding a different experiment is refused, never mixed.
 """
@@ -31,7 +35,10 @@ from .dataset import (
     atomic_write_bytes,
     atomic_write_json,
     read_trials,
+    recorded_trial_ids,
+    trajectories_table,
     trials_table,
+    write_trajectories_part,
     write_trials_part,
 )
 from .errors import ConfigError, DatasetError
@@ -113,44 +120,69 @@ def done_trial_ids(run_dir: Path) -> set[str]:
     return set(table.column("trial_id").to_pylist())
 
 
+def _unrecorded(run_dir: Path, done: set[str]) -> set[str]:
+    """Trials in RUN that were attempted but have no trajectory there."""
+    if not done:
+        return set()
+    table = read_trials(run_dir)
+    attempted = {t for t, s in zip(table.column("trial_id").to_pylist(),
+                                   table.column("status").to_pylist(), strict=True)
+                 if s not in NOT_ATTEMPTED}
+    return attempted - recorded_trial_ids(run_dir)
+
+
 # --- executors ----------------------------------------------------------------------
 
 _RUNNER: TrialRunner | None = None
+_RECORD = False
+#: Trial statuses with no steps to record: the trial was not attempted.
+NOT_ATTEMPTED = ("unsafe", "unreachable")
 
 
-def _init_worker(noise: NoiseConfig) -> None:
+def _init_worker(noise: NoiseConfig, record: bool = False) -> None:
     """Per worker: one TrialRunner, and one BLAS/OpenMP thread.
 
     Each worker is one core's worth of work: BLAS threads would oversubscribe the
     cores, and a thread count that differed between runs could change the rounding of
     the IK's linear algebra, and with it the trials.
     """
-    global _RUNNER
+    global _RUNNER, _RECORD
     from threadpoolctl import threadpool_limits
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     threadpool_limits(1)
     _RUNNER = TrialRunner(noise)
+    _RECORD = record
 
 
 def _run_one(spec: TrialSpec) -> dict:
+    """The trial's row; when recording, with its trajectory's columns under "_trajectory"."""
     assert _RUNNER is not None
-    return _RUNNER.run(spec).row()
+    if not _RECORD:
+        return _RUNNER.run(spec).row()
+    from .trajectory import TrajectoryRecorder
+
+    recorder = TrajectoryRecorder(spec.trial_id)
+    row = _RUNNER.run(spec, observer=recorder).row()
+    row["_trajectory"] = recorder.columns()
+    return row
 
 
-def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[dict]:
+def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
+           record: bool = False) -> Iterator[dict]:
     if workers == 1:
-        _init_worker(noise)
+        _init_worker(noise, record)
         for spec in specs:
             yield _run_one(spec)
         return
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(noise,)) as pool:
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(noise, record)) as pool:
         # group by scene so each worker reuses its compiled scenes
         yield from pool.imap_unordered(_run_one, specs, chunksize=4)
 
 
-def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[dict]:
+def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
+         record: bool = False) -> Iterator[dict]:
     try:
         import ray
     except ImportError:
@@ -168,14 +200,14 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[d
 
     @ray.remote
     class Worker:
-        def __init__(self, noise):
-            _init_worker(noise)
+        def __init__(self, noise, record):
+            _init_worker(noise, record)
 
         def run(self, batch):
             return [_run_one(s) for s in batch]
 
     try:
-        actors = [Worker.remote(noise) for _ in range(workers)]
+        actors = [Worker.remote(noise, record) for _ in range(workers)]
         batches = [specs[i : i + 4] for i in range(0, len(specs), 4)]
         pending = {}
         queue = list(batches)
@@ -215,9 +247,10 @@ def run_campaign(
     executor: str = "local",
     limit: int | None = None,
     progress: bool = True,
+    record: bool = False,
 ) -> CampaignSummary:
     """Run every trial of ``config`` not yet in ``run_dir``; see the module docstring."""
-    from tqdm import tqdm
+    from .progress import Progress
 
     if executor not in EXECUTORS:
         raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
@@ -230,6 +263,9 @@ def run_campaign(
     specs = trial_specs(config)
     done = done_trial_ids(run_dir)
     todo = [s for s in specs if s.trial_id not in done]
+    if record:  # trials in RUN without a trajectory run again, for it alone
+        unrecorded = _unrecorded(run_dir, done)
+        todo = [s for s in specs if s.trial_id not in done or s.trial_id in unrecorded]
     if limit is not None:
         todo = todo[:limit]
     counts: Counter = Counter()
@@ -238,7 +274,16 @@ def run_campaign(
     last_flush = time.perf_counter()
     part_no = [len(list((run_dir / "trials").glob("part-*.parquet")))]
 
+    trajectories: list[dict] = []
+
     def flush() -> None:
+        if trajectories:  # first: a trial row in RUN always has its trajectory
+            stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
+            write_trajectories_part(trajectories_table(trajectories),
+                                    run_dir / "trajectories" / f"part-{stamp}.parquet")
+            trajectories.clear()
+            if not buffer:
+                part_no[0] += 1
         if buffer:
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
             write_trials_part(trials_table(sorted(buffer, key=lambda r: r["trial_id"])),
@@ -246,15 +291,22 @@ def run_campaign(
             part_no[0] += 1
             buffer.clear()
 
-    bar = tqdm(total=len(specs), initial=len(done),
-               unit="trial", disable=not progress, desc="collect", smoothing=0.05)
+    rerun = sum(s.trial_id in done for s in todo)  # run again to record them
+    bar = Progress(len(specs), "collect", "trial", initial=len(done) - rerun, enabled=progress)
     try:
-        for row in EXECUTORS[executor](todo, config.noise, min(workers, max(1, len(todo)))):
-            buffer.append(row)
+        run = EXECUTORS[executor]
+        n_workers = min(workers, max(1, len(todo)))
+        rows = (run(todo, config.noise, n_workers, record=True) if record
+                else run(todo, config.noise, n_workers))
+        for row in rows:
+            trajectory = row.pop("_trajectory", None)
+            if trajectory is not None:
+                trajectories.append(trajectory)
+            if row["trial_id"] not in done:
+                buffer.append(row)
             counts[row["status"]] += 1
-            bar.update(1)
-            bar.set_postfix({k: counts[k] for k in sorted(counts)}, refresh=False)
-            if len(buffer) >= FLUSH_EVERY or time.perf_counter() - last_flush > FLUSH_SECONDS:
+            bar.update(1, counts)
+            if max(len(buffer), len(trajectories)) >= FLUSH_EVERY or time.perf_counter() - last_flush > FLUSH_SECONDS:
                 flush()
                 last_flush = time.perf_counter()
     finally:

@@ -82,12 +82,14 @@ def _cmd_collect(args: argparse.Namespace) -> int:
 
     config = load_config(args.config)  # every config error surfaces before any work
     summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
-                           limit=args.limit, progress=not args.quiet)
+                           limit=args.limit, progress=not args.quiet, record=args.record)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.counts.items())) or "nothing to do"
     rate = summary.ran / summary.seconds if summary.seconds > 0 else 0.0
     print(f"collect {config.name}: {summary.ran} trials run in {summary.seconds:.1f} s "
           f"({rate:.2f} trials/s), {summary.skipped} already done, of {summary.total}: {counts}")
     print(f"wrote {args.out}/trials/part-*.parquet and {args.out}/manifest.json")
+    if args.record:
+        print(f"wrote {args.out}/trajectories/part-*.parquet (25 Hz, every attempted trial)")
     return 0
 
 
@@ -381,6 +383,81 @@ def _add_learning_commands(sub) -> None:
     p.set_defaults(func=_cmd_regress)
 
 
+# --- looking at a trial: replay and the viewer (issue 11) ------------------------------
+
+def _fps(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected frames per second, got {text!r}") from None
+    if not 0 < value <= 25:
+        raise argparse.ArgumentTypeError(f"--fps must be within (0, 25] (the control rate), got {text}")
+    return value
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from .replay import check_video_path, replay_trial
+
+    out = check_video_path(args.out or Path(f"{args.trial_id}.mp4"))
+    s = replay_trial(args.run, args.trial_id, out, camera=args.camera, size=args.size,
+                     fps=args.fps, overlay=not args.no_overlay)
+    phases = ", ".join(f"{k} {v}" for k, v in s.phases.items())
+    print(f"wrote {s.path}: {s.frames} frames {s.size[0]}x{s.size[1]} at {args.fps:g} fps "
+          f"({phases}) in {s.seconds:.1f} s")
+    print(f"{s.trial_id}: {s.verdict()}")
+    return 0 if s.matches else 1
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .replay import view
+
+    def opened():
+        print(f"viewer open: {args.manipulator}" + (f" and {args.object}" if args.object else "")
+              + " at the home pose; close the window to quit", flush=True)
+
+    view(args.manipulator, args.object, seconds=args.seconds, on_open=opened)
+    return 0
+
+
+def _add_replay_commands(sub) -> None:
+    p = sub.add_parser(
+        "replay",
+        help="re-simulate one trial of a run and write it as a video",
+        description="Run trial TRIAL_ID of RUN again from the run's config and the trial's "
+        "seed (a trial depends on nothing else), render it offscreen (EGL) and write an MP4 "
+        "or GIF. The replayed final object position is compared with the stored one "
+        "(exactly: float64) and the verdict printed; exit status 1 on a mismatch (both "
+        "positions are shown). Cameras: side (default, from the robot's left front), eye "
+        "(the robot's eye), or any camera of the scene.",
+        epilog="example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("trial_id", metavar="TRIAL_ID", help="e.g. rake-pear-draw-000")
+    p.add_argument("--out", type=Path, default=None,
+                   help="FILE.mp4 or FILE.gif (default ./TRIAL_ID.mp4)")
+    p.add_argument("--camera", default="side", help="side (default), eye or a scene camera name")
+    p.add_argument("--size", type=_size, default=(320, 240), help="frame size WxH (default 320x240)")
+    p.add_argument("--fps", type=_fps, default=25.0,
+                   help="frames per simulated second, at most 25 (default 25: real time)")
+    p.add_argument("--no-overlay", action="store_true",
+                   help="no text (trial, phase, time) and no object path")
+    p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser(
+        "view",
+        help="open the interactive MuJoCo viewer on a scene at the home pose",
+        description="mujoco.viewer on the scene of a manipulator (and an object on the "
+        "table), the arm at its home pose, the physics running in real time. Needs a "
+        "display; on a headless machine use `replay`.",
+        epilog="example: icub-aff-sim view --manipulator rake --object pear",
+    )
+    p.add_argument("--manipulator", required=True, help=f"one of {', '.join(MANIPULATORS)}")
+    p.add_argument("--object", default=None, help=f"one of {', '.join(OBJECTS)} (default none)")
+    p.add_argument("--seconds", type=float, default=None,
+                   help="close the viewer after this long (default: when its window closes)")
+    p.set_defaults(func=_cmd_view)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="icub-aff-sim",
@@ -444,6 +521,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="local processes (default) or Ray tasks (pip install -e '.[ray]')")
     p.add_argument("--limit", type=int, default=None, help="run at most N of the remaining trials")
+    p.add_argument("--record", action="store_true",
+                   help="also write per-step trajectories (25 Hz: time, phase, torso and arm "
+                   "joints, effector and object poses, contact) to OUT/trajectories/; trials "
+                   "already in OUT without one are simulated again for it")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_collect)
 
@@ -490,6 +571,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_reproduce)
 
     _add_learning_commands(sub)
+    _add_replay_commands(sub)
     return parser
 
 

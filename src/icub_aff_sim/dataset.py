@@ -310,3 +310,88 @@ def read_affordances(run_dir: Path) -> tuple[pa.Table, dict[str, str]]:
     meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()
             if not k.startswith(b"ARROW:")}
     return table.select(list(AFFORDANCE_COLUMNS)).cast(AFFORDANCE_SCHEMA), meta
+
+
+# --- trajectories ----------------------------------------------------------------------
+
+
+def _trajectory_schema() -> pa.Schema:
+    from .postures import ARM_JOINTS, TORSO_JOINTS
+
+    pose = ("x", "y", "z", "qw", "qx", "qy", "qz")
+    return pa.schema(
+        [("trial_id", pa.string()), ("step", pa.int32()), ("time", pa.float64()),
+         ("phase", pa.string())]
+        + [(f"q_{j}", pa.float64()) for j in TORSO_JOINTS + ARM_JOINTS]
+        + [(f"effector_{c}", pa.float64()) for c in pose]
+        + [(f"object_{c}", pa.float64()) for c in pose]
+        + [("contact", pa.bool_())]
+    )
+
+
+#: Columns of the trajectories table (RUN/trajectories/part-*.parquet), one row per
+#: control period (25 Hz of simulated time) of a trial: time [s], phase (settle, approach,
+#: pause, roll, return), torso and arm joint angles [rad], the effector's and the object's
+#: pose (position [m] and unit quaternion w, x, y, z, root frame), and whether the hand or
+#: tool touches the object. A trial not attempted (unsafe, unreachable) has no rows.
+TRAJECTORY_SCHEMA = _trajectory_schema()
+TRAJECTORY_COLUMNS: tuple[str, ...] = tuple(TRAJECTORY_SCHEMA.names)
+
+
+def trajectories_table(columns: Sequence[dict]) -> pa.Table:
+    """One table from the columns ({name: list}) of several trials' trajectories."""
+    merged = {c: [] for c in TRAJECTORY_COLUMNS}
+    try:
+        for cols in columns:
+            for c in TRAJECTORY_COLUMNS:
+                merged[c].extend(cols[c])
+        return pa.table(merged, schema=TRAJECTORY_SCHEMA)
+    except (pa.ArrowInvalid, pa.ArrowTypeError, KeyError) as exc:
+        raise DatasetError(f"trajectory samples do not fit the trajectories table: {exc}") from None
+
+
+def write_trajectories_part(table: pa.Table, path: Path) -> Path:
+    """Write one part file of the trajectories table, atomically."""
+    _atomic(Path(path), lambda tmp: pq.write_table(table, tmp))
+    return Path(path)
+
+
+def read_trajectories(run_dir: Path, trial_ids: Sequence[str] | None = None) -> pa.Table:
+    """All trajectories of a run (RUN/trajectories/part-*.parquet), by trial id then step.
+
+    A trial recorded twice (a campaign killed between writing its trajectory and its
+    trial row is finished by running the trial again: the samples are equal) keeps the
+    samples of the first part file. ``trial_ids`` keeps only those trials.
+    """
+    parts = sorted((Path(run_dir) / "trajectories").glob("part-*.parquet"))
+    tables, seen = [], set()
+    for part in parts:
+        try:
+            t = pq.read_table(part)
+        except (OSError, pa.ArrowInvalid) as exc:
+            raise DatasetError(f"corrupt trajectories file {part}: {exc}") from None
+        missing = [c for c in TRAJECTORY_COLUMNS if c not in t.column_names]
+        if missing:
+            raise DatasetError(f"{part} is not a trajectories table: it lacks columns {missing}")
+        ids = np.asarray(t.column("trial_id").to_pylist(), dtype=object)
+        new = set(ids.tolist()) - seen
+        wanted = new if trial_ids is None else new & set(trial_ids)
+        keep = np.isin(ids, list(wanted)) if wanted else np.zeros(len(ids), bool)
+        seen |= new
+        if keep.any():
+            tables.append(t.filter(pa.array(keep)).select(list(TRAJECTORY_COLUMNS))
+                          .cast(TRAJECTORY_SCHEMA))
+    if not tables:
+        return TRAJECTORY_SCHEMA.empty_table()
+    return pa.concat_tables(tables).sort_by([("trial_id", "ascending"), ("step", "ascending")])
+
+
+def recorded_trial_ids(run_dir: Path) -> set[str]:
+    """Trial ids with a trajectory in RUN (only the trial_id column is read)."""
+    ids: set[str] = set()
+    for part in sorted((Path(run_dir) / "trajectories").glob("part-*.parquet")):
+        try:
+            ids |= set(pq.read_table(part, columns=["trial_id"]).column("trial_id").to_pylist())
+        except (OSError, pa.ArrowInvalid) as exc:
+            raise DatasetError(f"corrupt trajectories file {part}: {exc}") from None
+    return ids

@@ -28,6 +28,10 @@ class RenderError(IcubAffSimError):
     """Offscreen rendering failed (no EGL, bad size, ...)."""
 
 
+class DisplayError(RenderError):
+    """The interactive viewer needs a display, and there is none."""
+
+
 class SimulationError(IcubAffSimError):
     """The physics became unstable (NaN, object off the table, ...)."""
 

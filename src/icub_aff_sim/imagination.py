@@ -255,9 +255,9 @@ def imagine(
     from pathlib import Path
 
     import cv2
-    from tqdm import tqdm
 
     from .dataset import atomic_write_bytes, views_table, write_views
+    from .progress import Progress
     from .report import contact_sheet
 
     for shape in shapes:
@@ -269,7 +269,7 @@ def imagine(
     rows: list[dict] = []
     failures: list[tuple[str, int, str]] = []
     sheet: dict[str, list] = {}
-    bar = tqdm(total=len(shapes) * n_views, unit="view", disable=not progress, desc="imagine")
+    bar = Progress(len(dict.fromkeys(shapes)) * n_views, "imagine", "view", enabled=progress)
     for shape in dict.fromkeys(shapes):
         imaginer = Imaginer(shape, *size)
         sheet[shape] = []
@@ -283,8 +283,7 @@ def imagine(
             else:
                 rows.append({"shape": shape, "view": rv.view, **rv.descriptors})
                 sheet[shape].append(rv.mask)
-            bar.update(1)
-            bar.set_postfix(shape=shape, failed=len(failures))
+            bar.update(1, {"failed": len(failures)})
         imaginer.close()
     bar.close()
     write_views(views_table(rows), out)

@@ -11,6 +11,7 @@ friction and mass. Whatever goes wrong is a status with a reason, never an excep
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import mink
@@ -78,6 +79,19 @@ class TrialResult:
         }
 
 
+#: The phases a trial's observer is told of, in order (REFERENCE section 3): settle
+#: (object placed, arm at home; again at the end), approach (to the initial and final
+#: approach points), pause, roll (the motion through the object), return (lift, home).
+PHASES: tuple[str, ...] = ("settle", "approach", "pause", "roll", "return")
+#: ``observer(phase, scene)``: see :meth:`TrialRunner.run`.
+Observer = Callable[[str, Scene], None]
+
+
+def segment_phase(seg) -> str:
+    """The phase of one segment of an action plan."""
+    return "roll" if seg.contact else "pause" if seg.kind == "pause" else "approach"
+
+
 class TrialRunner:
     """Runs trials, reusing one compiled scene per (manipulator, object) in this process."""
 
@@ -107,9 +121,12 @@ class TrialRunner:
             self._scenes[key] = (scene, ctl, nominal)
         return self._scenes[key]
 
-    def run(self, spec: TrialSpec) -> TrialResult:
+    def run(self, spec: TrialSpec, observer: Observer | None = None) -> TrialResult:
+        """Run one trial; ``observer(phase, scene)``, when given, is called after every
+        control period (25 Hz of simulated time) with the phase's name (PHASES). It must
+        only read the scene: the trial's numbers are the same with or without it."""
         try:
-            return self._run(spec)
+            return self._run(spec, observer)
         except IcubAffSimError as exc:
             return TrialResult(spec, "error", str(exc))
         except mink.MinkError as exc:
@@ -117,7 +134,7 @@ class TrialRunner:
         except (mujoco.FatalError, ValueError, FloatingPointError) as exc:
             return TrialResult(spec, "error", f"{type(exc).__name__}: {exc}")
 
-    def _run(self, spec: TrialSpec) -> TrialResult:
+    def _run(self, spec: TrialSpec, observer: Observer | None = None) -> TrialResult:
         rng = np.random.default_rng(spec.seed)
         noise = self.noise
         man = manipulator(spec.manipulator)
@@ -162,7 +179,18 @@ class TrialRunner:
             result.init = result.final = (float(x), float(y))
             return result
 
-        ctl.hold(SETTLE_TIME)
+        def observed(phase: str, watch=None):
+            """The on_step of a phase: ``watch`` (or nothing), then the observer."""
+            if observer is None:
+                return watch
+
+            def on_step():
+                if watch is not None:
+                    watch()
+                observer(phase, scene)
+            return on_step
+
+        ctl.hold(SETTLE_TIME, on_step=observed("settle"))
         if (bad := self._instability(scene)) is not None:
             result.status, result.reason = "unstable", f"before acting: {bad}"
             return result
@@ -182,21 +210,22 @@ class TrialRunner:
                     return
 
         for seg in plan.segments:
+            on_step = observed(segment_phase(seg), watch_contacts)
             if seg.kind == "move":
-                ctl.move_to(seg.target, seg.duration, on_step=watch_contacts)
+                ctl.move_to(seg.target, seg.duration, on_step=on_step)
             elif seg.kind == "velocity":
-                ctl.move_velocity(seg.velocity, seg.duration, on_step=watch_contacts,
+                ctl.move_velocity(seg.velocity, seg.duration, on_step=on_step,
                                   x_stop=seg.x_stop)
             else:
-                ctl.hold(seg.duration, on_step=watch_contacts)
+                ctl.hold(seg.duration, on_step=on_step)
             if (bad := self._instability(scene)) is not None:
                 result.status, result.reason = "unstable", bad
                 return result
         # lift off, go home, settle
         lift = ctl.effector_pose()[0] + np.array([0.0, 0.0, 0.06])
-        ctl.move_to(lift, 0.4, on_step=watch_contacts)
-        ctl.move_to(ctl.home_position, 0.8)
-        ctl.hold(SETTLE_TIME)
+        ctl.move_to(lift, 0.4, on_step=observed("return", watch_contacts))
+        ctl.move_to(ctl.home_position, 0.8, on_step=observed("return"))
+        ctl.hold(SETTLE_TIME, on_step=observed("settle"))
         if (bad := self._instability(scene)) is not None:
             result.status, result.reason = "unstable", bad
             return result
