@@ -111,8 +111,22 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
     if not ok:
         raise ConfigError(f"{args.run} has no ok trial to plot")
     out = args.out or Path(args.run) / "report" / "effects.png"
-    effects_figure(ok, out, title=f"effects of {len(ok)} trials in {args.run}")
-    print(f"wrote {out} ({len(ok)} trials)")
+    paths = None
+    if args.paths:
+        from .dataset import read_trajectories
+
+        table = read_trajectories(args.run, [r["trial_id"] for r in ok])
+        if table.num_rows == 0:
+            raise ConfigError(f"{args.run} has no trajectories; collect with --record first")
+        import numpy as np
+
+        ids = np.asarray(table.column("trial_id").to_pylist(), dtype=object)
+        xy = np.column_stack([table.column("object_x").to_numpy(), table.column("object_y").to_numpy()])
+        starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+        paths = {ids[a]: xy[a:b] for a, b in zip(starts, np.r_[starts[1:], len(ids)], strict=True)}
+    effects_figure(ok, out, title=f"effects of {len(ok)} trials in {args.run}", paths=paths)
+    drawn = f", {len(paths)} object paths" if paths is not None else ""
+    print(f"wrote {out} ({len(ok)} trials{drawn})")
     return 0
 
 
@@ -416,7 +430,12 @@ def _cmd_view(args: argparse.Namespace) -> int:
               + " at the home pose; close the window to quit", flush=True)
 
     view(args.manipulator, args.object, seconds=args.seconds, on_open=opened)
-    return 0
+    # the viewer's GLFW state and MuJoCo's EGL teardown crash the interpreter's
+    # finalisation now and then (segfault after the window closed): nothing is left to
+    # write, so leave without it
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _add_replay_commands(sub) -> None:
@@ -537,6 +556,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("run", type=Path, help="run directory")
     p.add_argument("--out", type=Path, default=None, help="PNG path (default RUN/report/effects.png)")
+    p.add_argument("--paths", action="store_true",
+                   help="draw each trial's object path from RUN/trajectories (collect --record)")
     p.set_defaults(func=_cmd_plot_effects)
 
     p = sub.add_parser(

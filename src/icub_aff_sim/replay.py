@@ -35,9 +35,11 @@ from .trial import TrialRunner, TrialSpec  # noqa: E402
 CONTROL_RATE = 25.0
 #: The default camera: a fixed view from the robot's left front, above the table, that
 #: frames the left arm, the hand or tool and the object regions of hands and tools.
-SIDE_CAMERA = {"lookat": (-0.36, -0.20, -0.10), "distance": 1.0, "azimuth": 125.0,
-               "elevation": -28.0}
+SIDE_CAMERA = {"lookat": (-0.38, -0.18, -0.08), "distance": 0.88, "azimuth": 130.0,
+               "elevation": -30.0}
 VIDEO_SUFFIXES = (".mp4", ".gif")
+#: Colours of a GIF's (shared) palette.
+GIF_COLOURS = 64
 #: Colour of the object's path drawn into the scene (RGBA).
 PATH_RGBA = (1.0, 0.85, 0.1, 1.0)
 
@@ -169,7 +171,7 @@ class TrialFilm:
         self._camera = None
         self._next = 0.0
 
-    def _open(self, scene: Scene) -> None:
+    def open(self, scene: Scene) -> None:
         m = scene.model
         w, h = self.size
         # the offscreen buffer is a visual setting: enlarging it changes no physics
@@ -193,7 +195,7 @@ class TrialFilm:
 
     def render(self, scene: Scene, phase: str = "") -> np.ndarray:
         if self._renderer is None:
-            self._open(scene)
+            self.open(scene)
         r = self._renderer
         r.update_scene(scene.data, camera=self._camera)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False  # 4x faster on the CPU
@@ -244,7 +246,13 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
         if path.suffix.lower() == ".gif":
             from PIL import Image
 
-            images = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT)
+            # one palette for every frame (from a few of them), no dithering: the still
+            # background is then the same bytes in every frame and Pillow stores only
+            # the box that changed
+            sample = np.vstack([frames[i] for i in np.linspace(0, len(frames) - 1, 4).astype(int)])
+            palette = Image.fromarray(sample).quantize(colors=GIF_COLOURS,
+                                                       method=Image.Quantize.MEDIANCUT)
+            images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
                       for f in frames]
             images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
                            duration=round(1000 / fps), loop=0, optimize=True)
@@ -347,9 +355,12 @@ def replay_trial(run_dir: Path, trial_id: str, out: Path, camera: str | None = N
     if int(stored["seed"]) != spec.seed:
         raise DatasetError(f"{trial_id}: the stored seed {stored['seed']} is not the config's "
                            f"{spec.seed}; the run is inconsistent")
-    film = TrialFilm(size, fps, camera, overlay, title=f"{trial_id} ({spec.action})")
+    film = TrialFilm(size, fps, camera, overlay, title=trial_id)
     runner = runner or TrialRunner(config.noise)
     try:
+        # the camera and the renderer before the trial: the trial turns any error inside
+        # it into a status
+        film.open(runner._scene(spec.manipulator, spec.object)[0])
         with threadpool_limits(1):  # as the campaign's workers: the same rounding
             result = runner.run(spec, observer=film)
         if not film.frames:  # not attempted (unsafe, unreachable): show where it stood
@@ -395,16 +406,24 @@ def view(manipulator_name: str, object_name: str | None = None,
     if not has_display():
         raise DisplayError("view needs a display (DISPLAY is not set); on a headless machine "
                            "watch a trial with `icub-aff-sim replay RUN TRIAL_ID --out trial.mp4`")
-    scene = build_scene(manipulator_name, object_name)
+    import copy
+
     import mujoco.viewer
 
+    scene = build_scene(manipulator_name, object_name)
+    # the viewer gets a model and data of its own: dm_control's physics frees its copies
+    # at exit in an order the viewer's thread does not expect (a segfault at exit)
+    m = copy.copy(scene.model)
+    d = mujoco.MjData(m)
+    d.qpos[:], d.ctrl[:] = scene.data.qpos, scene.data.ctrl
+    mujoco.mj_forward(m, d)
+    del scene
     try:
-        handle = mujoco.viewer.launch_passive(scene.model, scene.data,
+        handle = mujoco.viewer.launch_passive(m, d,
                                               show_left_ui=False, show_right_ui=False)
     except Exception as exc:
         raise DisplayError(f"cannot open the viewer on {os.environ.get('DISPLAY')!r} "
                            f"({type(exc).__name__}: {exc}); try `icub-aff-sim replay`") from None
-    m, d = scene.model, scene.data
     try:
         if on_open is not None:
             on_open()
@@ -420,3 +439,66 @@ def view(manipulator_name: str, object_name: str | None = None,
             time.sleep(0.01)
     finally:
         handle.close()
+        # let the viewer's thread end before the interpreter's exit terminates GLFW
+        deadline = time.monotonic() + 5.0
+        while handle.is_running() and time.monotonic() < deadline:
+            time.sleep(0.02)
+
+
+# --- clips for the report ---------------------------------------------------------------
+
+#: The report's clips: small GIFs, one per manipulator, of this action on this object.
+CLIP_SIZE = (160, 120)
+CLIP_FPS = 10.0
+CLIP_ACTION, CLIP_OBJECT = "draw", "pear"
+CLIPS_INDEX = "clips.json"
+
+
+def clip_trials(config: ExperimentConfig, trials) -> list[dict]:
+    """Per manipulator of the run, its first ok trial of CLIP_ACTION on CLIP_OBJECT (or, when
+    the run lacks them, its first action and object), by trial id."""
+    c = config.campaign
+    action = CLIP_ACTION if CLIP_ACTION in c.actions else c.actions[0]
+    obj = CLIP_OBJECT if CLIP_OBJECT in c.objects else c.objects[0]
+    rows = sorted((r for r in trials.to_pylist() if r["status"] == "ok"
+                   and r["action"] == action and r["object"] == obj), key=lambda r: r["trial_id"])
+    out = []
+    for man in c.manipulators:
+        mine = [r for r in rows if r["manipulator"] == man]
+        if mine:
+            out.append(mine[0])
+    return out
+
+
+def report_clips(run_dir: Path, clips_dir: Path, progress: bool = True) -> list[dict]:
+    """Render the report's clips into ``clips_dir`` (reusing those already there) and
+    write ``clips_dir/clips.json``: per clip its trial, file and replay verdict."""
+    from .dataset import atomic_write_json, read_trials
+    from .progress import Progress
+
+    run_dir, clips_dir = Path(run_dir), Path(clips_dir)
+    config = run_config(run_dir)
+    index_path = clips_dir / CLIPS_INDEX
+    try:
+        old = {c["trial_id"]: c for c in json.loads(index_path.read_text())["clips"]}
+    except (OSError, json.JSONDecodeError, KeyError, TypeError):
+        old = {}
+    wanted = clip_trials(config, read_trials(run_dir))
+    runner = TrialRunner(config.noise)
+    clips = []
+    with Progress(len(wanted), "clips", "clip", enabled=progress) as bar:
+        for row in wanted:
+            tid = row["trial_id"]
+            path = clips_dir / f"{tid}.gif"
+            if path.exists() and tid in old and old[tid].get("size") == list(CLIP_SIZE):
+                clips.append({**old[tid], "reused": True})
+            else:
+                s = replay_trial(run_dir, tid, path, size=CLIP_SIZE, fps=CLIP_FPS, runner=runner)
+                clips.append({"trial_id": tid, "manipulator": row["manipulator"],
+                              "file": path.name, "frames": s.frames, "size": list(s.size),
+                              "fps": CLIP_FPS, "matches": s.matches, "verdict": s.verdict(),
+                              "reused": False})
+            bar.update(1)
+    atomic_write_json(index_path, {"clips": [{k: v for k, v in c.items() if k != "reused"}
+                                             for c in clips]})
+    return clips

@@ -52,11 +52,14 @@ ACTION_COLOURS = {
 }
 
 
-def effects_figure(rows: Sequence[dict], path: Path, title: str = "") -> Path:
+def effects_figure(rows: Sequence[dict], path: Path, title: str = "",
+                   paths: Mapping[str, np.ndarray] | None = None) -> Path:
     """The paper's Figure 3: one panel per manipulator, effects coloured by action.
 
     Each point is one ``ok`` trial's effect, drawn as seen from above with the robot at
     the bottom: right = the robot's right (+dy), up = away from the robot (-dx) [m].
+    ``paths``: per trial id, the object's positions (n, 2) (x, y) [m] during the trial
+    (RUN/trajectories), drawn as lines from its initial position to the point.
     """
     import matplotlib
 
@@ -73,6 +76,11 @@ def effects_figure(rows: Sequence[dict], path: Path, title: str = "") -> Path:
     fig, axes = plt.subplots(nrows, cols, figsize=(4.2 * cols, 4.2 * nrows), squeeze=False)
     lim = max([0.05] + [max(abs(r["dx"]), abs(r["dy"])) for r in rows]) * 1.1
     for ax, man in zip(axes.flat, manipulators, strict=False):
+        for r in rows if paths else ():
+            xy = paths.get(r["trial_id"]) if r["manipulator"] == man else None
+            if xy is not None and len(xy):
+                ax.plot(xy[:, 1] - r["init_y"], -(xy[:, 0] - r["init_x"]), lw=0.7, alpha=0.5,
+                        c=ACTION_COLOURS.get(r["action"], "0.5"))
         for action, colour in ACTION_COLOURS.items():
             pts = [(r["dy"], -r["dx"]) for r in rows if r["manipulator"] == man and r["action"] == action]
             if pts:

@@ -58,6 +58,37 @@ def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
     return f"rendered {len(shapes)} shapes x {config.views} views in {summary.seconds:.1f} s{failed}"
 
 
+def _clips(out: Path, progress: bool) -> str:
+    from .replay import CLIP_FPS, CLIP_SIZE, report_clips
+
+    clips = report_clips(out, out / "report" / "clips", progress=progress)
+    if not clips:
+        return "no ok trial to show"
+    reused = sum(c["reused"] for c in clips)
+    matched = sum(bool(c["matches"]) for c in clips)
+    return (f"{len(clips)} clips ({CLIP_SIZE[0]}x{CLIP_SIZE[1]}, {CLIP_FPS:g} fps GIF, "
+            f"{reused} reused), replayed final position equal to the stored one in "
+            f"{matched} of {len(clips)}")
+
+
+def _clips_section(report: Path) -> list[str]:
+    """The report's clips beside the effects figure: one GIF per manipulator."""
+    try:
+        clips = json.loads((report / "clips" / "clips.json").read_text())["clips"]
+    except (OSError, json.JSONDecodeError, KeyError):
+        return []
+    if not clips:
+        return []
+    lines = ["", "One trial per manipulator, replayed from its seed (`icub-aff-sim replay RUN "
+             "TRIAL_ID` makes a larger video of any trial):", "",
+             "| " + " | ".join(c["manipulator"] for c in clips) + " |",
+             "|" + "---|" * len(clips),
+             "| " + " | ".join(f"![{c['trial_id']}](clips/{c['file']})" for c in clips) + " |",
+             "| " + " | ".join(f"`{c['trial_id']}`" + ("" if c["matches"] else " (replay MISMATCH)")
+                              for c in clips) + " |"]
+    return lines
+
+
 def draw_success(trials) -> dict[str, dict]:
     """Per manipulator: the fraction of ok draw trials that moved the object >= 2.5 cm closer."""
     ok = trials.filter(pc.and_(pc.equal(trials["status"], "ok"), pc.equal(trials["action"], "draw")))
@@ -121,6 +152,7 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
         "## Effects (the paper's Figure 3)",
         "",
         "![effects](effects.png)",
+        *_clips_section(report),
         "",
         "## The simulator against the real iCub",
         "",
@@ -174,6 +206,7 @@ def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = T
     counts = ", ".join(f"{k} {v}" for k, v in sorted(camp.counts.items())) or "all reused"
     stages["campaign"] = (f"{camp.ran} trials run in {camp.seconds:.1f} s, {camp.skipped} reused "
                           f"({counts})")
+    stages["clips"] = _clips(out, progress)
     t = time.perf_counter()
     metrics = evaluate_run(out)
     write_metrics(out, metrics)
