@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from icub_aff_sim.cli import main
+from icub_aff_sim.replay import read_video
 from icub_aff_sim.reproduce import reproduce
 
 ROOT = Path(__file__).parents[1]
@@ -42,6 +43,12 @@ def test_reproduce_writes_every_stage(run):
     assert "![effects](effects.png)" in report and "measured draw success" in report
     # 2 trials per cell: the effects went the right way
     assert "4 of 4 cells agree" in report
+    # one replayed clip per manipulator (draw; smoke has no pear: ylego), beside the effects
+    for tid in ("straight-ylego-draw-000", "rake-ylego-draw-000"):
+        assert f"![{tid}](clips/{tid}.gif)" in report
+        frames, size = read_video(out / "report" / "clips" / f"{tid}.gif")
+        assert size == (160, 120) and frames > 50
+    assert "equal to the stored one in 2 of 2" in summary.stages["clips"]
 
 
 def test_reproduce_again_reuses_everything(run):
@@ -49,6 +56,7 @@ def test_reproduce_again_reuses_everything(run):
     again = reproduce(ROOT / "experiments" / "smoke.toml", out, workers=1, progress=False)
     assert again.stages["imagination"].startswith("reused")
     assert "0 trials run" in again.stages["campaign"]
+    assert "2 reused" in again.stages["clips"]
 
 
 def test_golden_predicted_effect_bins(run, capsys):

@@ -177,6 +177,7 @@ class TrialFilm:
         # the offscreen buffer is a visual setting: enlarging it changes no physics
         m.vis.global_.offwidth = max(m.vis.global_.offwidth, w)
         m.vis.global_.offheight = max(m.vis.global_.offheight, h)
+        m.vis.quality.offsamples = 0  # no multisampling: half the CPU time per frame
         self._camera = resolve_camera(m, self.camera_name)
         try:
             self._renderer = mujoco.Renderer(m, h, w)
@@ -198,7 +199,7 @@ class TrialFilm:
             self.open(scene)
         r = self._renderer
         r.update_scene(scene.data, camera=self._camera)
-        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False  # 4x faster on the CPU
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False  # 3-4x faster on the CPU
         if self.overlay:
             self._draw_path(r.scene)
         img = r.render().copy()
@@ -207,15 +208,18 @@ class TrialFilm:
         return img
 
     def _draw_path(self, scn: mujoco.MjvScene) -> None:
-        pts = self.path[:: max(1, len(self.path) // 200)] + self.path[-1:]
-        for a, b in zip(pts, pts[1:], strict=False):
-            if scn.ngeom >= scn.maxgeom or np.allclose(a[:2], b[:2], atol=1e-4):
-                continue
+        pts = np.asarray(self.path[:: max(1, len(self.path) // 200)] + self.path[-1:])[:, :2]
+        if len(pts) < 2:
+            return
+        moved = np.flatnonzero(np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-4)
+        z = TABLE_Z + 0.003
+        rgba = np.array(PATH_RGBA, np.float32)
+        for i in moved[: scn.maxgeom - scn.ngeom]:
             g = scn.geoms[scn.ngeom]
             mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
-                                np.zeros(9), np.array(PATH_RGBA, np.float32))
-            za, zb = np.array([*a[:2], TABLE_Z + 0.003]), np.array([*b[:2], TABLE_Z + 0.003])
-            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.003, za, zb)
+                                np.zeros(9), rgba)
+            mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.003,
+                                 np.array([*pts[i], z]), np.array([*pts[i + 1], z]))
             scn.ngeom += 1
 
     def close(self) -> None:
