@@ -171,3 +171,19 @@ def test_progress_prints_every_30_seconds(monkeypatch):
     assert len(log.getvalue().splitlines()) == 30
     bar.close()
     assert "1000" in log.getvalue().splitlines()[-1]
+
+
+def test_record_refuses_a_trial_that_no_longer_ends_where_the_run_says(tmp_path):
+    from icub_aff_sim.errors import DatasetError
+
+    out = tmp_path / "run"
+    config = parse_config(SMOKE.read_text().replace('"straight", "rake"', '"straight"'))
+    run_campaign(config, out, workers=1, progress=False, limit=1)
+    (part,) = (out / "trials").glob("part-*.parquet")
+    t = pq.read_table(part)
+    t = t.set_column(t.schema.get_field_index("final_y"), "final_y",
+                     [np.array(t.column("final_y").to_numpy()) + 0.002])
+    pq.write_table(t, part)
+    with pytest.raises(DatasetError, match="ended elsewhere than the run says"):
+        run_campaign(config, out, workers=1, progress=False, limit=1, record=True)
+    assert recorded_trial_ids(out) == set()

@@ -292,6 +292,8 @@ def run_campaign(
             buffer.clear()
 
     rerun = sum(s.trial_id in done for s in todo)  # run again to record them
+    stored = ({r["trial_id"]: r for r in read_trials(run_dir).to_pylist()} if rerun else {})
+    differs: list[str] = []  # re-simulated trials that did not end where RUN says
     bar = Progress(len(specs), "collect", "trial", initial=len(done) - rerun, enabled=progress)
     try:
         run = EXECUTORS[executor]
@@ -300,7 +302,11 @@ def run_campaign(
                 else run(todo, config.noise, n_workers))
         for row in rows:
             trajectory = row.pop("_trajectory", None)
-            if trajectory is not None:
+            old = stored.get(row["trial_id"])
+            if old is not None and (old["final_x"], old["final_y"]) != (row["final_x"], row["final_y"]):
+                differs.append(f"{row['trial_id']} ends at ({row['final_x']!r}, {row['final_y']!r}), "
+                               f"RUN says ({old['final_x']!r}, {old['final_y']!r})")
+            elif trajectory is not None:
                 trajectories.append(trajectory)
             if row["trial_id"] not in done:
                 buffer.append(row)
@@ -312,5 +318,10 @@ def run_campaign(
     finally:
         flush()
         bar.close()
+    if differs:
+        raise DatasetError(
+            f"{len(differs)} trials of {run_dir} simulated again for their trajectories ended "
+            f"elsewhere than the run says (another simulator or package version?), their "
+            f"trajectories were not written: {differs[0]}" + (" ..." if len(differs) > 1 else ""))
     return CampaignSummary(len(specs), len(done), len(todo), counts,
                            time.perf_counter() - start)
