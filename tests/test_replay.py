@@ -187,3 +187,18 @@ def test_record_refuses_a_trial_that_no_longer_ends_where_the_run_says(tmp_path)
     with pytest.raises(DatasetError, match="ended elsewhere than the run says"):
         run_campaign(config, out, workers=1, progress=False, limit=1, record=True)
     assert recorded_trial_ids(out) == set()
+
+
+def test_a_trial_not_attempted_replays_as_a_still(tmp_path, capsys):
+    text = SMOKE.read_text().replace('"straight", "rake"', '"straight"')
+    config = tmp_path / "unsafe.toml"  # every object beyond the hand's safety limit x >= -0.51
+    config.write_text(text + '[noise]\nhand_region = [-0.60, -0.58, -0.20, -0.19]\n')
+    out = tmp_path / "run"
+    run_campaign(load_config(config), out, workers=1, progress=False, limit=1)
+    (row,) = read_trials(out).to_pylist()
+    assert row["status"] == "unsafe"
+    video = tmp_path / "still.gif"
+    assert main(["replay", str(out), row["trial_id"], "--out", str(video), "--size", "64x48",
+                 "--fps", "2"]) == 0
+    assert "equals the stored one" in capsys.readouterr().out
+    assert read_video(video) == (2, (64, 48))

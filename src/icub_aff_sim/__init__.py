@@ -56,6 +56,9 @@ _LAZY = {
     "export_published": "published",
     "expand_affordances": "dataset",
     "read_trials": "dataset",
+    "read_trajectories": "dataset",
+    "TrajectoryRecorder": "trajectory",
+    "replay_trial": "replay",
 }
 
 

@@ -208,9 +208,9 @@ class TrialFilm:
         return img
 
     def _draw_path(self, scn: mujoco.MjvScene) -> None:
-        pts = np.asarray(self.path[:: max(1, len(self.path) // 200)] + self.path[-1:])[:, :2]
-        if len(pts) < 2:
+        if len(self.path) < 2:
             return
+        pts = np.asarray(self.path[:: max(1, len(self.path) // 200)] + self.path[-1:])[:, :2]
         moved = np.flatnonzero(np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-4)
         z = TABLE_Z + 0.003
         rgba = np.array(PATH_RGBA, np.float32)
