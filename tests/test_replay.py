@@ -201,4 +201,9 @@ def test_a_trial_not_attempted_replays_as_a_still(tmp_path, capsys):
     assert main(["replay", str(out), row["trial_id"], "--out", str(video), "--size", "64x48",
                  "--fps", "2"]) == 0
     assert "equals the stored one" in capsys.readouterr().out
-    assert read_video(video) == (2, (64, 48))
+    # one second of the scene as it stood; a GIF stores equal frames once, for their
+    # summed duration
+    from PIL import Image
+
+    with Image.open(video) as im:
+        assert im.size == (64, 48) and im.n_frames == 1 and im.info["duration"] == 1000

@@ -239,7 +239,10 @@ def check_video_path(path: Path) -> Path:
 
 
 def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
-    """Write RGB frames as MP4 (imageio-ffmpeg's bundled ffmpeg) or GIF (Pillow), atomically."""
+    """Write RGB frames as MP4 (imageio-ffmpeg's bundled ffmpeg) or GIF (Pillow), atomically.
+
+    A GIF stores consecutive equal frames once, for their summed duration (Pillow).
+    """
     path = check_video_path(path)
     if not frames:
         raise RenderError(f"no frames to write to {path}")
