@@ -39,7 +39,7 @@ SIDE_CAMERA = {"lookat": (-0.38, -0.18, -0.08), "distance": 0.88, "azimuth": 130
                "elevation": -30.0}
 VIDEO_SUFFIXES = (".mp4", ".gif")
 #: Colours of a GIF's (shared) palette.
-GIF_COLOURS = 64
+GIF_COLOURS = 48
 #: Colour of the object's path drawn into the scene (RGBA).
 PATH_RGBA = (1.0, 0.85, 0.1, 1.0)
 
@@ -253,11 +253,15 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
         if path.suffix.lower() == ".gif":
             from PIL import Image
 
-            # one palette for every frame (from a few of them), no dithering: the still
-            # background is then the same bytes in every frame and Pillow stores only
-            # the box that changed
-            sample = np.vstack([frames[i] for i in np.linspace(0, len(frames) - 1, 4).astype(int)])
-            palette = Image.fromarray(sample).quantize(colors=GIF_COLOURS,
+            # one palette for every frame, no dithering: the still background is then the
+            # same bytes in every frame and Pillow stores only the box that changed. The
+            # palette is cut from the distinct colours of a few frames, each counted once,
+            # so a small object (a pear 20 px wide) keeps its colour beside the table
+            picks = np.linspace(0, len(frames) - 1, 6).astype(int)
+            colours = np.unique(np.vstack([frames[i].reshape(-1, 3) for i in picks]), axis=0)
+            side = int(np.ceil(np.sqrt(len(colours))))
+            swatch = np.resize(colours, (side * side, 3)).reshape(side, side, 3)
+            palette = Image.fromarray(swatch).quantize(colors=GIF_COLOURS,
                                                        method=Image.Quantize.MEDIANCUT)
             images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
                       for f in frames]
