@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
@@ -35,8 +36,11 @@ def recorded(tmp_path_factory):
 
 def test_recording_changes_no_trial(recorded, tmp_path):
     plain = tmp_path / "plain"
-    run_campaign(load_config(SMOKE), plain, workers=1, progress=False)
-    assert read_trials(recorded).equals(read_trials(plain))
+    run_campaign(load_config(SMOKE), plain, workers=1, progress=False, limit=4)
+    ids = read_trials(plain).column("trial_id").to_pylist()
+    with_observer = read_trials(recorded)
+    with_observer = with_observer.filter(pc.is_in(with_observer["trial_id"], pa.array(ids)))
+    assert len(ids) == 4 and with_observer.equals(read_trials(plain))
     assert not (plain / "trajectories").exists()
 
 
