@@ -277,8 +277,8 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
             if w % 2 or h % 2:
                 raise ConfigError(f"MP4 (H.264) needs an even width and height, got {w}x{h}")
             with imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264",
-                                    quality=7, macro_block_size=2,
-                                    ffmpeg_log_level="error") as writer:
+                                    quality=7, macro_block_size=2, ffmpeg_log_level="error",
+                                    output_params=["-preset", "veryfast"]) as writer:
                 for f in frames:
                     writer.append_data(f)
         os.chmod(tmp, 0o666 & ~_umask())
