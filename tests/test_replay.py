@@ -139,6 +139,16 @@ def test_view_without_a_display_says_so_in_one_line(monkeypatch, capsys):
     assert "\n" not in err and "needs a display" in err and "icub-aff-sim replay" in err
 
 
+def test_view_with_a_display_that_does_not_open_says_so_in_one_line():
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "DISPLAY": ":4242"}
+    proc = subprocess.run([sys.executable, "-m", "icub_aff_sim.cli", "view", "--manipulator",
+                           "stick"], capture_output=True, text=True, timeout=60, env=env)
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("icub-aff-sim view: error: view cannot open the display "
+                                   "':4242'; watch a trial with `icub-aff-sim replay RUN "
+                                   "TRIAL_ID` instead")
+
+
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="Xvfb is absent (Debian: xvfb)")
 def test_view_opens_under_xvfb():
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}

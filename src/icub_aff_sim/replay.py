@@ -418,8 +418,16 @@ def view(manipulator_name: str, object_name: str | None = None,
         raise DisplayError("view needs a display (DISPLAY is not set); on a headless machine "
                            "watch a trial with `icub-aff-sim replay RUN TRIAL_ID --out trial.mp4`")
     import copy
+    import warnings
 
+    import glfw
     import mujoco.viewer
+
+    with warnings.catch_warnings():  # GLFW warns, then the viewer would print and exit 1
+        warnings.simplefilter("ignore")
+        if not glfw.init():
+            raise DisplayError(f"view cannot open the display {os.environ.get('DISPLAY')!r}; "
+                               "watch a trial with `icub-aff-sim replay RUN TRIAL_ID` instead")
 
     scene = build_scene(manipulator_name, object_name)
     # the viewer gets a model and data of its own: dm_control's physics frees its copies
