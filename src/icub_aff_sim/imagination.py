@@ -444,7 +444,7 @@ def imagine(
     """
     import time
 
-    from tqdm import tqdm
+    from .progress import Progress
 
     for shape in shapes:
         check_shape(shape)
@@ -452,14 +452,13 @@ def imagine(
     start = time.perf_counter()
     plans = {shape: view_plan(shape, n_views, seed) for shape in dict.fromkeys(shapes)}
     result = Imagination()
-    bar = tqdm(total=sum(map(len, plans.values())), unit="view", disable=not progress, desc="imagine")
+    bar = Progress(sum(map(len, plans.values())), "imagine", "view", enabled=progress)
     for shape, plan in plans.items():
         imaginer = Imaginer(shape, *size)
         try:
             for rv in imaginer.views(plan):
                 result.views.append(rv)
-                bar.update(1)
-                bar.set_postfix(shape=shape, failed=len(result.failures))
+                bar.update(1, {"failed": len(result.failures)})
         finally:
             imaginer.close()
     bar.close()
