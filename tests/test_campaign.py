@@ -102,7 +102,7 @@ def test_kill_9_then_rerun_gives_the_uninterrupted_table(tiny, reference, tmp_pa
 def test_manifest_and_refusing_another_experiment(tiny, tmp_path, capsys):
     run_campaign(tiny, tmp_path, workers=1, limit=0, progress=False)
     manifest = json.loads((tmp_path / "manifest.json").read_text())
-    assert manifest["format_version"] == 1 and manifest["config_hash"] == tiny.digest()
+    assert manifest["format_version"] == 2 and manifest["config_hash"] == tiny.digest()
     other = tmp_path / "other.toml"
     other.write_text(TINY.replace("seed = 3", "seed = 4"))
     assert main(["collect", "--config", str(other), "--out", str(tmp_path), "--quiet"]) == 2

@@ -180,8 +180,9 @@ def test_import_writes_trials_views_and_manifest(imported):
     assert {r[VIEW_SET_COLUMN] for r in views.to_pylist() if r["shape"] == "rake"} == {""}
 
     manifest = json.loads((run / "manifest.json").read_text())
-    assert manifest["format_version"] == 1 and manifest["source"] == "published"
-    assert manifest["trials"] == {"hand": 48, "tool": 48}
+    assert manifest["format_version"] == 2 and manifest["kind"] == "published"
+    assert manifest["trials"] == 96
+    assert manifest["source"]["trials"] == {"hand": 48, "tool": 48}
     assert len(manifest["config_hash"]) == 64
     assert any("different views" in n for n in summary.notes)
 

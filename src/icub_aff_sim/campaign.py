@@ -9,14 +9,14 @@
   every few trials; a campaign killed at any moment (even ``kill -9``) loses at most the
   trials not yet written, and the same command finishes it: trials already in RUN are
   skipped, so every trial id ends up in exactly one row.
-- ``RUN/manifest.json`` records the format version, package version and config hash;
-  a RUN holding a different experiment is refused, never mixed.
+- ``RUN/manifest.json`` (rundir.Manifest) records the format version, package version
+  and config hash; a RUN holding a different experiment is refused, never mixed. The
+  campaign holds RUN's writer's lock: a second collect on the same RUN is refused.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import multiprocessing as mp
 import os
 import time
@@ -25,19 +25,12 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import __version__
 from .config import ExperimentConfig, NoiseConfig
-from .dataset import (
-    atomic_write_bytes,
-    atomic_write_json,
-    read_trials,
-    trials_table,
-    write_trials_part,
-)
-from .errors import ConfigError, DatasetError
+from .dataset import trials_table
+from .errors import ConfigError
+from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from .trial import TrialRunner, TrialSpec
 
-FORMAT_VERSION = 1
 #: Results are flushed to a part file after this many trials or this many seconds
 #: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9).
 FLUSH_EVERY = int(os.environ.get("ICUB_AFF_SIM_FLUSH_EVERY", "24"))
@@ -66,51 +59,26 @@ def trial_specs(config: ExperimentConfig) -> list[TrialSpec]:
 # --- run directory --------------------------------------------------------------------
 
 
-def manifest(config: ExperimentConfig) -> dict:
-    return {
-        "format_version": FORMAT_VERSION,
-        "package": "icub-aff-sim",
-        "package_version": __version__,
-        "config_hash": config.digest(),
-        "experiment": config.name,
-        "config": config.as_dict(),
-        "trials": len(trial_specs(config)),
-        "trial_columns_units": "positions and effects in the iCub root frame [m]",
-    }
+def manifest(config: ExperimentConfig) -> Manifest:
+    return Manifest(kind="campaign", experiment=config.name, config_hash=config.digest(),
+                    trials=len(trial_specs(config)), config=config.as_dict())
 
 
-def prepare_run(run_dir: Path, config: ExperimentConfig) -> None:
+def _rundir(run: RunDir | Path) -> RunDir:
+    return run if isinstance(run, RunDir) else RunDir(Path(run))
+
+
+def prepare_run(run: RunDir | Path, config: ExperimentConfig) -> RunDir:
     """Create RUN or check that it holds this very experiment; write the manifest."""
-    run_dir = Path(run_dir)
-    path = run_dir / "manifest.json"
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise DatasetError(f"{path} is unreadable ({exc}); move it away or choose another --out") from None
-        if old.get("format_version") != FORMAT_VERSION:
-            raise DatasetError(
-                f"{run_dir} was written by format version {old.get('format_version')}, this is "
-                f"{FORMAT_VERSION}; choose another --out"
-            )
-        if old.get("config_hash") != config.digest():
-            raise ConfigError(
-                f"{run_dir} holds a different experiment ({old.get('experiment')!r}, config hash "
-                f"{old.get('config_hash')}, this config {config.digest()}); refusing to mix them: "
-                "choose another --out"
-            )
-    elif run_dir.exists() and any(run_dir.iterdir()) and (run_dir / "trials").exists():
-        raise ConfigError(f"{run_dir} has trials but no manifest.json; choose another --out")
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "trials").mkdir(exist_ok=True)
-    atomic_write_json(path, manifest(config))
+    run = _rundir(run)
+    run.claim(manifest(config), f"{config.name!r}")
     if config.source and Path(config.source).is_file():
-        atomic_write_bytes(run_dir / "config.toml", Path(config.source).read_bytes())
+        run.write_config(Path(config.source))
+    return run
 
 
-def done_trial_ids(run_dir: Path) -> set[str]:
-    table = read_trials(run_dir)
-    return set(table.column("trial_id").to_pylist())
+def done_trial_ids(run: RunDir | Path) -> set[str]:
+    return set(_rundir(run).trials().column("trial_id").to_pylist())
 
 
 # --- executors ----------------------------------------------------------------------
@@ -210,25 +178,31 @@ class CampaignSummary:
 
 def run_campaign(
     config: ExperimentConfig,
-    run_dir: Path,
+    run_dir: RunDir | Path,
     workers: int = 1,
     executor: str = "local",
     limit: int | None = None,
     progress: bool = True,
 ) -> CampaignSummary:
     """Run every trial of ``config`` not yet in ``run_dir``; see the module docstring."""
-    from tqdm import tqdm
-
     if executor not in EXECUTORS:
         raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
     if workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {workers}")
     if limit is not None and limit < 0:
         raise ConfigError(f"--limit must be 0 or more, got {limit}")
-    run_dir = Path(run_dir)
-    prepare_run(run_dir, config)
+    run = _rundir(run_dir)
+    with run.lock("collect"):
+        return _run_campaign(config, run, workers, executor, limit, progress)
+
+
+def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor: str,
+                  limit: int | None, progress: bool) -> CampaignSummary:
+    from tqdm import tqdm
+
+    prepare_run(run, config)
     specs = trial_specs(config)
-    done = done_trial_ids(run_dir)
+    done = done_trial_ids(run)
     todo = [s for s in specs if s.trial_id not in done]
     if limit is not None:
         todo = todo[:limit]
@@ -236,13 +210,12 @@ def run_campaign(
     start = time.perf_counter()
     buffer: list[dict] = []
     last_flush = time.perf_counter()
-    part_no = [len(list((run_dir / "trials").glob("part-*.parquet")))]
+    part_no = [len(run.trial_parts())]
 
     def flush() -> None:
         if buffer:
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
-            write_trials_part(trials_table(sorted(buffer, key=lambda r: r["trial_id"])),
-                              run_dir / "trials" / f"part-{stamp}.parquet")
+            run.write_trials_part(trials_table(sorted(buffer, key=lambda r: r["trial_id"])), stamp)
             part_no[0] += 1
             buffer.clear()
 

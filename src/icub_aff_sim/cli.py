@@ -33,7 +33,9 @@ def _size(text: str) -> tuple[int, int]:
 
 def _cmd_imagine(args: argparse.Namespace) -> int:
     from .imagination import imagine
+    from .rundir import check_output_dir
 
+    check_output_dir(args.out)
     summary = imagine(args.shapes, args.views, args.out, size=args.size, seed=args.seed,
                       progress=not args.quiet)
     total = len(dict.fromkeys(args.shapes)) * args.views
@@ -68,7 +70,9 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import reproduce
+    from .rundir import check_output_dir
 
+    check_output_dir(args.out)
     summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet)
     for name, what in summary.stages.items():
         print(f"{name}: {what}")
@@ -79,8 +83,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 def _cmd_collect(args: argparse.Namespace) -> int:
     from .campaign import run_campaign
     from .config import load_config
+    from .rundir import check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
+    check_output_dir(args.out)
     summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
                            limit=args.limit, progress=not args.quiet)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.counts.items())) or "nothing to do"
@@ -91,24 +97,30 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     return 0
 
 
-def _trials(run: Path):
-    from .dataset import read_trials
+def _run(path: Path):
+    """The RunDir at ``path``, refused in one line if it is not a run (manifest checked)."""
+    from .rundir import RunDir
 
-    if not (Path(run) / "trials").is_dir():
-        raise ConfigError(f"{run} is not a run directory (no trials/ folder); run `icub-aff-sim collect` first")
-    return read_trials(run)
+    return RunDir(path).require_run()
+
+
+def _trials(run: Path):
+    return _run(run).trials()
 
 
 def _cmd_plot_effects(args: argparse.Namespace) -> int:
     import pyarrow.compute as pc
 
     from .report import effects_figure
+    from .rundir import check_output_file
 
-    trials = _trials(args.run)
+    run = _run(args.run)
+    out = args.out or run.effects_figure
+    check_output_file(out)
+    trials = run.trials()
     ok = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
     if not ok:
         raise ConfigError(f"{args.run} has no ok trial to plot")
-    out = args.out or Path(args.run) / "report" / "effects.png"
     effects_figure(ok, out, title=f"effects of {len(ok)} trials in {args.run}")
     print(f"wrote {out} ({len(ok)} trials)")
     return 0
@@ -139,9 +151,10 @@ def _cmd_import_published(args: argparse.Namespace) -> int:
 def _cmd_export_published(args: argparse.Namespace) -> int:
     from .published import export_published
 
-    out = args.out or Path(args.run) / "published"
-    own = out.resolve() == (Path(args.run) / "published").resolve()
-    s = export_published(args.run, out, overwrite=args.force or own)
+    run = _run(args.run)
+    out = args.out or run.published_dir
+    own = out.resolve() == run.published_dir.resolve()
+    s = export_published(run, out, overwrite=args.force or own)
     print(f"exported {s.hand_trials} hand trials and {s.tool_trials} tool trials of {args.run} "
           f"to {', '.join(str(f) for f in s.files)} (u, v pixel columns written as 0)")
     for note in s.notes:
@@ -172,8 +185,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .evaluation import evaluate_run
     from .report import metrics_text, write_metrics
 
-    metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction)
-    path = write_metrics(args.run, metrics)
+    run = _run(args.run)
+    with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
+        metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction)
+        path = write_metrics(run, metrics)
     if args.json:
         print(json.dumps(metrics, indent=2))
     else:
@@ -257,9 +272,12 @@ def _cmd_select(args: argparse.Namespace) -> int:
 
 def _cmd_regress(args: argparse.Namespace) -> int:
     from .evaluation import compare_golden, read_golden, regression_predictions, write_golden
+    from .rundir import check_output_file
 
     if not args.tolerance >= 0:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
+    if args.update:
+        check_output_file(args.golden, "--golden")
     current = regression_predictions(args.run, args.hand_noise, args.seed)
     n = len(current["predictions"])
     if args.update:

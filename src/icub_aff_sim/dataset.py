@@ -140,10 +140,18 @@ def write_trials_part(table: pa.Table, path: Path) -> Path:
 def read_trials(run_dir: Path) -> pa.Table:
     """All trial rows of a run (RUN/trials/part-*.parquet), sorted by trial_id.
 
-    A corrupt or foreign part file is refused with its name.
+    A corrupt or foreign part file is refused with its name. Prefer
+    ``RunDir(run).trials()``, which owns the layout and reads the table once.
     """
-    parts = sorted((Path(run_dir) / "trials").glob("part-*.parquet"))
-    tables = []
+    from .rundir import RunDir
+
+    return RunDir(run_dir).trials()
+
+
+def read_trial_parts(parts: Sequence[Path], extra: Sequence[pa.Table] = ()) -> pa.Table:
+    """The trials table from part files (and tables already read), sorted by trial_id,
+    one row per trial id. A corrupt or foreign part file is refused with its name."""
+    tables = list(extra)
     for part in parts:
         try:
             t = pq.read_table(part)

@@ -30,18 +30,15 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from . import __version__
 from .dataset import (
     VIEW_SET_COLUMN,
     atomic_write_bytes,
-    atomic_write_json,
-    read_trials,
     read_views,
     trials_table,
-    write_trials_part,
     write_views,
 )
 from .errors import DatasetError, UnknownNameError
+from .rundir import Manifest, RunDir
 from .vocabulary import DESCRIPTORS, MANIPULATORS, NETWORK_DESCRIPTORS, OBJECTS, Action
 
 HAND_DESC = "cont_desc_noheader.txt"
@@ -49,9 +46,7 @@ HAND_EFF = "cont_eff_noheader.txt"
 TOOL_DESC = "tool_cont_desc_noheader.txt"
 TOOL_EFF = "tool_cont_eff_noheader.txt"
 PUBLISHED_FILES = (HAND_DESC, HAND_EFF, TOOL_DESC, TOOL_EFF)
-MANIFEST = "manifest.json"
-MANIFEST_FORMAT_VERSION = 1
-TRIALS_PART = "part-published.parquet"
+TRIALS_PART_STAMP = "published"  # RUN/trials/part-published.parquet
 
 #: published numeric id -> our shape name (manipulators 1-3 and 8-10, objects 4-7)
 ID_TO_SHAPE: dict[int, str] = {
@@ -206,29 +201,6 @@ def _file_digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _check_out_dir(run_dir: Path, config_hash: str) -> None:
-    """Refuse a run directory that holds something other than this same import."""
-    if not run_dir.exists():
-        return
-    if not run_dir.is_dir():
-        raise DatasetError(f"--out {run_dir} exists and is not a directory")
-    manifest = run_dir / MANIFEST
-    if manifest.exists():
-        try:
-            meta = json.loads(manifest.read_text())
-        except (OSError, json.JSONDecodeError, UnicodeDecodeError):
-            raise DatasetError(f"{run_dir} holds an unreadable {MANIFEST}: choose another --out") from None
-        if meta.get("source") != "published" or meta.get("config_hash") != config_hash:
-            what = (f"an import of other files (config_hash {str(meta.get('config_hash'))[:12]})"
-                    if meta.get("source") == "published" else "another run")
-            raise DatasetError(f"{run_dir} already holds {what}: choose another --out or "
-                               "delete it")
-        return
-    if any(run_dir.iterdir()):
-        raise DatasetError(f"{run_dir} is not empty and holds no run {MANIFEST}: choose an "
-                           "empty or new --out")
-
-
 def _views_rows(parts: dict[str, list[tuple[str, list[float]]]]) -> tuple[list[dict], bool]:
     """View rows from the parsed hand/tool descriptor files; objects with different
     views in the two files are tagged with their view set."""
@@ -298,17 +270,19 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
     in file order, seed 0, touched True, repetition = index within its
     (manipulator, object, action) cell, unknown numeric columns NaN; the u, v pixel
     columns are not kept), RUN/views/views.parquet (+ .csv; convexity_defects = 0, view
-    ids per shape in file order, hand file first) and RUN/manifest.json.
+    ids per shape in file order, hand file first) and RUN/manifest.json, holding RUN's
+    writer's lock.
 
     A ``run_dir`` that already holds another run (or anything but an earlier import of
     the very same files) is refused. Malformed lines raise DatasetError naming
     file:line and the expected format.
     """
-    src_dir, run_dir = Path(src_dir), Path(run_dir)
+    src_dir = Path(src_dir)
+    run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
     if not src_dir.is_dir():
         raise DatasetError(f"{src_dir} is not a directory (expected the published dataset folder "
                            f"with {HAND_DESC} and {HAND_EFF})")
-    summary = ImportSummary(run_dir)
+    summary = ImportSummary(run.root)
     pairs = {}
     for kind, desc, eff in (("hand", HAND_DESC, HAND_EFF), ("tool", TOOL_DESC, TOOL_EFF)):
         have = [(src_dir / f).is_file() for f in (desc, eff)]
@@ -326,8 +300,8 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
 
     digests = {p.name: _file_digest(p) for pair in pairs.values() for p in pair}
     config_hash = hashlib.sha256(json.dumps(digests, sort_keys=True).encode()).hexdigest()
-    _check_out_dir(run_dir, config_hash)
-
+    run.check_claim(Manifest(kind="published", experiment="published", config_hash=config_hash,
+                             trials=0), "an import")
     descriptors, trial_rows = {}, []
     for kind, (desc, eff) in pairs.items():
         descriptors[kind] = parse_descriptors(desc)
@@ -347,19 +321,18 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
         summary.notes.append("some objects have different views in the hand and tool files: "
                              "each kind of trial is paired with the views of its own file")
 
-    write_trials_part(trials_table(trial_rows), run_dir / "trials" / TRIALS_PART)
-    write_views(_views_table(view_rows, tagged), run_dir / "views")
-    manifest = {
-        "format_version": MANIFEST_FORMAT_VERSION,
-        "package_version": __version__,
-        "config_hash": config_hash,
-        "source": "published",
-        "source_dir": str(src_dir.resolve()),
-        "files": digests,
-        "trials": {"hand": summary.hand_trials, "tool": summary.tool_trials},
-        "views": summary.views,
-    }
-    atomic_write_json(run_dir / MANIFEST, manifest)
+    manifest = Manifest(
+        kind="published", experiment="published", config_hash=config_hash,
+        trials=summary.hand_trials + summary.tool_trials,
+        source={"dir": str(src_dir.resolve()), "files": digests,
+                "trials": {"hand": summary.hand_trials, "tool": summary.tool_trials},
+                "views": summary.views},
+    )
+    table = trials_table(trial_rows)
+    with run.lock("import-published"):  # only once everything parsed: a bad file writes nothing
+        run.claim(manifest, "an import")
+        run.write_trials_part(table, TRIALS_PART_STAMP)
+        write_views(_views_table(view_rows, tagged), run.views_dir)
     return summary
 
 
@@ -384,12 +357,16 @@ def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> E
 
     Existing files in ``out_dir`` are not overwritten unless ``overwrite`` is set.
     """
-    run_dir, out_dir = Path(run_dir), Path(out_dir)
-    views_path = run_dir / "views" / "views.parquet"
+    from .rundir import check_output_dir
+
+    run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
+    out_dir = Path(out_dir)
+    check_output_dir(out_dir)
+    views_path = run.views_table
     if not views_path.exists():
-        raise DatasetError(f"{run_dir} has no views table ({views_path})")
+        raise DatasetError(f"{run.root} has no views table ({views_path})")
     views = read_views(views_path)
-    trials = read_trials(run_dir)
+    trials = run.trials()
     summary = ExportSummary(out_dir)
     existing = [f for f in PUBLISHED_FILES if (out_dir / f).exists()]
     if existing and not overwrite:
@@ -448,7 +425,7 @@ def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> E
             summary.files.append(path)
         setattr(summary, f"{kind}_trials", len(kind_trials))
     if not summary.files:
-        raise DatasetError(f"{run_dir} has neither views nor ok trials of hands or tools to export")
+        raise DatasetError(f"{run.root} has neither views nor ok trials of hands or tools to export")
     return summary
 
 

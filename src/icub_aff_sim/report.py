@@ -194,9 +194,10 @@ def metrics_text(metrics: dict) -> str:
     return "\n".join(parts)
 
 
-def write_metrics(run_dir: Path, metrics: dict) -> Path:
-    """Write RUN/report/metrics.json atomically."""
+def write_metrics(run_dir, metrics: dict) -> Path:
+    """Write RUN/report/metrics.json atomically (``run_dir``: a RunDir or its path)."""
+    from .rundir import RunDir
 
-    path = Path(run_dir) / "report" / "metrics.json"
+    path = (run_dir if isinstance(run_dir, RunDir) else RunDir(run_dir)).metrics
     atomic_write_json(path, metrics)
     return path

@@ -20,9 +20,10 @@ import pyarrow.compute as pc
 from . import __version__
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
-from .dataset import atomic_write_bytes, atomic_write_json, read_trials
+from .dataset import atomic_write_bytes, atomic_write_json
 from .fidelity import fidelity, format_fidelity
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
+from .rundir import RunDir
 
 #: A draw succeeds when it brings the object at least this far toward the robot [m]:
 #: the lower edge of the two "toward the robot" effect bins of the strict criterion.
@@ -37,15 +38,15 @@ class ReproduceSummary:
     report: Path | None = None
 
 
-def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
+def _imagination(config: ExperimentConfig, run: RunDir, progress: bool) -> str:
     from .imagination import imagine
 
     shapes = list(dict.fromkeys(config.campaign.manipulators + config.campaign.objects))
-    views_dir = out / "views"
+    views_dir = run.views_dir
     stamp = {"shapes": shapes, "views": config.views, "seed": config.seed,
              "size": list(config.image_size), "package_version": __version__}
-    stamp_path = views_dir / "imagination.json"
-    if stamp_path.exists() and (views_dir / "views.parquet").exists():
+    stamp_path = run.imagination_stamp
+    if stamp_path.exists() and run.views_table.exists():
         try:
             if json.loads(stamp_path.read_text()) == stamp:
                 return f"reused {len(shapes)} shapes x {config.views} views in {views_dir}"
@@ -86,19 +87,21 @@ def _draw_table(success: dict, metrics: dict) -> str:
     return "\n".join(lines)
 
 
-def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dict[str, str]) -> Path:
+def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
+                 stages: dict[str, str]) -> Path:
     """RUN/report/report.md with its figures."""
-    report = out / "report"
+    run = out if isinstance(out, RunDir) else RunDir(out)
+    report = run.report_dir
     report.mkdir(parents=True, exist_ok=True)
-    trials = read_trials(out)
+    trials = run.trials()
     counts = {}
     for s in trials.column("status").to_pylist():
         counts[s] = counts.get(s, 0) + 1
     ok_rows = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
-    effects_figure(ok_rows, report / "effects.png", title=f"{config.name}: {len(ok_rows)} ok trials")
-    sheet = out / "views" / "contact_sheet.png"
+    effects_figure(ok_rows, run.effects_figure, title=f"{config.name}: {len(ok_rows)} ok trials")
+    sheet = run.contact_sheet
     if sheet.exists():
-        shutil.copyfile(sheet, report / "contact_sheet.png")
+        shutil.copyfile(sheet, report / sheet.name)
     success = draw_success(trials)
     fid = fidelity(trials)
     have = [r for r in fid if r.agree is not None]
@@ -152,36 +155,43 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
     ]
     if metrics.get("not_available"):
         text += ["", "## Not available", ""] + [f"- {k}: {v}" for k, v in metrics["not_available"].items()]
-    path = report / "report.md"
+    path = run.report
     atomic_write_bytes(path, ("\n".join(text) + "\n").encode())
     return path
 
 
 def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = True) -> ReproduceSummary:
     """Run every stage of the experiment of ``config_path`` into ``out``."""
+    start = time.perf_counter()
+    config = load_config(config_path)
+    run = RunDir(Path(out))
+    with run.lock("reproduce"):
+        return _reproduce(config, run, workers, progress, start)
+
+
+def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bool,
+               start: float) -> ReproduceSummary:
     from .evaluation import evaluate_run
     from .published import export_published
 
-    start = time.perf_counter()
-    config = load_config(config_path)
-    out = Path(out)
+    out = run.root
     summary = ReproduceSummary(out)
     stages = summary.stages
     # check (and claim) OUT first, so a foreign run is refused before anything renders
-    prepare_run(out, config)
-    stages["imagination"] = _imagination(config, out, progress)
-    camp = run_campaign(config, out, workers=workers, progress=progress)
+    prepare_run(run, config)
+    stages["imagination"] = _imagination(config, run, progress)
+    camp = run_campaign(config, run, workers=workers, progress=progress)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(camp.counts.items())) or "all reused"
     stages["campaign"] = (f"{camp.ran} trials run in {camp.seconds:.1f} s, {camp.skipped} reused "
                           f"({counts})")
     t = time.perf_counter()
-    metrics = evaluate_run(out)
-    write_metrics(out, metrics)
+    metrics = evaluate_run(out)  # evaluation.py takes a path until it is split (issue 10)
+    write_metrics(run, metrics)
     stages["learning"] = (f"affordance rows: {metrics['rows']['hand']} hand, {metrics['rows']['tool']} "
                           f"tool; networks trained or reused and evaluated in {time.perf_counter() - t:.1f} s")
-    exported = export_published(out, out / "published", overwrite=True)
-    stages["export"] = (f"published plain-text format in {out / 'published'} "
+    exported = export_published(run, run.published_dir, overwrite=True)
+    stages["export"] = (f"published plain-text format in {run.published_dir} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
-    summary.report = write_report(out, config, metrics, stages)
+    summary.report = write_report(run, config, metrics, stages)
     summary.seconds = time.perf_counter() - start
     return summary

@@ -1,0 +1,405 @@
+"""The run directory: its layout, its manifest and the writer's lock.
+
+A run directory is what users keep, share and train on months later, so one class
+owns it:
+
+- **Layout**: every path inside a run is a property of :class:`RunDir` (``trials_dir``,
+  ``views_table``, ``model(name)``, ...); no other module joins names onto a run's root.
+- **Manifest** (``manifest.json``): one schema for every kind of run (a simulated
+  campaign or an import of the published dataset) with a ``format_version`` checked on
+  every open: a newer or unknown version, or a file that is not a JSON object, is
+  refused in one line. Version 1 manifests (two schemas, before this module) are read
+  and rewritten as version 2 by the next writer.
+- **Lock** (``.lock``): whoever writes a run (collect, reproduce, import-published,
+  evaluate) holds an exclusive ``flock`` on it and writes its pid and host into it. A
+  second writer is refused at once, naming the holder. The kernel drops the lock of a
+  process that dies (even ``kill -9``), so a stale lock never blocks: the next writer
+  takes it over. The lock is re-entrant within one process (reproduce holds it while
+  its campaign stage takes it too).
+- **Trials table**: read once per command (:meth:`RunDir.trials`), and kept current by
+  :meth:`RunDir.write_trials_part`, so later stages of the same command reuse it.
+"""
+
+from __future__ import annotations
+
+import errno
+import fcntl
+import json
+import os
+import socket
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import pyarrow as pa
+
+from . import __version__
+from .dataset import atomic_write_bytes, atomic_write_json, read_trial_parts, write_trials_part
+from .errors import ConfigError, DatasetError
+
+#: Version of the manifest schema (and of the run layout it describes).
+FORMAT_VERSION = 2
+#: Versions this code reads: 1 is upgraded on the next write.
+READABLE_VERSIONS = (1, 2)
+KINDS = ("campaign", "published")
+TRIAL_UNITS = "positions and effects in the iCub root frame [m]"
+
+
+class RunLockedError(DatasetError):
+    """Another process holds the run directory's writer's lock."""
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """What a run holds and what made it (``manifest.json``).
+
+    ``config_hash`` identifies the experiment: a campaign's config digest, or a digest
+    of the imported files; a run is never mixed with another experiment.
+    """
+
+    kind: str  # "campaign" or "published"
+    experiment: str
+    config_hash: str
+    trials: int  # trials the run is meant to hold
+    config: dict | None = None  # the resolved experiment config (campaigns)
+    source: dict | None = None  # where imported data came from: dir, file digests, counts
+    package: str = "icub-aff-sim"
+    package_version: str = __version__
+    format_version: int = FORMAT_VERSION
+    trial_columns_units: str = TRIAL_UNITS
+
+    def as_json(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, raw, where: Path) -> Manifest:
+        """Validate a parsed manifest; version 1 (either old schema) is upgraded."""
+        if not isinstance(raw, dict):
+            raise DatasetError(f"{where} is not a run manifest (a JSON object); got a JSON "
+                               f"{type(raw).__name__}: move it away or choose another --out")
+        version = raw.get("format_version")
+        if isinstance(version, bool) or not isinstance(version, int) or version not in READABLE_VERSIONS:
+            newer = isinstance(version, int) and not isinstance(version, bool) and version > FORMAT_VERSION
+            why = ("a newer icub-aff-sim wrote it: upgrade the package" if newer
+                   else "an unknown version")
+            raise DatasetError(f"{where} has manifest format version {version!r}; this "
+                               f"icub-aff-sim {__version__} reads {', '.join(map(str, READABLE_VERSIONS))} "
+                               f"({why})")
+        if version == 1:
+            raw = _upgrade_v1(raw)
+        known = {f for f in cls.__dataclass_fields__}
+        try:
+            kwargs = {k: v for k, v in raw.items() if k in known}
+            manifest = cls(**kwargs)
+        except TypeError as exc:
+            raise DatasetError(f"{where} is not a run manifest: {exc}") from None
+        if manifest.kind not in KINDS or not isinstance(manifest.config_hash, str):
+            raise DatasetError(f"{where} is not a run manifest: kind {manifest.kind!r}, config_hash "
+                               f"{manifest.config_hash!r}")
+        return manifest
+
+
+def _upgrade_v1(raw: dict) -> dict:
+    """The two version-1 schemas (campaign.py's and published.py's) as version 2."""
+    if raw.get("source") == "published":
+        trials = raw.get("trials") or {}
+        return {
+            "kind": "published", "experiment": "published",
+            "config_hash": raw.get("config_hash"),
+            "trials": int(sum(trials.values())) if isinstance(trials, dict) else 0,
+            "source": {"dir": raw.get("source_dir"), "files": raw.get("files"),
+                       "trials": trials, "views": raw.get("views")},
+            "package_version": raw.get("package_version", "?"),
+        }
+    return {
+        "kind": "campaign", "experiment": raw.get("experiment"),
+        "config_hash": raw.get("config_hash"), "trials": raw.get("trials", 0),
+        "config": raw.get("config"), "package_version": raw.get("package_version", "?"),
+    }
+
+
+# --- the writer's lock -------------------------------------------------------------------
+
+#: Locks this process holds: resolved lock path -> [file object, depth].
+_HELD: dict[str, list] = {}
+
+
+def _holder(path: Path) -> str:
+    try:
+        info = json.loads(path.read_text() or "{}")
+    except (OSError, ValueError):
+        info = {}
+    if not isinstance(info, dict) or "pid" not in info:
+        return "another process (it left no pid)"
+    what = f" ({info['command']})" if info.get("command") else ""
+    return f"pid {info['pid']} on {info.get('host', '?')}{what}"
+
+
+@contextmanager
+def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
+    """Hold the exclusive lock at ``lock_path`` for the duration of the block.
+
+    Yields None, or the description of a stale holder it took over. Raises
+    RunLockedError at once if a live process holds it.
+    """
+    key = str(lock_path.resolve())
+    if key in _HELD:
+        _HELD[key][1] += 1
+        try:
+            yield None
+        finally:
+            _HELD[key][1] -= 1
+        return
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    f = open(lock_path, "a+")  # noqa: SIM115 (held across the block)
+    try:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        f.close()
+        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise RunLockedError(f"{lock_path.parent} is being written by {_holder(lock_path)}; "
+                                 "wait for it to finish or stop it (its lock: "
+                                 f"{lock_path})") from None
+        raise DatasetError(f"cannot lock {lock_path}: {exc.strerror}") from None
+    f.seek(0)
+    previous = f.read().strip()
+    stale = _holder(lock_path) if previous else None  # a holder that died without releasing
+    f.seek(0)
+    f.truncate()
+    f.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "command": command}))
+    f.flush()
+    _HELD[key] = [f, 1]
+    try:
+        yield stale
+    finally:
+        del _HELD[key]
+        f.seek(0)
+        f.truncate()  # an empty lock file: released cleanly (never unlinked: no races)
+        f.flush()
+        fcntl.flock(f.fileno(), fcntl.LOCK_UN)
+        f.close()
+
+
+# --- the run directory ---------------------------------------------------------------------
+
+@dataclass
+class RunDir:
+    """One run directory: the layout, the manifest, the lock and the trials table."""
+
+    root: Path
+    _trials: pa.Table | None = field(default=None, repr=False)
+    _manifest: Manifest | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        self.root = Path(self.root)
+
+    # layout
+    @property
+    def manifest_path(self) -> Path:
+        return self.root / "manifest.json"
+
+    @property
+    def lock_path(self) -> Path:
+        return self.root / ".lock"
+
+    @property
+    def config_path(self) -> Path:
+        return self.root / "config.toml"
+
+    @property
+    def trials_dir(self) -> Path:
+        return self.root / "trials"
+
+    @property
+    def views_dir(self) -> Path:
+        return self.root / "views"
+
+    @property
+    def views_table(self) -> Path:
+        return self.views_dir / "views.parquet"
+
+    @property
+    def imagination_stamp(self) -> Path:
+        return self.views_dir / "imagination.json"
+
+    @property
+    def contact_sheet(self) -> Path:
+        return self.views_dir / "contact_sheet.png"
+
+    @property
+    def affordances(self) -> Path:
+        return self.root / "affordances.parquet"
+
+    @property
+    def models_dir(self) -> Path:
+        return self.root / "models"
+
+    def model(self, name: str) -> Path:
+        return self.models_dir / f"{name}.json"
+
+    @property
+    def report_dir(self) -> Path:
+        return self.root / "report"
+
+    @property
+    def report(self) -> Path:
+        return self.report_dir / "report.md"
+
+    @property
+    def metrics(self) -> Path:
+        return self.report_dir / "metrics.json"
+
+    @property
+    def effects_figure(self) -> Path:
+        return self.report_dir / "effects.png"
+
+    @property
+    def published_dir(self) -> Path:
+        return self.root / "published"
+
+    @property
+    def trajectories_dir(self) -> Path:
+        return self.root / "trajectories"
+
+    @property
+    def tools_dir(self) -> Path:
+        return self.root / "assets" / "tools"
+
+    def trial_parts(self) -> list[Path]:
+        return sorted(self.trials_dir.glob("part-*.parquet"))
+
+    def trials_part(self, stamp: str) -> Path:
+        return self.trials_dir / f"part-{stamp}.parquet"
+
+    # checks
+    def check_writable(self, flag: str = "--out") -> None:
+        """Refuse, before any work, a root that is a file or cannot be created or written."""
+        check_output_dir(self.root, flag)
+
+    def is_run(self) -> bool:
+        return self.trials_dir.is_dir() or self.manifest_path.exists()
+
+    def require_run(self) -> RunDir:
+        """Refuse a path that is not a run directory (with what to do instead)."""
+        if not self.root.exists():
+            raise DatasetError(f"run directory {self.root} does not exist")
+        if not self.root.is_dir():
+            raise DatasetError(f"{self.root} is not a run directory (it is a file)")
+        if not self.trials_dir.is_dir():
+            raise DatasetError(f"{self.root} is not a run directory (no trials/ folder); run "
+                               "`icub-aff-sim collect` first")
+        if self.manifest_path.exists():
+            self.manifest()  # version checked on every open
+        return self
+
+    # manifest
+    def manifest(self) -> Manifest | None:
+        """The run's manifest (None when it has none); its version checked."""
+        if self._manifest is None and self.manifest_path.exists():
+            path = self.manifest_path
+            try:
+                raw = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                raise DatasetError(f"{path} is unreadable ({exc}); move it away or choose another "
+                                   "--out") from None
+            self._manifest = Manifest.from_json(raw, path)
+        return self._manifest
+
+    def write_manifest(self, manifest: Manifest) -> None:
+        atomic_write_json(self.manifest_path, manifest.as_json())
+        self._manifest = manifest
+
+    def claim(self, manifest: Manifest, what: str) -> None:
+        """Make this directory a run of ``manifest``'s experiment, or check it already is.
+
+        A directory holding another experiment (or trials without a manifest, or other
+        files) is refused: runs are never mixed. ``what`` names the experiment for messages.
+        """
+        old = self.check_claim(manifest, what)
+        self.trials_dir.mkdir(parents=True, exist_ok=True)
+        if old != manifest:
+            self.write_manifest(manifest)
+
+    def check_claim(self, manifest: Manifest, what: str) -> Manifest | None:
+        """Refuse, writing nothing, what :meth:`claim` would refuse; the old manifest."""
+        self.check_writable()
+        old = self.manifest()
+        if old is not None:
+            if old.kind == manifest.kind == "published" and old.config_hash != manifest.config_hash:
+                raise DatasetError(f"{self.root} already holds an import of other files (config "
+                                   f"hash {old.config_hash[:12]}): choose another --out or delete it")
+            if old.kind != manifest.kind or old.config_hash != manifest.config_hash:
+                held = f"{old.kind} {old.experiment!r}, config hash {old.config_hash[:16]}"
+                if manifest.kind == "published":
+                    raise DatasetError(f"{self.root} already holds another run ({held}): choose "
+                                       "another --out or delete it")
+                raise ConfigError(
+                    f"{self.root} holds a different experiment ({held}; this is {what}, "
+                    f"{manifest.config_hash[:16]}): refusing to mix them: choose another --out"
+                )
+        elif self.trials_dir.exists():
+            raise ConfigError(f"{self.root} has trials but no manifest.json; choose another --out")
+        elif manifest.kind == "published" and self.root.is_dir() and any(
+                p.name != self.lock_path.name for p in self.root.iterdir()):
+            raise DatasetError(f"{self.root} is not empty and holds no run manifest.json: choose an "
+                               "empty or new --out")
+        return old
+
+    def write_config(self, source: Path) -> None:
+        atomic_write_bytes(self.config_path, Path(source).read_bytes())
+
+    # lock
+    @contextmanager
+    def lock(self, command: str = "") -> Iterator[str | None]:
+        """Hold the writer's lock (see writer_lock); the root must be creatable."""
+        self.check_writable()
+        self.root.mkdir(parents=True, exist_ok=True)
+        with writer_lock(self.lock_path, command) as stale:
+            yield stale
+
+    # trials
+    def trials(self) -> pa.Table:
+        """The trials table, read once and kept current by write_trials_part."""
+        if self._trials is None:
+            self._trials = read_trial_parts(self.trial_parts())
+        return self._trials
+
+    def write_trials_part(self, table: pa.Table, stamp: str) -> Path:
+        path = write_trials_part(table, self.trials_part(stamp))
+        if self._trials is not None:
+            self._trials = read_trial_parts([], extra=[self._trials, table])
+        return path
+
+
+def check_output_dir(path: Path, flag: str = "--out") -> None:
+    """Refuse, in one line and before any work, an output folder that is a file or that
+    cannot be created or written."""
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise ConfigError(f"{flag} {path} is a file, not a directory")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise ConfigError(f"{flag} {path} is not writable")
+        return
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(f"{flag} {path} cannot be created: {parent} is a file")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{flag} {path} cannot be created: {parent} is not writable")
+
+
+def check_output_file(path: Path, flag: str = "--out") -> None:
+    """Refuse an output file path that is a directory or whose folder cannot be written."""
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{flag} {path} is a directory, not a file")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ConfigError(f"{flag} {path} is not writable")
+    check_output_dir(path.parent, flag=f"{flag} {path}: its folder")
+
+
+__all__ = ["FORMAT_VERSION", "Manifest", "RunDir", "RunLockedError", "check_output_dir",
+           "check_output_file", "writer_lock"]

@@ -1,0 +1,122 @@
+"""The run directory: one manifest schema with its version checked, and the writer's lock."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from icub_aff_sim.cli import main
+from icub_aff_sim.errors import DatasetError
+from icub_aff_sim.rundir import FORMAT_VERSION, Manifest, RunDir, RunLockedError
+
+HOLD = """
+import sys, time
+from icub_aff_sim.rundir import RunDir
+with RunDir(sys.argv[1]).lock("holder"):
+    print("held", flush=True)
+    time.sleep(60)
+"""
+
+
+def _holder(run: Path) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
+    proc = subprocess.Popen([sys.executable, "-c", HOLD, str(run)], env=env, stdout=subprocess.PIPE,
+                            text=True)
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
+def test_a_second_writer_is_refused_at_once_naming_the_holder(tmp_path):
+    run = RunDir(tmp_path / "run")
+    proc = _holder(run.root)
+    try:
+        start = time.perf_counter()
+        with pytest.raises(RunLockedError) as err, run.lock("collect"):
+            pass
+        assert time.perf_counter() - start < 1.0
+        assert f"pid {proc.pid} on {socket.gethostname()} (holder)" in str(err.value)
+    finally:
+        proc.kill()  # kill -9: the kernel drops its flock
+        proc.wait()
+    # the dead holder's lock is taken over, and reported as stale
+    with run.lock("collect") as stale:
+        assert stale is not None and f"pid {proc.pid}" in stale
+        info = json.loads(run.lock_path.read_text())
+        assert info["pid"] == os.getpid() and info["command"] == "collect"
+        with run.lock("nested"):  # re-entrant within the process (reproduce -> collect)
+            pass
+    assert run.lock_path.read_text() == ""  # released cleanly
+    with run.lock() as stale:
+        assert stale is None
+
+
+def test_collect_on_a_locked_run_exits_2_with_the_holder(tmp_path, capsys):
+    cfg = Path(__file__).parents[1] / "experiments" / "smoke.toml"
+    proc = _holder(tmp_path / "run")
+    try:
+        assert main(["collect", "--config", str(cfg), "--out", str(tmp_path / "run"), "--quiet"]) == 2
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and f"is being written by pid {proc.pid}" in err
+    assert not (tmp_path / "run" / "trials").exists()  # nothing done
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[1, 2]", "is not a run manifest (a JSON object); got a JSON list"),
+        ('"hello"', "got a JSON str"),
+        (json.dumps({"format_version": FORMAT_VERSION + 1, "kind": "campaign"}),
+         f"manifest format version {FORMAT_VERSION + 1}; this icub-aff-sim"),
+        (json.dumps({"format_version": "2", "kind": "campaign"}), "an unknown version"),
+        (json.dumps({"kind": "campaign"}), "manifest format version None"),
+        ("{not json", "is unreadable"),
+    ],
+)
+def test_bad_manifests_are_refused_in_one_line(text, message, tmp_path, capsys):
+    run = RunDir(tmp_path / "run")
+    run.trials_dir.mkdir(parents=True)
+    run.manifest_path.write_text(text)
+    with pytest.raises(DatasetError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        run.manifest()
+    assert main(["fidelity", str(run.root)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and ("manifest" in err or "unreadable" in err)
+
+
+def test_version_1_manifests_of_both_old_schemas_are_read(tmp_path):
+    old_campaign = {"format_version": 1, "package": "icub-aff-sim", "package_version": "0.1",
+                    "config_hash": "abc", "experiment": "paper", "config": {"x": 1}, "trials": 480}
+    old_import = {"format_version": 1, "config_hash": "f" * 64, "source": "published",
+                  "source_dir": "/d", "files": {"a": "1"}, "trials": {"hand": 3, "tool": 4},
+                  "views": {"pear": 2}}
+    for raw, kind, trials in ((old_campaign, "campaign", 480), (old_import, "published", 7)):
+        m = Manifest.from_json(raw, tmp_path / "manifest.json")
+        assert (m.kind, m.trials, m.format_version) == (kind, trials, FORMAT_VERSION)
+
+
+def test_outputs_that_are_files_are_refused_before_any_work(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    cfg = Path(__file__).parents[1] / "experiments" / "smoke.toml"
+    cases = [
+        (["collect", "--config", str(cfg), "--out", str(afile), "--quiet"], "is a file"),
+        (["reproduce", "--config", str(cfg), "--out", str(afile), "--quiet"], "is a file"),
+        (["imagine", "pear", "--views", "1", "--out", str(afile), "--quiet"], "is a file"),
+        (["collect", "--config", str(cfg), "--out", str(afile / "sub"), "--quiet"], "is a file"),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and message in err, (argv, err)
+    assert afile.read_text() == "x"
