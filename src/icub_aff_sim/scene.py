@@ -137,6 +137,12 @@ class Scene:
         d.qvel[:] = 0.0
         mujoco.mj_forward(self.model, d)
 
+    def object_dof_adr(self) -> int:
+        """Index of the object's free joint in qvel: linear velocity [m/s] first, then angular."""
+        if self.object is None:
+            raise ConfigError("this scene has no object")
+        return int(self.model.jnt_dofadr[self.model.joint(f"{self.object}/").id])
+
     def object_position(self) -> np.ndarray:
         """Object frame position (x, y, z) in the root frame [m]."""
         adr = self.object_qpos_adr()
@@ -164,7 +170,11 @@ def build_scene(
         object_kind(object_name)
     arena = mjcf.RootElement(model="scene")
     arena.option.timestep = 0.002
-    arena.option.integrator = "implicitfast"
+    # "implicit", not "implicitfast": the light objects (20-90 g, inertia ~1e-5 kg m^2)
+    # spin at tens of rad/s after a glancing tap, and implicitfast leaves the gyroscopic
+    # (Coriolis) term explicit, which then grows without bound (BADQACC, objects thrown
+    # 10^5 m). The full implicit integrator differentiates it: ~15% more time per step.
+    arena.option.integrator = "implicit"
     arena.option.cone = "elliptic"
     arena.option.noslip_iterations = 0
     getattr(arena.visual, "global").offwidth = max(640, image_size[0])

@@ -5,8 +5,11 @@ from it): object placement and yaw, small offsets of the motion, timing jitter,
 friction and mass. Whatever goes wrong is a status with a reason, never an exception:
 ``ok``, ``unsafe`` (the plan breaks the safety limits, not attempted), ``unreachable``
 (the IK cannot bring the effector within tolerance of a waypoint, not attempted),
-``unstable`` (NaN, a MuJoCo warning, or the object left the table), ``error``
-(anything else, with its message).
+``unstable`` (NaN, a MuJoCo warning, the object left the table, or it moved in a way
+no hand could move it: faster than MAX_OBJECT_SPEED, or a jump between two control
+periods), ``error`` (anything else, with its message). MuJoCo's own warnings go into
+the trial's reason, not onto the terminal. A trial that did not run to its end records
+NaN final position and effect (never a "no effect" of 0).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ import numpy as np
 
 from .actions import ActionPlan, plan_action
 from .config import NoiseConfig
-from .control import HAND_ROTATION, CartesianController, tool_rotation
+from .control import CONTROL_DT, HAND_ROTATION, CartesianController, tool_rotation
 from .errors import IcubAffSimError, UnsafeActionError
 from .postures import ARM_HOME_DEG
 from .scene import TABLE_X, TABLE_Y, TABLE_Z, Scene, build_scene
@@ -31,6 +34,11 @@ SETTLE_TIME = 0.3
 #: located objects on the table plane; REFERENCE section 1 derives the table height from
 #: exactly that (safety floor z >= -0.13 m = table + the 4 cm approach offset).
 OBJECT_REFERENCE_HEIGHT = 0.0
+#: Fastest the object may move [m/s]: a hand moving at the iCub's speeds gives it well
+#: under 1.5 m/s (the widest soak's fastest ok trial: 1.2 m/s); more is a physics glitch.
+MAX_OBJECT_SPEED = 3.0
+#: Farthest the object may move between two control periods [m] (a jump, at that speed).
+MAX_OBJECT_STEP = MAX_OBJECT_SPEED * CONTROL_DT
 
 
 @dataclass(frozen=True)
@@ -108,14 +116,29 @@ class TrialRunner:
         return self._scenes[key]
 
     def run(self, spec: TrialSpec) -> TrialResult:
+        # MuJoCo's warnings (dm_control logs them through absl, onto the terminal) are
+        # this trial's: they go into its reason
+        warnings: list[str] = []
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(warnings.append)
         try:
-            return self._run(spec)
+            result = self._run(spec)
         except IcubAffSimError as exc:
-            return TrialResult(spec, "error", str(exc))
+            result = TrialResult(spec, "error", str(exc))
         except mink.MinkError as exc:
-            return TrialResult(spec, "unreachable", f"IK failed: {exc}")
+            result = TrialResult(spec, "unreachable", f"IK failed: {exc}")
         except (mujoco.FatalError, ValueError, FloatingPointError) as exc:
-            return TrialResult(spec, "error", f"{type(exc).__name__}: {exc}")
+            result = TrialResult(spec, "error", f"{type(exc).__name__}: {exc}")
+        finally:
+            mujoco.set_mju_user_warning(previous)
+        if warnings:
+            said = "MuJoCo: " + " | ".join(dict.fromkeys(w.strip() for w in warnings))
+            if result.status == "ok":
+                result.status, result.reason = "unstable", said
+                result.final = (float("nan"), float("nan"))
+            else:
+                result.reason = f"{result.reason}; {said}" if result.reason else said
+        return result
 
     def _run(self, spec: TrialSpec) -> TrialResult:
         rng = np.random.default_rng(spec.seed)
@@ -151,7 +174,7 @@ class TrialRunner:
             plan = plan_action(action, spec.manipulator, centre, offset=offset, time_scale=time_scale)
         except UnsafeActionError as exc:
             result.status, result.reason = "unsafe", str(exc)
-            result.init = result.final = (float(x), float(y))
+            result.init = (float(x), float(y))  # placed there; never acted: final stays NaN
             return result
 
         ctl.reset()
@@ -159,7 +182,7 @@ class TrialRunner:
         ctl.reset()
         if unreachable:
             result.status, result.reason = "unreachable", unreachable
-            result.init = result.final = (float(x), float(y))
+            result.init = (float(x), float(y))  # placed there; never acted: final stays NaN
             return result
 
         ctl.hold(SETTLE_TIME)
@@ -171,8 +194,27 @@ class TrialRunner:
 
         touched = [False]
         hand_geoms, obj_geoms = nominal["toucher_geoms"], nominal["object_geoms"]
+        glitch: list[str] = []
+        last = [p0]
+        vadr = scene.object_dof_adr()
+
+        def watch_glitch():
+            """Record the first impossible motion of the object (checked once per control period)."""
+            p = scene.object_position()
+            speed = float(np.linalg.norm(d.qvel[vadr : vadr + 3]))
+            jump = float(np.linalg.norm(p - last[0]))
+            last[0] = p
+            if glitch:
+                return
+            if speed > MAX_OBJECT_SPEED:
+                glitch.append(f"the object moved at {speed:.1f} m/s at t = {d.time:.2f} s "
+                              f"(no hand moves it faster than {MAX_OBJECT_SPEED:g} m/s)")
+            elif jump > MAX_OBJECT_STEP:
+                glitch.append(f"the object jumped {jump * 100:.0f} cm in {CONTROL_DT:g} s "
+                              f"at t = {d.time:.2f} s")
 
         def watch_contacts():
+            watch_glitch()
             for i in range(d.ncon):
                 c = d.contact[i]
                 if (c.geom1 in obj_geoms and c.geom2 in hand_geoms) or (
@@ -189,15 +231,15 @@ class TrialRunner:
                                   x_stop=seg.x_stop)
             else:
                 ctl.hold(seg.duration, on_step=watch_contacts)
-            if (bad := self._instability(scene)) is not None:
+            if (bad := self._instability(scene) or (glitch[0] if glitch else None)) is not None:
                 result.status, result.reason = "unstable", bad
                 return result
         # lift off, go home, settle
         lift = ctl.effector_pose()[0] + np.array([0.0, 0.0, 0.06])
         ctl.move_to(lift, 0.4, on_step=watch_contacts)
-        ctl.move_to(ctl.home_position, 0.8)
-        ctl.hold(SETTLE_TIME)
-        if (bad := self._instability(scene)) is not None:
+        ctl.move_to(ctl.home_position, 0.8, on_step=watch_glitch)
+        ctl.hold(SETTLE_TIME, on_step=watch_glitch)
+        if (bad := self._instability(scene) or (glitch[0] if glitch else None)) is not None:
             result.status, result.reason = "unstable", bad
             return result
         p1 = scene.object_position()
