@@ -19,6 +19,8 @@ from __future__ import annotations
 import hashlib
 import multiprocessing as mp
 import os
+import signal
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
@@ -27,7 +29,7 @@ from pathlib import Path
 
 from .config import ExperimentConfig, NoiseConfig
 from .dataset import trials_table
-from .errors import ConfigError
+from .errors import ConfigError, Interrupted
 from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from .trial import TrialRunner, TrialSpec
 
@@ -101,6 +103,14 @@ def _init_worker(noise: NoiseConfig) -> None:
     _RUNNER = TrialRunner(noise)
 
 
+def _init_pool_worker(noise: NoiseConfig) -> None:
+    """A worker process: Ctrl-C is the driver's to handle (it stops the pool), and
+    SIGTERM ends the worker quietly (the default action, no traceback)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _init_worker(noise)
+
+
 def _run_one(spec: TrialSpec) -> dict:
     assert _RUNNER is not None
     return _RUNNER.run(spec).row()
@@ -113,7 +123,7 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator
             yield _run_one(spec)
         return
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(noise,)) as pool:
+    with ctx.Pool(workers, initializer=_init_pool_worker, initargs=(noise,)) as pool:
         # group by scene so each worker reuses its compiled scenes
         yield from pool.imap_unordered(_run_one, specs, chunksize=4)
 
@@ -221,17 +231,76 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
 
     bar = tqdm(total=len(specs), initial=len(done),
                unit="trial", disable=not progress, desc="collect", smoothing=0.05)
-    try:
-        for row in EXECUTORS[executor](todo, config.noise, min(workers, max(1, len(todo)))):
-            buffer.append(row)
-            counts[row["status"]] += 1
-            bar.update(1)
-            bar.set_postfix({k: counts[k] for k in sorted(counts)}, refresh=False)
-            if len(buffer) >= FLUSH_EVERY or time.perf_counter() - last_flush > FLUSH_SECONDS:
+    rows = EXECUTORS[executor](todo, config.noise, min(workers, max(1, len(todo))))
+    stopped: int | None = None
+    with _signals_raise():
+        try:
+            for row in rows:
+                buffer.append(row)
+                counts[row["status"]] += 1
+                bar.update(1)
+                bar.set_postfix({k: counts[k] for k in sorted(counts)}, refresh=False)
+                if len(buffer) >= FLUSH_EVERY or time.perf_counter() - last_flush > FLUSH_SECONDS:
+                    flush()
+                    last_flush = time.perf_counter()
+        except KeyboardInterrupt:
+            stopped = signal.SIGINT
+        except _Stop as stop:
+            stopped = stop.signum
+        finally:
+            # a second Ctrl-C or SIGTERM must not cut the writing of what we have
+            with _signals_ignored():
+                getattr(rows, "close", lambda: None)()  # stops the workers
                 flush()
-                last_flush = time.perf_counter()
-    finally:
-        flush()
-        bar.close()
+                bar.close()
+    if stopped is not None:
+        have = len(done) + counts.total()
+        name = signal.Signals(stopped).name
+        raise Interrupted(f"interrupted by {name}: {have} of {len(specs)} trials are in {run.root}, "
+                          f"{len(specs) - have} remaining; run the same command again to resume",
+                          128 + int(stopped))
     return CampaignSummary(len(specs), len(done), len(todo), counts,
                            time.perf_counter() - start)
+
+
+class _Stop(BaseException):
+    """SIGTERM, raised in the driver so that it can save what it has (like Ctrl-C)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_stop(signum, frame):
+    raise _Stop(signum)
+
+
+class _signals_raise:
+    """Within the block, SIGTERM raises _Stop in the driver (main thread only)."""
+
+    def __enter__(self):
+        self.old = None
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGTERM, _raise_stop)
+        return self
+
+    def __exit__(self, *exc):
+        if self.old is not None:
+            signal.signal(signal.SIGTERM, self.old)
+        return False
+
+
+class _signals_ignored:
+    """Within the block, Ctrl-C and SIGTERM wait (main thread only)."""
+
+    def __enter__(self):
+        self.old = {}
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self.old[s] = signal.signal(s, signal.SIG_IGN)
+        return self
+
+    def __exit__(self, *exc):
+        for s, h in self.old.items():
+            signal.signal(s, h)
+        return False

@@ -14,7 +14,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from . import __version__  # noqa: E402
-from .errors import ConfigError, IcubAffSimError  # noqa: E402
+from .errors import ConfigError, IcubAffSimError, Interrupted  # noqa: E402
 from .vocabulary import DESCRIPTORS, MANIPULATORS, OBJECTS, SHAPES  # noqa: E402
 
 EXIT_ERROR = 2
@@ -60,11 +60,22 @@ def _cmd_describe(args: argparse.Namespace) -> int:
         raise ConfigError(f"--threshold must be within 0..254, got {args.threshold}")
     if args.smooth < 0:
         raise ConfigError(f"--smooth must be 0 (off) or a kernel size in px, got {args.smooth}")
-    rows = [(str(path), describe_image(path, args.threshold, args.smooth)) for path in args.images]
+    from .errors import FeatureError
+
     writer = csv.writer(sys.stdout, lineterminator="\n")
     writer.writerow(["image", *DESCRIPTORS])
-    for path, d in rows:
-        writer.writerow([path, *(f"{d[k]:.6g}" for k in DESCRIPTORS)])
+    failed = 0
+    for path in args.images:  # a bad image is reported by name; the others go on
+        try:
+            d = describe_image(path, args.threshold, args.smooth)
+        except FeatureError as exc:
+            failed += 1
+            said = str(exc) if str(path) in str(exc) else f"{path}: {exc}"
+            print(f"icub-aff-sim describe: error: {said}", file=sys.stderr)
+            continue
+        writer.writerow([str(path), *(f"{d[k]:.6g}" for k in DESCRIPTORS)])
+    if failed:
+        return EXIT_ERROR if failed == len(args.images) else EXIT_PARTIAL
     return 0
 
 
@@ -516,6 +527,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
+    except Interrupted as exc:  # saved what it had: say so, and how to resume
+        print(f"icub-aff-sim {args.command}: {exc}", file=sys.stderr)
+        return exc.exit_status
     except IcubAffSimError as exc:
         print(f"icub-aff-sim {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR

@@ -123,6 +123,9 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
         w, h = (int(v) for v in str(size_text).lower().split("x"))
     except ValueError:
         raise ConfigError(f"{source} [imagination] size must be WIDTHxHEIGHT, got {size_text!r}") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise ConfigError(f"{source} [imagination] size must be within 16..4096 px each way, "
+                          f"got {size_text!r}")
 
     if "campaign" not in raw:
         raise ConfigError(f"{source} has no [campaign] section")
@@ -175,9 +178,12 @@ def load_config(path: str | Path) -> ExperimentConfig:
     """Read and validate an experiment config file."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_bytes().decode("utf-8")
     except OSError as exc:
         raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config {path} is not UTF-8 text (byte {exc.start}: "
+                          f"{exc.object[exc.start:exc.start + 1]!r}); TOML files are UTF-8") from None
     return parse_config(text, str(path))
 
 

@@ -42,3 +42,14 @@ class DatasetError(IcubAffSimError):
 
 class ModelError(IcubAffSimError):
     """A saved network is tampered with, of the wrong version, or not trained."""
+
+
+class Interrupted(IcubAffSimError):
+    """The user stopped a command (Ctrl-C, SIGTERM) after it saved what it had.
+
+    ``exit_status`` is 128 + the signal number (130 for Ctrl-C, 143 for SIGTERM).
+    """
+
+    def __init__(self, message: str, exit_status: int):
+        super().__init__(message)
+        self.exit_status = exit_status

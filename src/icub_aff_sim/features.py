@@ -132,6 +132,8 @@ def load_mask(path: str | Path, threshold: int = 20, smooth: int = 5) -> np.ndar
         raise FeatureError(f"threshold must be in 0..254, got {threshold}")
     if smooth < 0:
         raise FeatureError(f"smooth must be >= 0 px, got {smooth}")
+    if Path(path).is_dir():
+        raise FeatureError(f"cannot read image {path}: is a directory")
     if not Path(path).is_file():
         raise FeatureError(f"cannot read image {path}: no such file")
     grey = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
@@ -144,5 +146,15 @@ def load_mask(path: str | Path, threshold: int = 20, smooth: int = 5) -> np.ndar
 
 
 def describe_image(path: str | Path, threshold: int = 20, smooth: int = 5) -> dict[str, float]:
-    """``describe(load_mask(path, threshold, smooth))``."""
-    return describe(load_mask(path, threshold, smooth))
+    """``describe(load_mask(path, threshold, smooth))``.
+
+    A foreground that reaches all four borders is refused (FeatureError): its largest
+    contour would be the image frame, not a shape (an all-white or inverted image).
+    """
+    mask = load_mask(path, threshold, smooth)
+    if mask.size and all(np.count_nonzero(edge) for edge in (mask[0], mask[-1], mask[:, 0], mask[:, -1])):
+        share = 100.0 * np.count_nonzero(mask) / mask.size
+        raise FeatureError(f"{path}: the foreground ({share:.0f}% of the pixels) reaches all four "
+                           "borders, so its outline is the image frame, not a shape (an inverted or "
+                           "unsegmented image? foreground must be brighter than --threshold)")
+    return describe(mask)

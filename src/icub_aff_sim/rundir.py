@@ -27,6 +27,7 @@ import fcntl
 import json
 import os
 import socket
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -374,21 +375,22 @@ class RunDir:
 
 def check_output_dir(path: Path, flag: str = "--out") -> None:
     """Refuse, in one line and before any work, an output folder that is a file or that
-    cannot be created or written."""
+    cannot be created or written (probed with a temporary file, which root's permission
+    bits would not tell: a read-only file system, /proc)."""
     path = Path(path)
-    if path.exists():
-        if not path.is_dir():
-            raise ConfigError(f"{flag} {path} is a file, not a directory")
-        if not os.access(path, os.W_OK | os.X_OK):
-            raise ConfigError(f"{flag} {path} is not writable")
-        return
-    parent = path.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir():
-        raise ConfigError(f"{flag} {path} cannot be created: {parent} is a file")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise ConfigError(f"{flag} {path} cannot be created: {parent} is not writable")
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{flag} {path} is a file, not a directory")
+    probe = path
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ConfigError(f"{flag} {path} cannot be created: {probe} is a file")
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        what = "is not writable" if probe == path else f"cannot be created in {probe}"
+        raise ConfigError(f"{flag} {path} {what}: {exc.strerror or exc}") from None
 
 
 def check_output_file(path: Path, flag: str = "--out") -> None:
