@@ -66,8 +66,19 @@ def test_two_workers_give_the_same_table(tiny, reference, tmp_path):
 
 def test_ray_gives_the_same_table(tiny, reference, tmp_path):
     pytest.importorskip("ray", reason="ray is in the test extras; install with .[test]")
-    run_campaign(tiny, tmp_path, workers=2, executor="ray", progress=False)
-    assert read_trials(tmp_path).equals(reference)
+    from loopback import run_python, unavailable
+
+    if (why := unavailable()) is not None:
+        pytest.skip(why)
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(TINY)
+    code = ("import sys; from icub_aff_sim.campaign import run_campaign; "
+            "from icub_aff_sim.config import load_config; "
+            "run_campaign(load_config(sys.argv[1]), sys.argv[2], workers=2, executor='ray', "
+            "progress=False)")
+    done = run_python(["-c", code, str(cfg), str(tmp_path / "run")], timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert read_trials(tmp_path / "run").equals(reference)
 
 
 def test_resume_finishes_with_one_row_per_trial(tiny, reference, tmp_path):
@@ -144,3 +155,19 @@ def test_shipped_configs_are_valid():
     assert len(trial_specs(paper)) == 480
     assert len(trial_specs(load_config(root / "smoke.toml"))) == 8
     assert parse_config(TINY).campaign.actions == ("tapFromLeft", "draw")
+
+
+@pytest.mark.slow
+def test_ray_campaign_survives_losing_a_node():
+    """A real two-node Ray cluster (CPU-less head, two 1-CPU nodes) in a loopback-only
+    namespace; one worker node removed mid-campaign: every trial exactly once, exit 0
+    (benchmarks/ray_lost_node.py; minutes on a busy 2-core machine, hence slow)."""
+    pytest.importorskip("ray", reason="ray is in the test extras; install with .[test]")
+    from loopback import unavailable
+
+    if (why := unavailable()) is not None:
+        pytest.skip(why)
+    script = Path(__file__).parents[1] / "benchmarks" / "ray_lost_node.py"
+    done = subprocess.run([sys.executable, str(script), "--repetitions", "1"], capture_output=True,
+                          text=True, timeout=1800)
+    assert done.returncode == 0 and "PASS" in done.stdout, done.stdout[-3000:]

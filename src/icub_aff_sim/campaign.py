@@ -128,45 +128,126 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator
         yield from pool.imap_unordered(_run_one, specs, chunksize=4)
 
 
+#: Trials per Ray task: what a lost actor costs at most (its in-flight batch).
+RAY_BATCH = 4
+#: A batch lost this many times (its actor died each time) stops the campaign.
+RAY_MAX_ATTEMPTS = 4
+#: Seconds without any live actor (all lost, none could be placed) before giving up.
+RAY_NO_WORKER_SECONDS = float(os.environ.get("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", "300"))
+
+
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[dict]:
+    """Trials as batches on ``workers`` Ray actors, surviving lost actors and nodes.
+
+    A batch's rows are yielded only when the whole batch came back, so an actor that
+    dies (its node removed, its process killed) costs only its in-flight batch: the
+    batch goes back to the queue for another actor, and a replacement actor is asked
+    for, which Ray places when a node has a free CPU. Work is given only to actors that
+    answered, so a replacement that cannot be placed holds nothing up.
+    """
     try:
         import ray
+        from ray.exceptions import (
+            ActorUnschedulableError,
+            NodeDiedError,
+            ObjectLostError,
+            OwnerDiedError,
+            RayActorError,
+            WorkerCrashedError,
+        )
     except ImportError:
         raise ConfigError(
             "--executor ray needs Ray: pip install -e '.[ray]' (or pip install ray)"
         ) from None
+    lost_errors = (RayActorError, WorkerCrashedError, NodeDiedError, ObjectLostError,
+                   OwnerDiedError, ActorUnschedulableError)
     started = False
     if not ray.is_initialized():
         address = os.environ.get("RAY_ADDRESS")
         if address:
             ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:  # "local": a fresh instance, never a cluster left over in /tmp/ray
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
         started = True
 
-    @ray.remote
+    @ray.remote(num_cpus=1, max_restarts=0)
     class Worker:
         def __init__(self, noise):
-            _init_worker(noise)
+            _init_worker(noise)  # Ray handles its workers' signals
+
+        def ready(self):
+            return True
 
         def run(self, batch):
             return [_run_one(s) for s in batch]
 
+    queue = [specs[i : i + RAY_BATCH] for i in range(0, len(specs), RAY_BATCH)]
+    attempts: Counter = Counter()
+    starting: dict = {}  # ready() ref -> actor
+    busy: dict = {}  # run() ref -> (actor, batch)
+    idle: list = []
+    last_alive = time.monotonic()
+
+    def start_actor() -> None:
+        actor = Worker.remote(noise)
+        starting[actor.ready.remote()] = actor
+
+    def kill(actor) -> None:
+        try:
+            ray.kill(actor, no_restart=True)
+        except Exception:  # noqa: BLE001 (already gone with its node)
+            pass
+
+    def lose(actor, batch=None) -> None:
+        if actor is not None:
+            kill(actor)
+        if batch is not None:
+            attempts[batch[0].trial_id] += 1
+            if attempts[batch[0].trial_id] >= RAY_MAX_ATTEMPTS:
+                raise ConfigError(f"Ray lost the batch starting at {batch[0].trial_id} "
+                                  f"{RAY_MAX_ATTEMPTS} times (its actor died each time); the "
+                                  "trials done so far are saved: rerun to resume")
+            queue.insert(0, batch)
+        if len(starting) + len(busy) + len(idle) < workers:
+            start_actor()
+
     try:
-        actors = [Worker.remote(noise) for _ in range(workers)]
-        batches = [specs[i : i + 4] for i in range(0, len(specs), 4)]
-        pending = {}
-        queue = list(batches)
-        for actor in actors:
-            if queue:
-                pending[actor.run.remote(queue.pop(0))] = actor
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            actor = pending.pop(ready[0])
-            yield from ray.get(ready[0])
-            if queue:
-                pending[actor.run.remote(queue.pop(0))] = actor
+        for _ in range(min(workers, len(queue))):
+            start_actor()
+        while queue or busy:
+            while idle and queue:
+                actor = idle.pop()
+                batch = queue.pop(0)
+                busy[actor.run.remote(batch)] = (actor, batch)
+            if busy or idle:
+                last_alive = time.monotonic()
+            elif time.monotonic() - last_alive > RAY_NO_WORKER_SECONDS:
+                raise ConfigError(f"no Ray worker for {RAY_NO_WORKER_SECONDS:.0f} s (every actor "
+                                  "lost, none could be placed); the trials done so far are saved: "
+                                  "rerun to resume")
+            refs = list(busy) + list(starting)
+            ready, _ = ray.wait(refs, num_returns=1, timeout=1.0)
+            for ref in ready:
+                if ref in starting:
+                    actor = starting.pop(ref)
+                    try:
+                        ray.get(ref)
+                    except lost_errors:
+                        lose(None)  # never came up: ask for another
+                        continue
+                    idle.append(actor)
+                    continue
+                actor, batch = busy.pop(ref)
+                try:
+                    rows = ray.get(ref)
+                except lost_errors:
+                    lose(actor, batch)
+                    continue
+                idle.append(actor)
+                yield from rows
     finally:
+        for actor in idle + [a for a, _ in busy.values()] + list(starting.values()):
+            kill(actor)
         if started:
             ray.shutdown()
 

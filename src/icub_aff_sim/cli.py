@@ -80,11 +80,15 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce
-    from .rundir import check_output_dir
+    from .config import load_config
+    from .rundir import RunDir, check_output_dir
 
+    load_config(args.config)  # config errors first, then the lock, then the heavy imports
     check_output_dir(args.out)
-    summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet)
+    with RunDir(args.out).lock("reproduce"):
+        from .reproduce import reproduce
+
+        summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet)
     for name, what in summary.stages.items():
         print(f"{name}: {what}")
     print(f"wrote {summary.report} in {summary.seconds:.0f} s")
@@ -92,14 +96,17 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_collect(args: argparse.Namespace) -> int:
-    from .campaign import run_campaign
     from .config import load_config
-    from .rundir import check_output_dir
+    from .rundir import RunDir, check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
     check_output_dir(args.out)
-    summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
-                           limit=args.limit, progress=not args.quiet)
+    # the lock before the simulator's imports: a second collect is refused at once
+    with RunDir(args.out).lock("collect"):
+        from .campaign import run_campaign
+
+        summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
+                               limit=args.limit, progress=not args.quiet)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.counts.items())) or "nothing to do"
     rate = summary.ran / summary.seconds if summary.seconds > 0 else 0.0
     print(f"collect {config.name}: {summary.ran} trials run in {summary.seconds:.1f} s "
