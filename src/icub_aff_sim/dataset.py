@@ -204,7 +204,7 @@ AFFORDANCE_SCHEMA = pa.schema(
     ]
 )
 AFFORDANCE_COLUMNS: tuple[str, ...] = tuple(AFFORDANCE_SCHEMA.names)
-AFFORDANCES_FILE = "affordances.parquet"
+AFFORDANCES_FILE = "affordances.parquet"  # RunDir.affordances; kept for evaluation.py
 
 
 def shape_views(views: pa.Table, shape: str, view_set: str | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -298,7 +298,9 @@ def expand_affordances(
 def write_affordances(table: pa.Table, run_dir: Path, metadata: dict[str, str] | None = None) -> Path:
     """Write RUN/affordances.parquet atomically; ``metadata`` goes into the Parquet schema
     (how the table was made: noise, seed, a fingerprint of the trials and views)."""
-    path = Path(run_dir) / AFFORDANCES_FILE
+    from .rundir import RunDir
+
+    path = RunDir(run_dir).affordances
     if metadata:
         table = table.replace_schema_metadata({k: str(v) for k, v in metadata.items()})
     _atomic(path, lambda tmp: pq.write_table(table, tmp))
@@ -307,7 +309,9 @@ def write_affordances(table: pa.Table, run_dir: Path, metadata: dict[str, str] |
 
 def read_affordances(run_dir: Path) -> tuple[pa.Table, dict[str, str]]:
     """RUN/affordances.parquet and its metadata; a foreign or corrupt file is refused."""
-    path = Path(run_dir) / AFFORDANCES_FILE
+    from .rundir import RunDir
+
+    path = RunDir(run_dir).affordances
     try:
         table = pq.read_table(path)
     except (OSError, pa.ArrowInvalid) as exc:

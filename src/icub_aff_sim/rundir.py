@@ -36,7 +36,13 @@ from pathlib import Path
 import pyarrow as pa
 
 from . import __version__
-from .dataset import atomic_write_bytes, atomic_write_json, read_trial_parts, write_trials_part
+from .dataset import (
+    AFFORDANCES_FILE,
+    atomic_write_bytes,
+    atomic_write_json,
+    read_trial_parts,
+    write_trials_part,
+)
 from .errors import ConfigError, DatasetError
 
 #: Version of the manifest schema (and of the run layout it describes).
@@ -230,7 +236,7 @@ class RunDir:
 
     @property
     def affordances(self) -> Path:
-        return self.root / "affordances.parquet"
+        return self.root / AFFORDANCES_FILE
 
     @property
     def models_dir(self) -> Path:
