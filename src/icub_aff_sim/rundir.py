@@ -354,7 +354,9 @@ class RunDir:
         return old
 
     def write_config(self, source: Path) -> None:
-        atomic_write_bytes(self.config_path, Path(source).read_bytes())
+        data = Path(source).read_bytes()
+        if not (self.config_path.is_file() and self.config_path.read_bytes() == data):
+            atomic_write_bytes(self.config_path, data)
 
     # lock
     @contextmanager
