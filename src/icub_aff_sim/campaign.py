@@ -226,6 +226,9 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[d
                                   "lost, none could be placed); the trials done so far are saved: "
                                   "rerun to resume")
             refs = list(busy) + list(starting)
+            if not refs:
+                start_actor()  # every actor lost: ask again
+                continue
             ready, _ = ray.wait(refs, num_returns=1, timeout=1.0)
             for ref in ready:
                 if ref in starting:
