@@ -16,6 +16,7 @@ import pytest
 from icub_aff_sim.cli import main
 from icub_aff_sim.errors import DatasetError
 from icub_aff_sim.rundir import FORMAT_VERSION, Manifest, RunDir, RunLockedError
+from test_published import write_synthetic_published
 
 HOLD = """
 import sys, time
@@ -58,17 +59,26 @@ def test_a_second_writer_is_refused_at_once_naming_the_holder(tmp_path):
         assert stale is None
 
 
-def test_collect_on_a_locked_run_exits_2_with_the_holder(tmp_path, capsys):
+def test_every_writer_on_a_locked_run_exits_2_with_the_holder(tmp_path, capsys):
     cfg = Path(__file__).parents[1] / "experiments" / "smoke.toml"
-    proc = _holder(tmp_path / "run")
+    run = tmp_path / "run"
+    proc = _holder(run)
+    writers = [["collect", "--config", str(cfg), "--out", str(run), "--quiet"],
+               ["reproduce", "--config", str(cfg), "--out", str(run), "--quiet"],
+               ["import-published", str(write_synthetic_published(tmp_path / "pub", reps=1)),
+                "--out", str(run)]]
     try:
-        assert main(["collect", "--config", str(cfg), "--out", str(tmp_path / "run"), "--quiet"]) == 2
+        for argv in writers:
+            assert main(argv) == 2, argv
+            err = capsys.readouterr().err.strip()
+            assert "\n" not in err and f"is being written by pid {proc.pid}" in err, err
+        assert not (run / "trials").exists()  # nothing done
+        (run / "trials").mkdir()
+        assert main(["evaluate", str(run)]) == 2  # it writes models: a writer too
+        assert f"is being written by pid {proc.pid}" in capsys.readouterr().err
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and f"is being written by pid {proc.pid}" in err
-    assert not (tmp_path / "run" / "trials").exists()  # nothing done
 
 
 @pytest.mark.parametrize(
