@@ -77,7 +77,7 @@ class Manifest:
     trial_columns_units: str = TRIAL_UNITS
 
     def as_json(self) -> dict:
-        return asdict(self)
+        return {"format_version": self.format_version, **asdict(self)}  # the version first
 
     @classmethod
     def from_json(cls, raw, where: Path) -> Manifest:
@@ -197,6 +197,7 @@ class RunDir:
     root: Path
     _trials: pa.Table | None = field(default=None, repr=False)
     _manifest: Manifest | None = field(default=None, repr=False)
+    _manifest_raw: dict | None = field(default=None, repr=False)  # as on disk
 
     def __post_init__(self) -> None:
         self.root = Path(self.root)
@@ -311,11 +312,12 @@ class RunDir:
                 raise DatasetError(f"{path} is unreadable ({exc}); move it away or choose another "
                                    "--out") from None
             self._manifest = Manifest.from_json(raw, path)
+            self._manifest_raw = raw
         return self._manifest
 
     def write_manifest(self, manifest: Manifest) -> None:
         atomic_write_json(self.manifest_path, manifest.as_json())
-        self._manifest = manifest
+        self._manifest, self._manifest_raw = manifest, manifest.as_json()
 
     def claim(self, manifest: Manifest, what: str) -> None:
         """Make this directory a run of ``manifest``'s experiment, or check it already is.
@@ -323,9 +325,9 @@ class RunDir:
         A directory holding another experiment (or trials without a manifest, or other
         files) is refused: runs are never mixed. ``what`` names the experiment for messages.
         """
-        old = self.check_claim(manifest, what)
+        self.check_claim(manifest, what)
         self.trials_dir.mkdir(parents=True, exist_ok=True)
-        if old != manifest:
+        if self._manifest_raw != manifest.as_json():  # new, upgraded or another package version
             self.write_manifest(manifest)
 
     def check_claim(self, manifest: Manifest, what: str) -> Manifest | None:
