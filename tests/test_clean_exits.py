@@ -126,3 +126,27 @@ def test_interrupted_collect_saves_what_it_has_and_says_how_to_resume(sig, statu
     assert subprocess.run(cmd, env=env, capture_output=True).returncode == 0
     ids = RunDir(run).trials().column("trial_id").to_pylist()
     assert len(ids) == len(set(ids)) == 48
+
+
+def test_mujoco_warnings_go_into_the_reason_not_onto_the_terminal(capfd):
+    import mujoco
+
+    from icub_aff_sim.trial import TrialResult
+
+    runner = TrialRunner()
+    scene = runner._scene("straight", "pear")[0]
+
+    def diverging(spec):  # a trial whose physics blows up (NaN in the state)
+        scene.data.qpos[0] = np.nan
+        mujoco.mj_step(scene.model, scene.data)
+        return TrialResult(spec, "ok", init=(-0.35, -0.2), final=(-0.35, -0.2))
+
+    runner._run = diverging
+    result = runner.run(TrialSpec("straight-pear-push-000", "straight", "pear", "push", 0, 1))
+    assert result.status == "unstable"
+    assert result.reason.startswith("MuJoCo: Nan, Inf or huge value in QPOS"), result.reason
+    assert math.isnan(result.row()["dx"])
+    out, err = capfd.readouterr()
+    assert "QPOS" not in out + err
+    # the callback is restored: other code sees MuJoCo's warnings as before
+    assert mujoco.get_mju_user_warning() is not None
