@@ -154,6 +154,11 @@ def test_shipped_configs_are_valid():
     paper = load_config(root / "paper.toml")
     assert len(trial_specs(paper)) == 480
     assert len(trial_specs(load_config(root / "smoke.toml"))) == 8
+    soak = load_config(root / "soak.toml")  # the paper's design, every noise widened
+    assert len(trial_specs(soak)) == 2016
+    assert soak.noise.hand_region == pytest.approx(
+        [v + d for v, d in zip(paper.noise.hand_region, (-0.04, 0.04, -0.04, 0.04), strict=True)])
+    assert (soak.noise.friction_range, soak.noise.mass_range) == ((0.4, 1.6), (0.5, 1.5))
     assert parse_config(TINY).campaign.actions == ("tapFromLeft", "draw")
 
 
