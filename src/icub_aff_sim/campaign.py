@@ -13,38 +13,35 @@
   ``RUN/trajectories/part-*.parquet``, written just before the trial rows of the same
   trials, so a trial row always has its trajectory; a rerun with ``record`` also
   records the trials already in RUN without one (re-simulated: the rows are equal).
-- ``RUN/manifest.json`` records the format version, package version and config hash;
-  a RUN holding a different experiment is refused, never mixed.
+- ``RUN/manifest.json`` (rundir.Manifest) records the format version, package version
+  and config hash; a RUN holding a different experiment is refused, never mixed. The
+  campaign holds RUN's writer's lock: a second collect on the same RUN is refused.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import multiprocessing as mp
 import os
+import signal
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import __version__
 from .config import ExperimentConfig, NoiseConfig
 from .dataset import (
-    atomic_write_bytes,
-    atomic_write_json,
-    read_trials,
     recorded_trial_ids,
     trajectories_table,
     trials_table,
     write_trajectories_part,
-    write_trials_part,
 )
-from .errors import ConfigError, DatasetError
+from .errors import ConfigError, DatasetError, Interrupted
+from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from .trial import TrialRunner, TrialSpec
 
-FORMAT_VERSION = 1
 #: Results are flushed to a part file after this many trials or this many seconds
 #: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9).
 FLUSH_EVERY = int(os.environ.get("ICUB_AFF_SIM_FLUSH_EVERY", "24"))
@@ -73,62 +70,37 @@ def trial_specs(config: ExperimentConfig) -> list[TrialSpec]:
 # --- run directory --------------------------------------------------------------------
 
 
-def manifest(config: ExperimentConfig) -> dict:
-    return {
-        "format_version": FORMAT_VERSION,
-        "package": "icub-aff-sim",
-        "package_version": __version__,
-        "config_hash": config.digest(),
-        "experiment": config.name,
-        "config": config.as_dict(),
-        "trials": len(trial_specs(config)),
-        "trial_columns_units": "positions and effects in the iCub root frame [m]",
-    }
+def manifest(config: ExperimentConfig) -> Manifest:
+    return Manifest(kind="campaign", experiment=config.name, config_hash=config.digest(),
+                    trials=len(trial_specs(config)), config=config.as_dict())
 
 
-def prepare_run(run_dir: Path, config: ExperimentConfig) -> None:
+def _rundir(run: RunDir | Path) -> RunDir:
+    return run if isinstance(run, RunDir) else RunDir(Path(run))
+
+
+def prepare_run(run: RunDir | Path, config: ExperimentConfig) -> RunDir:
     """Create RUN or check that it holds this very experiment; write the manifest."""
-    run_dir = Path(run_dir)
-    path = run_dir / "manifest.json"
-    if path.exists():
-        try:
-            old = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise DatasetError(f"{path} is unreadable ({exc}); move it away or choose another --out") from None
-        if old.get("format_version") != FORMAT_VERSION:
-            raise DatasetError(
-                f"{run_dir} was written by format version {old.get('format_version')}, this is "
-                f"{FORMAT_VERSION}; choose another --out"
-            )
-        if old.get("config_hash") != config.digest():
-            raise ConfigError(
-                f"{run_dir} holds a different experiment ({old.get('experiment')!r}, config hash "
-                f"{old.get('config_hash')}, this config {config.digest()}); refusing to mix them: "
-                "choose another --out"
-            )
-    elif run_dir.exists() and any(run_dir.iterdir()) and (run_dir / "trials").exists():
-        raise ConfigError(f"{run_dir} has trials but no manifest.json; choose another --out")
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "trials").mkdir(exist_ok=True)
-    atomic_write_json(path, manifest(config))
+    run = _rundir(run)
+    run.claim(manifest(config), f"{config.name!r}")
     if config.source and Path(config.source).is_file():
-        atomic_write_bytes(run_dir / "config.toml", Path(config.source).read_bytes())
+        run.write_config(Path(config.source))
+    return run
 
 
-def done_trial_ids(run_dir: Path) -> set[str]:
-    table = read_trials(run_dir)
-    return set(table.column("trial_id").to_pylist())
+def done_trial_ids(run: RunDir | Path) -> set[str]:
+    return set(_rundir(run).trials().column("trial_id").to_pylist())
 
 
-def _unrecorded(run_dir: Path, done: set[str]) -> set[str]:
+def _unrecorded(run: RunDir, done: set[str]) -> set[str]:
     """Trials in RUN that were attempted but have no trajectory there."""
     if not done:
         return set()
-    table = read_trials(run_dir)
+    table = run.trials()
     attempted = {t for t, s in zip(table.column("trial_id").to_pylist(),
                                    table.column("status").to_pylist(), strict=True)
                  if s not in NOT_ATTEMPTED}
-    return attempted - recorded_trial_ids(run_dir)
+    return attempted - recorded_trial_ids(run.root)
 
 
 # --- executors ----------------------------------------------------------------------
@@ -155,6 +127,14 @@ def _init_worker(noise: NoiseConfig, record: bool = False) -> None:
     _RECORD = record
 
 
+def _init_pool_worker(noise: NoiseConfig, record: bool = False) -> None:
+    """A worker process: Ctrl-C is the driver's to handle (it stops the pool), and
+    SIGTERM ends the worker quietly (the default action, no traceback)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _init_worker(noise, record)
+
+
 def _run_one(spec: TrialSpec) -> dict:
     """The trial's row; when recording, with its trajectory's columns under "_trajectory"."""
     assert _RUNNER is not None
@@ -176,51 +156,135 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
             yield _run_one(spec)
         return
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(noise, record)) as pool:
+    with ctx.Pool(workers, initializer=_init_pool_worker, initargs=(noise, record)) as pool:
         # group by scene so each worker reuses its compiled scenes
         yield from pool.imap_unordered(_run_one, specs, chunksize=4)
 
 
+#: Trials per Ray task: what a lost actor costs at most (its in-flight batch).
+RAY_BATCH = 4
+#: A batch lost this many times (its actor died each time) stops the campaign.
+RAY_MAX_ATTEMPTS = 4
+#: Seconds without any live actor (all lost, none could be placed) before giving up.
+RAY_NO_WORKER_SECONDS = float(os.environ.get("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", "300"))
+
+
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
          record: bool = False) -> Iterator[dict]:
+    """Trials as batches on ``workers`` Ray actors, surviving lost actors and nodes.
+
+    A batch's rows are yielded only when the whole batch came back, so an actor that
+    dies (its node removed, its process killed) costs only its in-flight batch: the
+    batch goes back to the queue for another actor, and a replacement actor is asked
+    for, which Ray places when a node has a free CPU. Work is given only to actors that
+    answered, so a replacement that cannot be placed holds nothing up.
+    """
     try:
         import ray
+        from ray.exceptions import (
+            ActorUnschedulableError,
+            NodeDiedError,
+            ObjectLostError,
+            OwnerDiedError,
+            RayActorError,
+            WorkerCrashedError,
+        )
     except ImportError:
         raise ConfigError(
             "--executor ray needs Ray: pip install -e '.[ray]' (or pip install ray)"
         ) from None
+    lost_errors = (RayActorError, WorkerCrashedError, NodeDiedError, ObjectLostError,
+                   OwnerDiedError, ActorUnschedulableError)
     started = False
     if not ray.is_initialized():
         address = os.environ.get("RAY_ADDRESS")
         if address:
             ray.init(address=address, log_to_driver=False)
-        else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:  # "local": a fresh instance, never a cluster left over in /tmp/ray
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
         started = True
 
-    @ray.remote
+    @ray.remote(num_cpus=1, max_restarts=0)
     class Worker:
         def __init__(self, noise, record):
-            _init_worker(noise, record)
+            _init_worker(noise, record)  # Ray handles its workers' signals
+
+        def ready(self):
+            return True
 
         def run(self, batch):
             return [_run_one(s) for s in batch]
 
+    queue = [specs[i : i + RAY_BATCH] for i in range(0, len(specs), RAY_BATCH)]
+    attempts: Counter = Counter()
+    starting: dict = {}  # ready() ref -> actor
+    busy: dict = {}  # run() ref -> (actor, batch)
+    idle: list = []
+    last_alive = time.monotonic()
+
+    def start_actor() -> None:
+        actor = Worker.remote(noise, record)
+        starting[actor.ready.remote()] = actor
+
+    def kill(actor) -> None:
+        try:
+            ray.kill(actor, no_restart=True)
+        except Exception:  # noqa: BLE001 (already gone with its node)
+            pass
+
+    def lose(actor, batch=None) -> None:
+        if actor is not None:
+            kill(actor)
+        if batch is not None:
+            attempts[batch[0].trial_id] += 1
+            if attempts[batch[0].trial_id] >= RAY_MAX_ATTEMPTS:
+                raise ConfigError(f"Ray lost the batch starting at {batch[0].trial_id} "
+                                  f"{RAY_MAX_ATTEMPTS} times (its actor died each time); the "
+                                  "trials done so far are saved: rerun to resume")
+            queue.insert(0, batch)
+        if len(starting) + len(busy) + len(idle) < workers:
+            start_actor()
+
     try:
-        actors = [Worker.remote(noise, record) for _ in range(workers)]
-        batches = [specs[i : i + 4] for i in range(0, len(specs), 4)]
-        pending = {}
-        queue = list(batches)
-        for actor in actors:
-            if queue:
-                pending[actor.run.remote(queue.pop(0))] = actor
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            actor = pending.pop(ready[0])
-            yield from ray.get(ready[0])
-            if queue:
-                pending[actor.run.remote(queue.pop(0))] = actor
+        for _ in range(min(workers, len(queue))):
+            start_actor()
+        while queue or busy:
+            while idle and queue:
+                actor = idle.pop()
+                batch = queue.pop(0)
+                busy[actor.run.remote(batch)] = (actor, batch)
+            if busy or idle:
+                last_alive = time.monotonic()
+            elif time.monotonic() - last_alive > RAY_NO_WORKER_SECONDS:
+                raise ConfigError(f"no Ray worker for {RAY_NO_WORKER_SECONDS:.0f} s (every actor "
+                                  "lost, none could be placed); the trials done so far are saved: "
+                                  "rerun to resume")
+            refs = list(busy) + list(starting)
+            if not refs:
+                start_actor()  # every actor lost: ask again
+                continue
+            ready, _ = ray.wait(refs, num_returns=1, timeout=1.0)
+            for ref in ready:
+                if ref in starting:
+                    actor = starting.pop(ref)
+                    try:
+                        ray.get(ref)
+                    except lost_errors:
+                        lose(None)  # never came up: ask for another
+                        continue
+                    idle.append(actor)
+                    continue
+                actor, batch = busy.pop(ref)
+                try:
+                    rows = ray.get(ref)
+                except lost_errors:
+                    lose(actor, batch)
+                    continue
+                idle.append(actor)
+                yield from rows
     finally:
+        for actor in idle + [a for a, _ in busy.values()] + list(starting.values()):
+            kill(actor)
         if started:
             ray.shutdown()
 
@@ -242,7 +306,7 @@ class CampaignSummary:
 
 def run_campaign(
     config: ExperimentConfig,
-    run_dir: Path,
+    run_dir: RunDir | Path,
     workers: int = 1,
     executor: str = "local",
     limit: int | None = None,
@@ -250,21 +314,27 @@ def run_campaign(
     record: bool = False,
 ) -> CampaignSummary:
     """Run every trial of ``config`` not yet in ``run_dir``; see the module docstring."""
-    from .progress import Progress
-
     if executor not in EXECUTORS:
         raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
     if workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {workers}")
     if limit is not None and limit < 0:
         raise ConfigError(f"--limit must be 0 or more, got {limit}")
-    run_dir = Path(run_dir)
-    prepare_run(run_dir, config)
+    run = _rundir(run_dir)
+    with run.lock("collect"):
+        return _run_campaign(config, run, workers, executor, limit, progress, record)
+
+
+def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor: str,
+                  limit: int | None, progress: bool, record: bool) -> CampaignSummary:
+    from .progress import Progress
+
+    prepare_run(run, config)
     specs = trial_specs(config)
-    done = done_trial_ids(run_dir)
+    done = done_trial_ids(run)
     todo = [s for s in specs if s.trial_id not in done]
     if record:  # trials in RUN without a trajectory run again, for it alone
-        unrecorded = _unrecorded(run_dir, done)
+        unrecorded = _unrecorded(run, done)
         todo = [s for s in specs if s.trial_id not in done or s.trial_id in unrecorded]
     if limit is not None:
         todo = todo[:limit]
@@ -272,7 +342,7 @@ def run_campaign(
     start = time.perf_counter()
     buffer: list[dict] = []
     last_flush = time.perf_counter()
-    part_no = [len(list((run_dir / "trials").glob("part-*.parquet")))]
+    part_no = [len(run.trial_parts())]
 
     trajectories: list[dict] = []
 
@@ -280,48 +350,106 @@ def run_campaign(
         if trajectories:  # first: a trial row in RUN always has its trajectory
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
             write_trajectories_part(trajectories_table(trajectories),
-                                    run_dir / "trajectories" / f"part-{stamp}.parquet")
+                                    run.trajectories_dir / f"part-{stamp}.parquet")
             trajectories.clear()
             if not buffer:
                 part_no[0] += 1
         if buffer:
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
-            write_trials_part(trials_table(sorted(buffer, key=lambda r: r["trial_id"])),
-                              run_dir / "trials" / f"part-{stamp}.parquet")
+            run.write_trials_part(trials_table(sorted(buffer, key=lambda r: r["trial_id"])), stamp)
             part_no[0] += 1
             buffer.clear()
 
     rerun = sum(s.trial_id in done for s in todo)  # run again to record them
-    stored = ({r["trial_id"]: r for r in read_trials(run_dir).to_pylist()} if rerun else {})
+    stored = ({r["trial_id"]: r for r in run.trials().to_pylist()} if rerun else {})
     differs: list[str] = []  # re-simulated trials that did not end where RUN says
     bar = Progress(len(specs), "collect", "trial", initial=len(done) - rerun, enabled=progress)
-    try:
-        run = EXECUTORS[executor]
-        n_workers = min(workers, max(1, len(todo)))
-        rows = (run(todo, config.noise, n_workers, record=True) if record
-                else run(todo, config.noise, n_workers))
-        for row in rows:
-            trajectory = row.pop("_trajectory", None)
-            old = stored.get(row["trial_id"])
-            if old is not None and (old["final_x"], old["final_y"]) != (row["final_x"], row["final_y"]):
-                differs.append(f"{row['trial_id']} ends at ({row['final_x']!r}, {row['final_y']!r}), "
-                               f"RUN says ({old['final_x']!r}, {old['final_y']!r})")
-            elif trajectory is not None:
-                trajectories.append(trajectory)
-            if row["trial_id"] not in done:
-                buffer.append(row)
-            counts[row["status"]] += 1
-            bar.update(1, counts)
-            if max(len(buffer), len(trajectories)) >= FLUSH_EVERY or time.perf_counter() - last_flush > FLUSH_SECONDS:
+    execute = EXECUTORS[executor]
+    n_workers = min(workers, max(1, len(todo)))
+    rows = (execute(todo, config.noise, n_workers, record=True) if record
+            else execute(todo, config.noise, n_workers))
+    stopped: int | None = None
+    with _signals_raise():
+        try:
+            for row in rows:
+                trajectory = row.pop("_trajectory", None)
+                old = stored.get(row["trial_id"])
+                if old is not None and (old["final_x"], old["final_y"]) != (row["final_x"], row["final_y"]):
+                    differs.append(f"{row['trial_id']} ends at ({row['final_x']!r}, {row['final_y']!r}), "
+                                   f"RUN says ({old['final_x']!r}, {old['final_y']!r})")
+                elif trajectory is not None:
+                    trajectories.append(trajectory)
+                if row["trial_id"] not in done:
+                    buffer.append(row)
+                counts[row["status"]] += 1
+                bar.update(1, counts)
+                if (max(len(buffer), len(trajectories)) >= FLUSH_EVERY
+                        or time.perf_counter() - last_flush > FLUSH_SECONDS):
+                    flush()
+                    last_flush = time.perf_counter()
+        except KeyboardInterrupt:
+            stopped = signal.SIGINT
+        except _Stop as stop:
+            stopped = stop.signum
+        finally:
+            # a second Ctrl-C or SIGTERM must not cut the writing of what we have
+            with _signals_ignored():
+                getattr(rows, "close", lambda: None)()  # stops the workers
                 flush()
-                last_flush = time.perf_counter()
-    finally:
-        flush()
-        bar.close()
+                bar.close()
+    if stopped is not None:
+        have = len(done) + counts.total() - rerun
+        name = signal.Signals(stopped).name
+        raise Interrupted(f"interrupted by {name}: {have} of {len(specs)} trials are in {run.root}, "
+                          f"{len(specs) - have} remaining; run the same command again to resume",
+                          128 + int(stopped))
     if differs:
         raise DatasetError(
-            f"{len(differs)} trials of {run_dir} simulated again for their trajectories ended "
+            f"{len(differs)} trials of {run.root} simulated again for their trajectories ended "
             f"elsewhere than the run says (another simulator or package version?), their "
             f"trajectories were not written: {differs[0]}" + (" ..." if len(differs) > 1 else ""))
     return CampaignSummary(len(specs), len(done), len(todo), counts,
                            time.perf_counter() - start)
+
+
+class _Stop(BaseException):
+    """SIGTERM, raised in the driver so that it can save what it has (like Ctrl-C)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_stop(signum, frame):
+    raise _Stop(signum)
+
+
+class _signals_raise:
+    """Within the block, SIGTERM raises _Stop in the driver (main thread only)."""
+
+    def __enter__(self):
+        self.old = None
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGTERM, _raise_stop)
+        return self
+
+    def __exit__(self, *exc):
+        if self.old is not None:
+            signal.signal(signal.SIGTERM, self.old)
+        return False
+
+
+class _signals_ignored:
+    """Within the block, Ctrl-C and SIGTERM wait (main thread only)."""
+
+    def __enter__(self):
+        self.old = {}
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self.old[s] = signal.signal(s, signal.SIG_IGN)
+        return self
+
+    def __exit__(self, *exc):
+        for s, h in self.old.items():
+            signal.signal(s, h)
+        return False

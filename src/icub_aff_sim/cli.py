@@ -14,7 +14,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from . import __version__  # noqa: E402
-from .errors import ConfigError, IcubAffSimError  # noqa: E402
+from .errors import ConfigError, IcubAffSimError, Interrupted  # noqa: E402
 from .vocabulary import DESCRIPTORS, MANIPULATORS, OBJECTS, SHAPES  # noqa: E402
 
 EXIT_ERROR = 2
@@ -42,6 +42,9 @@ def _views(text: str) -> int | str:
 
 def _cmd_imagine(args: argparse.Namespace) -> int:
     from .imagination import imagine, write_imagination
+    from .rundir import check_output_dir
+
+    check_output_dir(args.out)
 
     summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
                       progress=not args.quiet)
@@ -68,19 +71,40 @@ def _cmd_describe(args: argparse.Namespace) -> int:
         raise ConfigError(f"--threshold must be within 0..254, got {args.threshold}")
     if args.smooth < 0:
         raise ConfigError(f"--smooth must be 0 (off) or a kernel size in px, got {args.smooth}")
-    rows = [(str(path), describe_image(path, args.threshold, args.smooth)) for path in args.images]
+    from .errors import FeatureError
+
     writer = csv.writer(sys.stdout, lineterminator="\n")
     writer.writerow(["image", *DESCRIPTORS])
-    for path, d in rows:
-        writer.writerow([path, *(f"{d[k]:.6g}" for k in DESCRIPTORS)])
+    failed = 0
+    for path in args.images:  # a bad image is reported by name; the others go on
+        try:
+            d = describe_image(path, args.threshold, args.smooth)
+        except FeatureError as exc:
+            failed += 1
+            said = str(exc) if str(path) in str(exc) else f"{path}: {exc}"
+            print(f"icub-aff-sim describe: error: {said}", file=sys.stderr)
+            continue
+        writer.writerow([str(path), *(f"{d[k]:.6g}" for k in DESCRIPTORS)])
+    if failed:
+        return EXIT_ERROR if failed == len(args.images) else EXIT_PARTIAL
     return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce
+    from .config import load_config
+    from .rundir import RunDir, check_output_dir
 
-    summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet,
-                        real=args.real)
+    load_config(args.config)  # config errors first, then the lock, then the heavy imports
+    check_output_dir(args.out)
+    if args.real is not None:
+        from .published import check_real_path
+
+        check_real_path(args.real)
+    with RunDir(args.out).lock("reproduce"):
+        from .reproduce import reproduce
+
+        summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet,
+                            real=args.real)
     for name, what in summary.stages.items():
         print(f"{name}: {what}")
     print(f"wrote {summary.report} in {summary.seconds:.0f} s")
@@ -88,12 +112,17 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_collect(args: argparse.Namespace) -> int:
-    from .campaign import run_campaign
     from .config import load_config
+    from .rundir import RunDir, check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
-    summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
-                           limit=args.limit, progress=not args.quiet, record=args.record)
+    check_output_dir(args.out)
+    # the lock before the simulator's imports: a second collect is refused at once
+    with RunDir(args.out).lock("collect"):
+        from .campaign import run_campaign
+
+        summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
+                               limit=args.limit, progress=not args.quiet, record=args.record)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.counts.items())) or "nothing to do"
     rate = summary.ran / summary.seconds if summary.seconds > 0 else 0.0
     print(f"collect {config.name}: {summary.ran} trials run in {summary.seconds:.1f} s "
@@ -104,24 +133,30 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     return 0
 
 
-def _trials(run: Path):
-    from .dataset import read_trials
+def _run(path: Path):
+    """The RunDir at ``path``, refused in one line if it is not a run (manifest checked)."""
+    from .rundir import RunDir
 
-    if not (Path(run) / "trials").is_dir():
-        raise ConfigError(f"{run} is not a run directory (no trials/ folder); run `icub-aff-sim collect` first")
-    return read_trials(run)
+    return RunDir(path).require_run()
+
+
+def _trials(run: Path):
+    return _run(run).trials()
 
 
 def _cmd_plot_effects(args: argparse.Namespace) -> int:
     import pyarrow.compute as pc
 
     from .report import effects_figure
+    from .rundir import check_output_file
 
-    trials = _trials(args.run)
+    run = _run(args.run)
+    out = args.out or run.effects_figure
+    check_output_file(out)
+    trials = run.trials()
     ok = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
     if not ok:
         raise ConfigError(f"{args.run} has no ok trial to plot")
-    out = args.out or Path(args.run) / "report" / "effects.png"
     paths = None
     if args.paths:
         from .dataset import read_trajectories
@@ -190,9 +225,10 @@ def _cmd_import_published(args: argparse.Namespace) -> int:
 def _cmd_export_published(args: argparse.Namespace) -> int:
     from .published import export_published
 
-    out = args.out or Path(args.run) / "published"
-    own = out.resolve() == (Path(args.run) / "published").resolve()
-    s = export_published(args.run, out, overwrite=args.force or own)
+    run = _run(args.run)
+    out = args.out or run.published_dir
+    own = out.resolve() == run.published_dir.resolve()
+    s = export_published(run, out, overwrite=args.force or own)
     print(f"exported {s.hand_trials} hand trials and {s.tool_trials} tool trials of {args.run} "
           f"to {', '.join(str(f) for f in s.files)} (u, v pixel columns written as 0)")
     for note in s.notes:
@@ -230,9 +266,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .learning import evaluate_run
     from .report import metrics_text, write_metrics
 
-    metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction,
-                           tool_effect_noise=args.tool_noise)
-    path = write_metrics(args.run, metrics)
+    run = _run(args.run)
+    with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
+        metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction,
+                               tool_effect_noise=args.tool_noise)
+        path = write_metrics(run, metrics)
     if args.json:
         print(json.dumps(metrics, indent=2))
     else:
@@ -320,9 +358,12 @@ def _cmd_select(args: argparse.Namespace) -> int:
 
 def _cmd_regress(args: argparse.Namespace) -> int:
     from .regression import compare_golden, read_golden, regression_predictions, write_golden
+    from .rundir import check_output_file
 
     if not args.tolerance >= 0:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
+    if args.update:
+        check_output_file(args.golden, "--golden")
     current = regression_predictions(args.run, args.hand_noise, args.seed,
                                      tool_effect_noise=args.tool_noise)
     n = len(current["predictions"])
@@ -706,6 +747,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
+    except Interrupted as exc:  # saved what it had: say so, and how to resume
+        print(f"icub-aff-sim {args.command}: {exc}", file=sys.stderr)
+        return exc.exit_status
     except IcubAffSimError as exc:
         print(f"icub-aff-sim {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR

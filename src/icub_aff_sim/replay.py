@@ -82,23 +82,30 @@ def resolve_camera(model: mujoco.MjModel, name: str | None):
 
 
 def run_config(run_dir: Path) -> ExperimentConfig:
-    """The experiment a run was made with, from RUN/manifest.json (its resolved config),
-    checked against the manifest's config hash."""
-    path = Path(run_dir) / "manifest.json"
+    """The experiment a run was made with: RUN/config.toml (as run) when it is there, else
+    the manifest's resolved config; either is checked against the manifest's config hash."""
+    from .config import parse_config
+    from .rundir import RunDir
+
+    run = RunDir(Path(run_dir))
+    path = run.manifest_path
     try:
         manifest = json.loads(path.read_text())
-        raw = manifest["config"]
-        c, n = raw["campaign"], raw["noise"]
-        config = ExperimentConfig(
-            name=raw["experiment"]["name"], seed=int(raw["experiment"]["seed"]),
-            campaign=CampaignConfig(tuple(c["manipulators"]), tuple(c["objects"]),
-                                    tuple(c["actions"]), int(c["repetitions"])),
-            noise=NoiseConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in n.items()}),
-            source=str(path),
-        )
+        if run.config_path.is_file():
+            config = parse_config(run.config_path.read_bytes().decode("utf-8"), str(run.config_path))
+        else:
+            raw = manifest["config"]
+            c, n = raw["campaign"], raw["noise"]
+            config = ExperimentConfig(
+                name=raw["experiment"]["name"], seed=int(raw["experiment"]["seed"]),
+                campaign=CampaignConfig(tuple(c["manipulators"]), tuple(c["objects"]),
+                                        tuple(c["actions"]), int(c["repetitions"])),
+                noise=NoiseConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in n.items()}),
+                source=str(path),
+            )
     except FileNotFoundError:
         raise DatasetError(f"{run_dir} is not a run directory (no manifest.json)") from None
-    except (OSError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
         raise DatasetError(f"{path} does not hold a simulated run's config ({exc!r})") from None
     if config.digest() != manifest.get("config_hash"):
         raise DatasetError(
