@@ -15,7 +15,7 @@ the hand's fingers pass; and the safety region moves out by the tool's reach.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -169,3 +169,31 @@ def plan_action(
                     x_stop=x_stop)
         )
     return ActionPlan(action, man.name, tuple(approach), tuple(segments))
+
+
+def with_waypoint_errors(plan: ActionPlan, approach_error=(0.0, 0.0, 0.0),
+                         roll_error=(0.0, 0.0, 0.0)) -> ActionPlan:
+    """The plan as the Cartesian controller executes it, missing each waypoint [m].
+
+    The robot checked safety on the commanded plan, so the errors come after the check.
+    ``approach_error`` moves the approach point (and the point above it, which the arm
+    reaches the same way); ``roll_error`` moves the end of the roll independently, which
+    turns and stretches the roll. A velocity roll (draw) gets the same endpoint miss as a
+    drift spread over its duration and a shifted stop.
+    """
+    a = np.asarray(approach_error, dtype=float)
+    r = np.asarray(roll_error, dtype=float)
+    if not a.any() and not r.any():
+        return plan
+    out = []
+    for seg in plan.segments:
+        if seg.kind == "move" and not seg.contact:
+            seg = replace(seg, target=tuple(np.asarray(seg.target) + a))
+        elif seg.kind == "move":
+            seg = replace(seg, target=tuple(np.asarray(seg.target) + a + r))
+        elif seg.kind == "velocity":
+            drift = r / seg.duration
+            seg = replace(seg, velocity=tuple(np.asarray(seg.velocity) + drift),
+                          x_stop=None if seg.x_stop is None else seg.x_stop + a[0] + r[0])
+        out.append(seg)
+    return replace(plan, segments=tuple(out))

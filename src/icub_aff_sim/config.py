@@ -29,6 +29,24 @@ class NoiseConfig:
     timing_jitter: float = 0.10  # roll time multiplied by U(1 - j, 1 + j)
     friction_range: tuple[float, float] = (0.8, 1.2)  # multiplies the object's friction
     mass_range: tuple[float, float] = (0.8, 1.2)  # multiplies the object's mass
+    # The robot's own physical sources (issue 12); each draws from its own stream of the
+    # trial's seed, so turning one on or off changes nothing else. Pairs are
+    # (hand trials, tool trials); the evidence for each default is in experiments/paper.toml.
+    #: [m] sd per horizontal axis of the vision's error locating the object: the plan is
+    #: made from the estimate, the object stays where it is
+    vision_sd: tuple[float, float] = (0.0, 0.0)
+    #: [m] sd per horizontal axis of the Cartesian controller's error at each waypoint
+    #: (the approach point and the end of the roll miss independently)
+    tracking_sd: tuple[float, float] = (0.0, 0.0)
+    #: [deg] sd of each finger flexion joint about its posture (tendon-driven fingers)
+    finger_sd: float = 0.0
+    #: how the tool sits in the hand, drawn per trial; the controller still believes the
+    #: nominal grasp: [m] along the handle; [deg] yaw (in the table plane), tilt (tip up or
+    #: down) and roll (about the shaft)
+    grasp_slide_sd: float = 0.0
+    grasp_yaw_sd: float = 0.0
+    grasp_tilt_sd: float = 0.0
+    grasp_roll_sd: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -69,6 +87,9 @@ class ExperimentConfig:
 
 
 _SECTIONS = {"experiment", "imagination", "campaign", "noise"}
+#: [noise] keys in degrees, and keys that are a (hand, tool) pair in metres
+_DEGREE_KEYS = {"finger_sd", "grasp_yaw_sd", "grasp_tilt_sd", "grasp_roll_sd"}
+_PAIR_KEYS = {"vision_sd", "tracking_sd"}
 
 
 def _keys(where: str, table: dict, allowed: set[str]) -> None:
@@ -152,10 +173,19 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
             if not isinstance(value, bool):
                 raise ConfigError(f"{where} must be true or false")
             kwargs[key] = value
-        elif key in ("offset_sd", "timing_jitter"):
+        elif key in ("offset_sd", "timing_jitter", "grasp_slide_sd"):
             if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 1:
                 raise ConfigError(f"{where} must be a number in [0, 1), got {value!r}")
             kwargs[key] = float(value)
+        elif key in _DEGREE_KEYS:
+            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 45:
+                raise ConfigError(f"{where} must be a number of degrees in [0, 45), got {value!r}")
+            kwargs[key] = float(value)
+        elif key in _PAIR_KEYS:
+            vals = _range(where, value)
+            if len(vals) != 2 or not all(0 <= v < 1 for v in vals):
+                raise ConfigError(f"{where} must be [hand, tool]: two numbers in [0, 1) m, got {value!r}")
+            kwargs[key] = vals
         else:
             vals = _range(where, value)
             n = 4 if key.endswith("region") else 2

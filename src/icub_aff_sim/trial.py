@@ -17,13 +17,13 @@ import mink
 import mujoco
 import numpy as np
 
-from .actions import ActionPlan, plan_action
+from .actions import ActionPlan, plan_action, with_waypoint_errors
 from .config import NoiseConfig
 from .control import HAND_ROTATION, CartesianController, tool_rotation
 from .errors import IcubAffSimError, UnsafeActionError
-from .postures import ARM_HOME_DEG
+from .postures import ARM_HOME_DEG, FINGER_JOINTS, FINGER_LIMITS_DEG, hand_posture
 from .scene import TABLE_X, TABLE_Y, TABLE_Z, Scene, build_scene
-from .vocabulary import Action, manipulator
+from .vocabulary import manipulator
 
 #: Settling time after placing the object and after returning home [s].
 SETTLE_TIME = 0.3
@@ -78,6 +78,166 @@ class TrialResult:
         }
 
 
+#: Sub-streams of a trial's seed, one per physical source added in issue 12. The draws
+#: of the original sources (placement, yaw, offset, timing, friction, mass) stay on the
+#: main stream in their original order, so with the new sources at zero a trial is
+#: bit-for-bit what it was; each new source reads only its own stream, so turning one on
+#: changes no other draw.
+_STREAMS = {"vision": 1, "tracking": 2, "fingers": 3, "grasp": 4}
+#: Finger joints whose targets the finger noise perturbs (flexion; not adduction, not the
+#: thumb's rotation, which the iCub does not servo in these postures).
+NOISY_FINGER_JOINTS: tuple[str, ...] = tuple(j for j in FINGER_JOINTS if j not in (
+    "l_hand_index_adduction_joint", "l_hand_thumb_rotation_joint"))
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """How the tool sits in the hand, relative to the nominal grasp the controller assumes."""
+
+    slide: float = 0.0  # [m] along the handle; > 0 holds it further back (the tip reaches out)
+    yaw: float = 0.0  # [rad] about the vertical at the grasp: the tip swings in the table plane
+    tilt: float = 0.0  # [rad] about the horizontal normal to the shaft: the tip goes down (> 0)
+    roll: float = 0.0  # [rad] about the shaft: turns the rake's bar and the hook's tip
+
+    @property
+    def is_nominal(self) -> bool:
+        return self.slide == self.yaw == self.tilt == self.roll == 0.0
+
+
+@dataclass(frozen=True)
+class TrialNoise:
+    """Every random value of one trial: a pure function of its seed and the noise config."""
+
+    x: float  # [m] true object position on the table, root frame
+    y: float
+    yaw: float  # [rad] object yaw
+    offset: tuple[float, float, float]  # [m] shared offset of the plan's points
+    time_scale: float  # x the roll's trajectory time
+    friction_scale: float  # x the object's nominal sliding friction
+    mass_scale: float  # x the object's nominal mass and inertia
+    vision_error: tuple[float, float] = (0.0, 0.0)  # [m] estimate - truth, x and y
+    approach_error: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] controller, approach point
+    roll_error: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] controller, end of the roll
+    finger_offsets_deg: tuple[tuple[str, float], ...] = ()  # per finger joint [deg]
+    grasp: Grasp = Grasp()
+
+    @property
+    def estimated_centre(self) -> tuple[float, float, float]:
+        """Where the robot believes the object is [m]: the plan's reference point."""
+        return (self.x + self.vision_error[0], self.y + self.vision_error[1],
+                TABLE_Z + OBJECT_REFERENCE_HEIGHT)
+
+
+def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
+    """Draw every random value of the trial ``spec`` from its seed (no simulation)."""
+    rng = np.random.default_rng(spec.seed)
+    is_tool = manipulator(spec.manipulator).is_tool
+    # the original draws, always in the same order so a trial's numbers depend on its seed alone
+    region = noise.tool_region if is_tool else noise.hand_region
+    x = rng.uniform(region[0], region[1])
+    y = rng.uniform(region[2], region[3])
+    yaw = rng.uniform(0, 2 * np.pi) if noise.yaw else 0.0
+    offset = np.zeros(3)
+    if noise.offset_sd > 0:  # horizontal only: the plans already touch the safety floor
+        offset[:2] = rng.normal(0.0, noise.offset_sd, 2)
+    time_scale = rng.uniform(1 - noise.timing_jitter, 1 + noise.timing_jitter)
+    f_scale = rng.uniform(*noise.friction_range)
+    m_scale = rng.uniform(*noise.mass_range)
+
+    def stream(name: str) -> np.random.Generator:
+        return np.random.default_rng([spec.seed, _STREAMS[name]])
+
+    kind = 1 if is_tool else 0
+    vision = stream("vision").normal(0.0, 1.0, 2) * noise.vision_sd[kind]
+    track = stream("tracking").normal(0.0, 1.0, 4) * noise.tracking_sd[kind]
+    fingers: tuple[tuple[str, float], ...] = ()
+    if not is_tool and noise.finger_sd > 0:
+        f = stream("fingers").normal(0.0, noise.finger_sd, len(NOISY_FINGER_JOINTS))
+        fingers = tuple((j, float(v)) for j, v in zip(NOISY_FINGER_JOINTS, f, strict=True))
+    grasp = Grasp()
+    if is_tool:
+        g = stream("grasp").normal(0.0, 1.0, 4)
+        grasp = Grasp(
+            slide=float(g[0] * noise.grasp_slide_sd),
+            yaw=float(np.radians(g[1] * noise.grasp_yaw_sd)),
+            tilt=float(np.radians(g[2] * noise.grasp_tilt_sd)),
+            roll=float(np.radians(g[3] * noise.grasp_roll_sd)),
+        )
+    return TrialNoise(
+        x=float(x), y=float(y), yaw=float(yaw), offset=tuple(float(v) for v in offset),
+        time_scale=float(time_scale), friction_scale=float(f_scale), mass_scale=float(m_scale),
+        vision_error=(float(vision[0]), float(vision[1])),
+        approach_error=(float(track[0]), float(track[1]), 0.0),
+        roll_error=(float(track[2]), float(track[3]), 0.0),
+        finger_offsets_deg=fingers, grasp=grasp,
+    )
+
+
+def trial_plan(spec: TrialSpec, drawn: TrialNoise) -> ActionPlan:
+    """The plan the robot executes: made from its estimate of the object, with the
+    controller's errors at the waypoints. Raises UnsafeActionError like plan_action."""
+    plan = plan_action(spec.action, spec.manipulator, np.array(drawn.estimated_centre),
+                       offset=np.array(drawn.offset), time_scale=drawn.time_scale)
+    return with_waypoint_errors(plan, drawn.approach_error, drawn.roll_error)
+
+
+def _tool_geom_pose(scene: Scene) -> dict:
+    """Every geom of the tool's bodies with its nominal pose in its body's frame."""
+    m = scene.model
+    tool_bodies = {int(m.geom_bodyid[g]) for g in scene.tool_geoms}
+    geoms = np.array([g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in tool_bodies], dtype=int)
+    return {"geoms": geoms, "pos": m.geom_pos[geoms].copy(), "quat": m.geom_quat[geoms].copy()}
+
+
+def grasp_rotation(grasp: Grasp) -> np.ndarray:
+    """The grasp's rotation in the tool's frame (z along the shaft, tip at -z).
+
+    While acting, the tool's frame is the effector orientation ``tool_rotation()``,
+    whose -y axis is the world's vertical and x the horizontal normal to the shaft: yaw
+    turns about y, tilt about x, roll about z.
+    """
+    def rot(axis: int, angle: float) -> np.ndarray:
+        c, s_ = np.cos(angle), np.sin(angle)
+        i, j = [k for k in range(3) if k != axis]
+        r = np.eye(3)
+        r[i, i], r[i, j], r[j, i], r[j, j] = c, -s_, s_, c
+        return r
+
+    return rot(1, grasp.yaw) @ rot(0, -grasp.tilt) @ rot(2, grasp.roll)
+
+
+def _place_tool(m: mujoco.MjModel, pose: dict, grasp: Grasp) -> None:
+    """Move the tool's geoms to ``grasp`` about the grasp point (the tool frame's origin).
+
+    Only the geoms move: the effector site stays, as the robot's belief of where its tool's
+    working point is.
+    """
+    geoms = pose["geoms"]
+    if grasp.is_nominal:
+        m.geom_pos[geoms] = pose["pos"]
+        m.geom_quat[geoms] = pose["quat"]
+        return
+    r = grasp_rotation(grasp)
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, r.ravel())
+    shift = np.array([0.0, 0.0, -grasp.slide])
+    for k, g in enumerate(geoms):
+        m.geom_pos[g] = r @ pose["pos"][k] + shift
+        out = np.zeros(4)
+        mujoco.mju_mulQuat(out, q, pose["quat"][k])
+        m.geom_quat[g] = out
+
+
+def _fingers(scene: Scene, offsets_deg: tuple[tuple[str, float], ...]) -> dict[str, float]:
+    """Finger targets [rad]: the posture's plus the drawn offsets, inside the joint limits."""
+    base = hand_posture(scene.manipulator).finger_targets_deg()
+    out = {}
+    for joint, delta in offsets_deg:
+        lo, hi = FINGER_LIMITS_DEG[joint]
+        out[joint] = float(np.radians(min(max(base[joint] + delta, lo), hi)))
+    return out
+
+
 class TrialRunner:
     """Runs trials, reusing one compiled scene per (manipulator, object) in this process."""
 
@@ -103,6 +263,8 @@ class TrialRunner:
                 "toucher_geoms": set(scene.tool_geoms.tolist() if manipulator(man).is_tool
                                      else self._hand_collision(scene)),
                 "object_geoms": set(scene.object_geoms.tolist()),
+                # every geom of the held tool, with its nominal pose in the tool's frame
+                "tool_geom_pose": _tool_geom_pose(scene) if manipulator(man).is_tool else None,
             }
             self._scenes[key] = (scene, ctl, nominal)
         return self._scenes[key]
@@ -118,37 +280,31 @@ class TrialRunner:
             return TrialResult(spec, "error", f"{type(exc).__name__}: {exc}")
 
     def _run(self, spec: TrialSpec) -> TrialResult:
-        rng = np.random.default_rng(spec.seed)
-        noise = self.noise
-        man = manipulator(spec.manipulator)
-        action = Action.parse(spec.action)
+        return self.execute(spec, draw_noise(spec, self.noise))
+
+    def execute(self, spec: TrialSpec, drawn: TrialNoise) -> TrialResult:
+        """Run ``spec`` with the noise already drawn for it (:func:`draw_noise`)."""
         scene, ctl, nominal = self._scene(spec.manipulator, spec.object)
         m, d = scene.model, scene.data
-
-        # draws, always in the same order so a trial's numbers depend on its seed alone
-        region = noise.tool_region if man.is_tool else noise.hand_region
-        x = rng.uniform(region[0], region[1])
-        y = rng.uniform(region[2], region[3])
-        yaw = rng.uniform(0, 2 * np.pi) if noise.yaw else 0.0
-        offset = np.zeros(3)
-        if noise.offset_sd > 0:  # horizontal only: the plans already touch the safety floor
-            offset[:2] = rng.normal(0.0, noise.offset_sd, 2)
-        time_scale = rng.uniform(1 - noise.timing_jitter, 1 + noise.timing_jitter)
-        f_scale = rng.uniform(*noise.friction_range)
-        m_scale = rng.uniform(*noise.mass_range)
+        x, y, yaw = drawn.x, drawn.y, drawn.yaw
+        f_scale, m_scale = drawn.friction_scale, drawn.mass_scale
 
         mujoco.mj_resetData(m, d)
         m.geom_friction[scene.object_geoms] = nominal["friction"] * np.array([f_scale, 1.0, 1.0])
         m.body_mass[nominal["body"]] = nominal["mass"] * m_scale
         m.body_inertia[nominal["body"]] = nominal["inertia"] * m_scale
+        if nominal["tool_geom_pose"] is not None:
+            _place_tool(m, nominal["tool_geom_pose"], drawn.grasp)
         scene.set_posture(arm_deg=ARM_HOME_DEG)
+        if drawn.finger_offsets_deg:
+            scene.set_joint_targets(_fingers(scene, drawn.finger_offsets_deg))
+            mujoco.mj_forward(m, d)
         scene.place_object(x, y, yaw)
         result = TrialResult(spec, "ok", object_yaw=float(yaw), friction=float(m.geom_friction[scene.object_geoms[0], 0]),
                              mass=float(m.body_mass[nominal["body"]]))
 
-        centre = np.array([x, y, TABLE_Z + OBJECT_REFERENCE_HEIGHT])
         try:
-            plan = plan_action(action, spec.manipulator, centre, offset=offset, time_scale=time_scale)
+            plan = trial_plan(spec, drawn)
         except UnsafeActionError as exc:
             result.status, result.reason = "unsafe", str(exc)
             result.init = result.final = (float(x), float(y))
