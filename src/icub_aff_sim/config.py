@@ -182,10 +182,10 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
                 raise ConfigError(f"{where} must be a number of degrees in [0, 45), got {value!r}")
             kwargs[key] = float(value)
         elif key in _PAIR_KEYS:
-            vals = _range(where, value)
-            if len(vals) != 2 or not all(0 <= v < 1 for v in vals):
+            if not (isinstance(value, list) and len(value) == 2 and all(
+                    isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1 for v in value)):
                 raise ConfigError(f"{where} must be [hand, tool]: two numbers in [0, 1) m, got {value!r}")
-            kwargs[key] = vals
+            kwargs[key] = tuple(float(v) for v in value)
         else:
             vals = _range(where, value)
             n = 4 if key.endswith("region") else 2

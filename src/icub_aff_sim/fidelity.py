@@ -89,7 +89,7 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
     """The fidelity table as text; cells without simulated trials only with include_missing."""
     lines = [
         f"{'manipulator':<9} {'object':<6} {'action':<13} {'n':>3}  "
-        f"{'sim dx':>14} {'real dx':>14}  {'sim dy':>14} {'real dy':>14}  agree",
+        f"{'sim dx':>14} {'real dx':>14}  {'sim dy':>14} {'real dy':>14}  agree  sd ratio dx  dy",
     ]
 
     def ms(mean, sd):
@@ -106,9 +106,11 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
         else:
             sim_dx, sim_dy = ms(r.sim.mean_dx, r.sim.sd_dx), ms(r.sim.mean_dy, r.sim.sd_dy)
             n, mark = r.sim.n, "yes" if r.agree else "NO"
+        ratio = spread_ratios(r)
+        ratio_text = "" if ratio is None else f"  {ratio[0]:>11.2f} {ratio[1]:>4.2f}"
         lines.append(
             f"{m:<9} {o:<6} {a:<13} {n:>3}  {sim_dx:>14} {ms(r.real.mean_dx, r.real.sd_dx):>14}  "
-            f"{sim_dy:>14} {ms(r.real.mean_dy, r.real.sd_dy):>14}  {mark}"
+            f"{sim_dy:>14} {ms(r.real.mean_dy, r.real.sd_dy):>14}  {mark:<5}{ratio_text}"
         )
     have = [r for r in rows if r.agree is not None]
     agree = sum(1 for r in have if r.agree)
@@ -118,4 +120,55 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
         f"agreement: {agree} of {len(have)} cells with data (of {len(rows)} real cells): main-axis "
         f"mean of the same sign and class (moving: |mean| >= {MOVING * 100:.1f} cm)"
     )
+    lines += [spread_line(s) for s in spread_summary(rows)]
     return "\n".join(lines)
+
+
+# --- spreads (issue 12) ------------------------------------------------------------------
+
+
+def spread_ratios(row: FidelityRow) -> tuple[float, float] | None:
+    """(sim sd / real sd) of dx and of dy for one cell; None without >= 2 simulated trials.
+
+    The real table's sds are population sds (divided by n: the per-trial data of the
+    published dataset gives them so), the simulated ones sample sds (n - 1): the ratio
+    puts the simulated one on the real one's footing, so the real data against itself
+    gives 1.
+    """
+    if row.sim is None or row.sim.n < 2:
+        return None
+    k = np.sqrt((row.sim.n - 1) / row.sim.n)
+    return (k * row.sim.sd_dx / row.real.sd_dx if row.real.sd_dx > 0 else float("nan"),
+            k * row.sim.sd_dy / row.real.sd_dy if row.real.sd_dy > 0 else float("nan"))
+
+
+@dataclass(frozen=True)
+class SpreadSummary:
+    """Median sim/real sd ratio over the cells of one kind of manipulator [dimensionless]."""
+
+    kind: str  # "hands" or "tools"
+    cells: int
+    median: float  # over cells and both axes
+    median_dx: float
+    median_dy: float
+
+
+def spread_summary(rows: list[FidelityRow]) -> list[SpreadSummary]:
+    """The median spread ratio for hands and for tools (kinds without data are left out)."""
+    from .vocabulary import manipulator
+
+    out = []
+    for kind, is_tool in (("hands", False), ("tools", True)):
+        ratios = [r for row in rows if manipulator(row.cell[0]).is_tool == is_tool
+                  if (r := spread_ratios(row)) is not None]
+        if not ratios:
+            continue
+        a = np.asarray(ratios, dtype=float)
+        out.append(SpreadSummary(kind, len(a), float(np.nanmedian(a)), float(np.nanmedian(a[:, 0])),
+                                 float(np.nanmedian(a[:, 1]))))
+    return out
+
+
+def spread_line(s: SpreadSummary) -> str:
+    return (f"median spread ratio (sim sd / real sd), {s.kind}: {s.median:.2f} over {s.cells} cells "
+            f"and both axes (dx {s.median_dx:.2f}, dy {s.median_dy:.2f})")

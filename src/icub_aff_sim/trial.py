@@ -203,7 +203,7 @@ def grasp_rotation(grasp: Grasp) -> np.ndarray:
         r[i, i], r[i, j], r[j, i], r[j, j] = c, -s_, s_, c
         return r
 
-    return rot(1, grasp.yaw) @ rot(0, -grasp.tilt) @ rot(2, grasp.roll)
+    return rot(1, grasp.yaw) @ rot(0, grasp.tilt) @ rot(2, grasp.roll)
 
 
 def _place_tool(m: mujoco.MjModel, pose: dict, grasp: Grasp) -> None:

@@ -1,0 +1,167 @@
+"""Fit the robot's own noise to the real iCub's per-cell spreads, per kind of manipulator.
+
+What it fits: one scale factor per kind of manipulator (hands, tools) that multiplies
+that kind's noise magnitudes, which keep the proportions of SHAPES below (the physical
+sources and their relative sizes, from the evidence in experiments/paper.toml). The
+target is the median over cells and both axes of (sim sd / real sd) = 1 (REFERENCE
+section 8; fidelity.spread_ratios), found by bisection on log(scale). The kinds do not
+share a magnitude (hand trials read only the hand half of each pair, tool trials only
+the tool half and the grasp), so each is fitted on its own manipulators' trials alone.
+Every iteration also counts the cells whose means agree (they must stay all agreeing)
+and the trial statuses (an ``unstable`` rate is reported, not hidden).
+
+Campaigns cost CPU: by default the fit runs the paper's trials with the first 6 of 10
+repetitions (the same trial ids and seeds as the paper campaign); ``--repetitions 10``
+is the paper itself. Each iteration is one line of JSON in ``--log``.
+
+Run:
+    python benchmarks/calibrate_noise.py --kind tools [--repetitions 6] [--iterations 5]
+    python benchmarks/calibrate_noise.py --sensitivity          # each source alone
+    python benchmarks/calibrate_noise.py --kind hands --scale 1  # evaluate, no fit
+
+It prints the fitted magnitudes as [noise] lines for experiments/paper.toml.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import time
+from collections import Counter
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from icub_aff_sim.campaign import _local, trial_specs  # noqa: E402
+from icub_aff_sim.config import load_config  # noqa: E402
+from icub_aff_sim.dataset import trials_table  # noqa: E402
+from icub_aff_sim.fidelity import fidelity, spread_summary  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "hook")}
+#: The sources each kind's scale multiplies, at scale 1. A pair key means that kind's half.
+SHAPES = {
+    "hands": {"vision_sd": 0.01, "tracking_sd": 0.005, "finger_sd": 5.0},
+    "tools": {"vision_sd": 0.02, "tracking_sd": 0.01, "grasp_slide_sd": 0.02,
+              "grasp_yaw_sd": 8.0, "grasp_tilt_sd": 1.0, "grasp_roll_sd": 10.0},
+}
+PAIR = {"vision_sd", "tracking_sd"}
+
+
+def noise_for(base, kind: str, magnitudes: dict[str, float]):
+    """``base`` NoiseConfig with ``kind``'s magnitudes set (the other kind's kept)."""
+    changes = {}
+    for key, value in magnitudes.items():
+        if key in PAIR:
+            pair = list(getattr(base, key))
+            pair[0 if kind == "hands" else 1] = value
+            changes[key] = tuple(pair)
+        else:
+            changes[key] = value
+    return dataclasses.replace(base, **changes)
+
+
+def scaled(kind: str, scale: float) -> dict[str, float]:
+    return {k: v * scale for k, v in SHAPES[kind].items()}
+
+
+def evaluate(config, kind: str, noise, repetitions: int, workers: int) -> dict:
+    specs = [s for s in trial_specs(config)
+             if s.manipulator in KINDS[kind] and s.repetition < repetitions]
+    start = time.perf_counter()
+    rows = list(_local(specs, noise, workers))
+    seconds = time.perf_counter() - start
+    fid = [r for r in fidelity(trials_table(rows)) if r.cell[0] in KINDS[kind]]
+    summary = {s.kind: s for s in spread_summary(fid)}[kind]
+    have = [r for r in fid if r.agree is not None]
+    return {
+        "median": round(summary.median, 3), "median_dx": round(summary.median_dx, 3),
+        "median_dy": round(summary.median_dy, 3),
+        "agree": f"{sum(1 for r in have if r.agree)}/{len(have)}",
+        "disagree": [list(r.cell) for r in have if not r.agree],
+        "statuses": dict(Counter(r["status"] for r in rows)),
+        "trials": len(rows), "seconds": round(seconds, 1),
+    }
+
+
+def log_line(path: Path, record: dict) -> None:
+    with path.open("a") as f:
+        f.write(json.dumps(record) + "\n")
+    print(json.dumps(record), flush=True)
+
+
+def toml_lines(noise) -> str:
+    out = []
+    for key in ("vision_sd", "tracking_sd", "finger_sd", "grasp_slide_sd", "grasp_yaw_sd",
+                "grasp_tilt_sd", "grasp_roll_sd"):
+        value = getattr(noise, key)
+        text = f"[{value[0]:.4g}, {value[1]:.4g}]" if isinstance(value, tuple) else f"{value:.4g}"
+        out.append(f"{key} = {text}")
+    return "\n".join(out)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--config", type=Path, default=ROOT / "experiments" / "paper.toml")
+    parser.add_argument("--kind", choices=[*KINDS, "both"], default="both")
+    parser.add_argument("--repetitions", type=int, default=6)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--iterations", type=int, default=5)
+    parser.add_argument("--low", type=float, default=0.25, help="lowest scale tried")
+    parser.add_argument("--high", type=float, default=4.0, help="highest scale tried")
+    parser.add_argument("--scale", type=float, default=None, help="evaluate this scale, no fit")
+    parser.add_argument("--sensitivity", action="store_true",
+                        help="each source alone at its SHAPES magnitude (no fit)")
+    parser.add_argument("--log", type=Path, default=ROOT / "benchmarks" / "calibrate_noise.log")
+    args = parser.parse_args()
+    config = load_config(args.config)
+    kinds = list(KINDS) if args.kind == "both" else [args.kind]
+    # the sources of the fit start from zero: the config's own values of them are what we fit
+    zero = noise_for(noise_for(config.noise, "hands", dict.fromkeys(SHAPES["hands"], 0.0)),
+                     "tools", dict.fromkeys(SHAPES["tools"], 0.0))
+    fitted = zero
+    for kind in kinds:
+        if args.sensitivity:
+            for key in ["none", *SHAPES[kind]]:
+                mags = {} if key == "none" else {key: SHAPES[kind][key]}
+                result = evaluate(config, kind, noise_for(zero, kind, mags), args.repetitions,
+                                  args.workers)
+                log_line(args.log, {"mode": "sensitivity", "kind": kind, "source": key,
+                                    "magnitudes": mags, "repetitions": args.repetitions, **result})
+            continue
+        if args.scale is not None:
+            noise = noise_for(zero, kind, scaled(kind, args.scale))
+            result = evaluate(config, kind, noise, args.repetitions, args.workers)
+            log_line(args.log, {"mode": "evaluate", "kind": kind, "scale": args.scale,
+                                "magnitudes": scaled(kind, args.scale),
+                                "repetitions": args.repetitions, **result})
+            fitted = noise_for(fitted, kind, scaled(kind, args.scale))
+            continue
+        lo, hi = math.log(args.low), math.log(args.high)
+        best = None
+        for it in range(args.iterations):
+            scale = math.exp((lo + hi) / 2)
+            noise = noise_for(zero, kind, scaled(kind, scale))
+            result = evaluate(config, kind, noise, args.repetitions, args.workers)
+            log_line(args.log, {"mode": "fit", "kind": kind, "iteration": it, "scale": round(scale, 4),
+                                "magnitudes": scaled(kind, scale),
+                                "repetitions": args.repetitions, **result})
+            if best is None or abs(math.log(result["median"])) < abs(math.log(best[1])):
+                best = (scale, result["median"])
+            if result["median"] < 1.0:
+                lo = math.log(scale)
+            else:
+                hi = math.log(scale)
+        print(f"{kind}: fitted scale {best[0]:.3f} (median spread ratio {best[1]:.2f} "
+              f"on {args.repetitions} repetitions)")
+        fitted = noise_for(fitted, kind, scaled(kind, best[0]))
+    if not args.sensitivity:
+        print("[noise] lines for", args.config.name)
+        print(toml_lines(fitted))
+
+
+if __name__ == "__main__":
+    main()
