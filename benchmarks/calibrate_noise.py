@@ -46,9 +46,10 @@ KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "ho
 SHAPES = {
     "hands": {"vision_sd": 0.01, "tracking_sd": 0.005, "finger_sd": 5.0},
     "tools": {"vision_sd": 0.02, "tracking_sd": 0.01, "grasp_slide_sd": 0.02,
-              "grasp_yaw_sd": 8.0, "grasp_tilt_sd": 1.0, "grasp_roll_sd": 10.0},
+              "grasp_yaw_sd": 8.0, "grasp_tilt_sd": 1.0, "grasp_roll_sd": 10.0,
+              "grasp_compliance": 0.5},
 }
-PAIR = {"vision_sd", "tracking_sd"}
+PAIR = {"vision_sd", "tracking_sd", "speed_sd"}
 
 
 def noise_for(base, kind: str, magnitudes: dict[str, float]):
@@ -95,8 +96,8 @@ def log_line(path: Path, record: dict) -> None:
 
 def toml_lines(noise) -> str:
     out = []
-    for key in ("vision_sd", "tracking_sd", "finger_sd", "grasp_slide_sd", "grasp_yaw_sd",
-                "grasp_tilt_sd", "grasp_roll_sd"):
+    for key in ("vision_sd", "tracking_sd", "speed_sd", "finger_sd", "grasp_slide_sd", "grasp_yaw_sd",
+                "grasp_tilt_sd", "grasp_roll_sd", "grasp_compliance"):
         value = getattr(noise, key)
         text = f"[{value[0]:.4g}, {value[1]:.4g}]" if isinstance(value, tuple) else f"{value:.4g}"
         out.append(f"{key} = {text}")
@@ -115,6 +116,8 @@ def main() -> None:
     parser.add_argument("--scale", type=float, default=None, help="evaluate this scale, no fit")
     parser.add_argument("--sensitivity", action="store_true",
                         help="each source alone at its SHAPES magnitude (no fit)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="evaluate the kind with these magnitudes (repeatable; no fit)")
     parser.add_argument("--log", type=Path, default=ROOT / "benchmarks" / "calibrate_noise.log")
     args = parser.parse_args()
     config = load_config(args.config)
@@ -131,6 +134,13 @@ def main() -> None:
                                   args.workers)
                 log_line(args.log, {"mode": "sensitivity", "kind": kind, "source": key,
                                     "magnitudes": mags, "repetitions": args.repetitions, **result})
+            continue
+        if args.set:
+            mags = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)}
+            result = evaluate(config, kind, noise_for(zero, kind, mags), args.repetitions, args.workers)
+            log_line(args.log, {"mode": "evaluate", "kind": kind, "magnitudes": mags,
+                                "repetitions": args.repetitions, **result})
+            fitted = noise_for(fitted, kind, mags)
             continue
         if args.scale is not None:
             noise = noise_for(zero, kind, scaled(kind, args.scale))
@@ -149,9 +159,12 @@ def main() -> None:
             log_line(args.log, {"mode": "fit", "kind": kind, "iteration": it, "scale": round(scale, 4),
                                 "magnitudes": scaled(kind, scale),
                                 "repetitions": args.repetitions, **result})
-            if best is None or abs(math.log(result["median"])) < abs(math.log(best[1])):
-                best = (scale, result["median"])
-            if result["median"] < 1.0:
+            # the best scale keeps every cell's mean agreeing, and then is closest to 1
+            keeps = not result["disagree"]
+            score = (not keeps, abs(math.log(max(result["median"], 1e-6))))
+            if best is None or score < best[2]:
+                best = (scale, result["median"], score)
+            if result["median"] < 1.0 and keeps:
                 lo = math.log(scale)
             else:
                 hi = math.log(scale)

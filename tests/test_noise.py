@@ -23,12 +23,13 @@ from icub_aff_sim.trial import (
 DATA = Path(__file__).parent / "data"
 #: the paper's noise with every source of issue 12 at zero
 QUIET = dataclasses.replace(
-    NoiseConfig(), vision_sd=(0.0, 0.0), tracking_sd=(0.0, 0.0), finger_sd=0.0,
-    grasp_slide_sd=0.0, grasp_yaw_sd=0.0, grasp_tilt_sd=0.0, grasp_roll_sd=0.0,
+    NoiseConfig(), vision_sd=(0.0, 0.0), tracking_sd=(0.0, 0.0), speed_sd=(0.0, 0.0), finger_sd=0.0,
+    grasp_slide_sd=0.0, grasp_yaw_sd=0.0, grasp_tilt_sd=0.0, grasp_roll_sd=0.0, grasp_compliance=0.0,
 )
 ONE_AT_A_TIME = {
     "vision_sd": (0.02, 0.03),
     "tracking_sd": (0.01, 0.015),
+    "speed_sd": (0.2, 0.3),
     "finger_sd": 8.0,
     "grasp_slide_sd": 0.02,
     "grasp_yaw_sd": 10.0,
@@ -39,6 +40,7 @@ ONE_AT_A_TIME = {
 CHANGES = {
     "vision_sd": ({"vision_error"}, {"vision_error"}),
     "tracking_sd": ({"approach_error", "roll_error"}, {"approach_error", "roll_error"}),
+    "speed_sd": ({"speed_scale"}, {"speed_scale"}),
     "finger_sd": ({"finger_offsets_deg"}, set()),
     "grasp_slide_sd": (set(), {"grasp"}),
     "grasp_yaw_sd": (set(), {"grasp"}),

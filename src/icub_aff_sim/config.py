@@ -38,6 +38,9 @@ class NoiseConfig:
     #: [m] sd per horizontal axis of the Cartesian controller's error at each waypoint
     #: (the approach point and the end of the roll miss independently)
     tracking_sd: tuple[float, float] = (0.0, 0.0)
+    #: sd of the log of the roll's speed factor (the controller's trial-to-trial speed;
+    #: the roll's duration is divided by exp(N(0, sd))) [dimensionless]
+    speed_sd: tuple[float, float] = (0.0, 0.0)
     #: [deg] sd of each finger flexion joint about its posture (tendon-driven fingers)
     finger_sd: float = 0.0
     #: how the tool sits in the hand, drawn per trial; the controller still believes the
@@ -47,6 +50,9 @@ class NoiseConfig:
     grasp_yaw_sd: float = 0.0
     grasp_tilt_sd: float = 0.0
     grasp_roll_sd: float = 0.0
+    #: [rad/(N m)] how the tool gives under load: 0 welds it to the hand; above 0 it turns
+    #: in the fist (yaw and tilt) on springs of stiffness 1 / compliance
+    grasp_compliance: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -89,7 +95,7 @@ class ExperimentConfig:
 _SECTIONS = {"experiment", "imagination", "campaign", "noise"}
 #: [noise] keys in degrees, and keys that are a (hand, tool) pair in metres
 _DEGREE_KEYS = {"finger_sd", "grasp_yaw_sd", "grasp_tilt_sd", "grasp_roll_sd"}
-_PAIR_KEYS = {"vision_sd", "tracking_sd"}
+_PAIR_KEYS = {"vision_sd", "tracking_sd", "speed_sd"}
 
 
 def _keys(where: str, table: dict, allowed: set[str]) -> None:
@@ -173,6 +179,10 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
             if not isinstance(value, bool):
                 raise ConfigError(f"{where} must be true or false")
             kwargs[key] = value
+        elif key == "grasp_compliance":
+            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value <= 10:
+                raise ConfigError(f"{where} must be a number in [0, 10] rad/(N m), got {value!r}")
+            kwargs[key] = float(value)
         elif key in ("offset_sd", "timing_jitter", "grasp_slide_sd"):
             if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 1:
                 raise ConfigError(f"{where} must be a number in [0, 1), got {value!r}")

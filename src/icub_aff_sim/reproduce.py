@@ -21,7 +21,7 @@ from . import __version__
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
 from .dataset import atomic_write_bytes, atomic_write_json, read_trials
-from .fidelity import fidelity, format_fidelity
+from .fidelity import fidelity, format_fidelity, spread_summary
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
 
 #: A draw succeeds when it brings the object at least this far toward the robot [m]:
@@ -86,6 +86,15 @@ def _draw_table(success: dict, metrics: dict) -> str:
     return "\n".join(lines)
 
 
+def _spread_text(fid) -> str:
+    """The spreads in one sentence: the median sim/real sd ratio per kind of manipulator."""
+    parts = [f"{s.kind} {s.median:.2f} (dx {s.median_dx:.2f}, dy {s.median_dy:.2f}; {s.cells} cells)"
+             for s in spread_summary(fid)]
+    return ("Spread of the effects: median over cells and both axes of the simulated sd over "
+            "the real robot's (1 = as varied as the robot; table's last columns): "
+            + ("; ".join(parts) if parts else "no cell with two or more ok trials") + ".")
+
+
 def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dict[str, str]) -> Path:
     """RUN/report/report.md with its figures."""
     report = out / "report"
@@ -126,6 +135,8 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
         "",
         f"{sum(1 for r in have if r.agree)} of {len(have)} cells agree (main-axis mean of the "
         "same sign and class as the real robot's; moving means |mean| >= 2.5 cm).",
+        "",
+        _spread_text(fid),
         "",
         "```",
         format_fidelity(fid),

@@ -40,6 +40,10 @@ TABLE_Y = (-0.60, 0.40)
 TABLE_THICKNESS = 0.04
 
 ROBOT = "icub/"  # prefix PyMJCF gives the robot's names
+#: A compliant grasp's damping as a fraction of critical, and the tool's moment of inertia
+#: about the grip it is computed with [kg m^2] (0.1 kg about 0.1 m from the fist).
+GRASP_DAMPING_RATIO = 0.7
+GRASP_INERTIA = 0.0015
 
 
 @cache
@@ -149,6 +153,7 @@ def build_scene(
     object_xy: tuple[float, float] = (-0.35, -0.15),
     table: bool = True,
     image_size: tuple[int, int] = (640, 480),
+    grasp_compliance: float = 0.0,
 ) -> Scene:
     """Compose and compile a scene.
 
@@ -158,6 +163,9 @@ def build_scene(
         object_xy: where the object stands on the table, root frame [m].
         table: include the table (the hand imagination renders without it).
         image_size: the largest offscreen image (width, height) [px] this scene will render.
+        grasp_compliance: how a held tool gives under load [rad/(N m)]: 0 welds it to the
+            hand; above 0 it turns in the fist about the vertical and the horizontal
+            normal to the shaft, on springs of stiffness 1 / compliance (GRASP_DAMPING_RATIO).
     """
     man = manipulator(manipulator_name)
     if object_name is not None:
@@ -182,7 +190,14 @@ def build_scene(
              fovy=40)
     if man.is_tool:
         mount = robot.find("site", "tool_mount")
-        mount.attach(_load(assets.tools_dir() / f"{man.name}.xml"))
+        frame = mount.attach(_load(assets.tools_dir() / f"{man.name}.xml"))
+        if grasp_compliance > 0:
+            k = 1.0 / grasp_compliance
+            damping = 2.0 * GRASP_DAMPING_RATIO * np.sqrt(k * GRASP_INERTIA)
+            # tool frame while acting: -y is up, x the horizontal normal to the shaft (z)
+            for name, axis in (("grasp_yaw", (0, 1, 0)), ("grasp_tilt", (1, 0, 0))):
+                frame.add("joint", name=name, type="hinge", axis=axis, stiffness=k,
+                          damping=damping, armature=1e-4, limited=False)
     arena.attach(robot)
 
     if table:

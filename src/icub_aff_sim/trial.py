@@ -83,7 +83,7 @@ class TrialResult:
 #: main stream in their original order, so with the new sources at zero a trial is
 #: bit-for-bit what it was; each new source reads only its own stream, so turning one on
 #: changes no other draw.
-_STREAMS = {"vision": 1, "tracking": 2, "fingers": 3, "grasp": 4}
+_STREAMS = {"vision": 1, "tracking": 2, "fingers": 3, "grasp": 4, "speed": 5}
 #: Finger joints whose targets the finger noise perturbs (flexion; not adduction, not the
 #: thumb's rotation, which the iCub does not servo in these postures).
 NOISY_FINGER_JOINTS: tuple[str, ...] = tuple(j for j in FINGER_JOINTS if j not in (
@@ -120,6 +120,7 @@ class TrialNoise:
     roll_error: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] controller, end of the roll
     finger_offsets_deg: tuple[tuple[str, float], ...] = ()  # per finger joint [deg]
     grasp: Grasp = Grasp()
+    speed_scale: float = 1.0  # x the roll's speed (the controller's trial-to-trial speed)
 
     @property
     def estimated_centre(self) -> tuple[float, float, float]:
@@ -154,6 +155,9 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
     if not is_tool and noise.finger_sd > 0:
         f = stream("fingers").normal(0.0, noise.finger_sd, len(NOISY_FINGER_JOINTS))
         fingers = tuple((j, float(v)) for j, v in zip(NOISY_FINGER_JOINTS, f, strict=True))
+    speed = 1.0
+    if noise.speed_sd[kind] > 0:
+        speed = float(np.exp(stream("speed").normal(0.0, noise.speed_sd[kind])))
     grasp = Grasp()
     if is_tool:
         g = stream("grasp").normal(0.0, 1.0, 4)
@@ -169,7 +173,7 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
         vision_error=(float(vision[0]), float(vision[1])),
         approach_error=(float(track[0]), float(track[1]), 0.0),
         roll_error=(float(track[2]), float(track[3]), 0.0),
-        finger_offsets_deg=fingers, grasp=grasp,
+        finger_offsets_deg=fingers, grasp=grasp, speed_scale=speed,
     )
 
 
@@ -177,7 +181,7 @@ def trial_plan(spec: TrialSpec, drawn: TrialNoise) -> ActionPlan:
     """The plan the robot executes: made from its estimate of the object, with the
     controller's errors at the waypoints. Raises UnsafeActionError like plan_action."""
     plan = plan_action(spec.action, spec.manipulator, np.array(drawn.estimated_centre),
-                       offset=np.array(drawn.offset), time_scale=drawn.time_scale)
+                       offset=np.array(drawn.offset), time_scale=drawn.time_scale / drawn.speed_scale)
     return with_waypoint_errors(plan, drawn.approach_error, drawn.roll_error)
 
 
@@ -249,7 +253,8 @@ class TrialRunner:
     def _scene(self, man: str, obj: str):
         key = (man, obj)
         if key not in self._scenes:
-            scene = build_scene(man, obj)
+            scene = build_scene(man, obj, grasp_compliance=self.noise.grasp_compliance
+                                if manipulator(man).is_tool else 0.0)
             rot = tool_rotation() if manipulator(man).is_tool else HAND_ROTATION
             ctl = CartesianController(scene, rotation=rot)
             m = scene.model
