@@ -37,19 +37,20 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from icub_aff_sim.campaign import _local, trial_specs  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
-from icub_aff_sim.dataset import trials_table  # noqa: E402
+from icub_aff_sim.dataset import trials_table, write_trials_part  # noqa: E402
 from icub_aff_sim.fidelity import fidelity, spread_summary  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "hook")}
 #: The sources each kind's scale multiplies, at scale 1. A pair key means that kind's half.
 SHAPES = {
-    "hands": {"vision_sd": 0.01, "tracking_sd": 0.005, "finger_sd": 5.0},
+    "hands": {"vision_sd": 0.01, "vision_lateral_sd": 0.01, "tracking_sd": 0.005, "finger_sd": 5.0},
     "tools": {"vision_sd": 0.02, "tracking_sd": 0.01, "grasp_slide_sd": 0.02,
               "grasp_yaw_sd": 8.0, "grasp_tilt_sd": 1.0, "grasp_roll_sd": 10.0,
               "grasp_compliance": 0.5},
 }
-PAIR = {"vision_sd", "tracking_sd", "speed_sd"}
+OUT: Path | None = None  # --out
+PAIR = {"vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd"}
 
 
 def noise_for(base, kind: str, magnitudes: dict[str, float]):
@@ -75,6 +76,8 @@ def evaluate(config, kind: str, noise, repetitions: int, workers: int) -> dict:
     start = time.perf_counter()
     rows = list(_local(specs, noise, workers))
     seconds = time.perf_counter() - start
+    if OUT is not None:
+        write_trials_part(trials_table(rows), OUT / "trials" / "part-0.parquet")
     fid = [r for r in fidelity(trials_table(rows)) if r.cell[0] in KINDS[kind]]
     summary = {s.kind: s for s in spread_summary(fid)}[kind]
     have = [r for r in fid if r.agree is not None]
@@ -96,7 +99,7 @@ def log_line(path: Path, record: dict) -> None:
 
 def toml_lines(noise) -> str:
     out = []
-    for key in ("vision_sd", "tracking_sd", "speed_sd", "finger_sd", "grasp_slide_sd", "grasp_yaw_sd",
+    for key in ("vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd", "finger_sd", "grasp_slide_sd", "grasp_yaw_sd",
                 "grasp_tilt_sd", "grasp_roll_sd", "grasp_compliance"):
         value = getattr(noise, key)
         text = f"[{value[0]:.4g}, {value[1]:.4g}]" if isinstance(value, tuple) else f"{value:.4g}"
@@ -118,8 +121,12 @@ def main() -> None:
                         help="each source alone at its SHAPES magnitude (no fit)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="evaluate the kind with these magnitudes (repeatable; no fit)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="also write the last evaluation's trials to OUT/trials (for `fidelity OUT`)")
     parser.add_argument("--log", type=Path, default=ROOT / "benchmarks" / "calibrate_noise.log")
     args = parser.parse_args()
+    global OUT
+    OUT = args.out
     config = load_config(args.config)
     kinds = list(KINDS) if args.kind == "both" else [args.kind]
     # the sources of the fit start from zero: the config's own values of them are what we fit

@@ -23,11 +23,12 @@ from icub_aff_sim.trial import (
 DATA = Path(__file__).parent / "data"
 #: the paper's noise with every source of issue 12 at zero
 QUIET = dataclasses.replace(
-    NoiseConfig(), vision_sd=(0.0, 0.0), tracking_sd=(0.0, 0.0), speed_sd=(0.0, 0.0), finger_sd=0.0,
+    NoiseConfig(), vision_sd=(0.0, 0.0), vision_lateral_sd=(0.0, 0.0), tracking_sd=(0.0, 0.0), speed_sd=(0.0, 0.0), finger_sd=0.0,
     grasp_slide_sd=0.0, grasp_yaw_sd=0.0, grasp_tilt_sd=0.0, grasp_roll_sd=0.0, grasp_compliance=0.0,
 )
 ONE_AT_A_TIME = {
     "vision_sd": (0.02, 0.03),
+    "vision_lateral_sd": (0.01, 0.005),
     "tracking_sd": (0.01, 0.015),
     "speed_sd": (0.2, 0.3),
     "finger_sd": 8.0,
@@ -39,6 +40,7 @@ ONE_AT_A_TIME = {
 #: which fields of TrialNoise each source may change, for hands and for tools
 CHANGES = {
     "vision_sd": ({"vision_error"}, {"vision_error"}),
+    "vision_lateral_sd": ({"vision_error"}, {"vision_error"}),
     "tracking_sd": ({"approach_error", "roll_error"}, {"approach_error", "roll_error"}),
     "speed_sd": ({"speed_scale"}, {"speed_scale"}),
     "finger_sd": ({"finger_offsets_deg"}, set()),
@@ -69,9 +71,9 @@ def test_each_source_alone_draws_only_its_own_values(source, man):
 
 def test_draws_scale_with_their_magnitude_and_kind():
     s_hand, s_tool = spec("straight", "ylego", "push", seed=4), spec("hook", "ylego", "push", seed=4)
-    sds = np.array([[draw_noise(dataclasses.replace(s_hand, seed=i), dataclasses.replace(QUIET, vision_sd=(0.01, 0.04)))
+    sds = np.array([[draw_noise(dataclasses.replace(s_hand, seed=i), dataclasses.replace(QUIET, vision_sd=(0.01, 0.04), vision_lateral_sd=(0.01, 0.04)))
                      .vision_error for i in range(400)],
-                    [draw_noise(dataclasses.replace(s_tool, seed=i), dataclasses.replace(QUIET, vision_sd=(0.01, 0.04)))
+                    [draw_noise(dataclasses.replace(s_tool, seed=i), dataclasses.replace(QUIET, vision_sd=(0.01, 0.04), vision_lateral_sd=(0.01, 0.04)))
                      .vision_error for i in range(400)]]).std(axis=1)
     assert sds[0] == pytest.approx([0.01, 0.01], rel=0.15)
     assert sds[1] == pytest.approx([0.04, 0.04], rel=0.15)
@@ -80,7 +82,7 @@ def test_draws_scale_with_their_magnitude_and_kind():
 def test_vision_error_moves_the_plan_not_the_object():
     s = spec("straight", "ylego", "tapFromLeft", seed=5)
     quiet = draw_noise(s, QUIET)
-    seen = draw_noise(s, dataclasses.replace(QUIET, vision_sd=(0.02, 0.0)))
+    seen = draw_noise(s, dataclasses.replace(QUIET, vision_sd=(0.02, 0.0), vision_lateral_sd=(0.01, 0.0)))
     assert (seen.x, seen.y) == (quiet.x, quiet.y)  # the object's true position
     shift = np.array(trial_plan(s, seen).final_approach) - np.array(trial_plan(s, quiet).final_approach)
     assert shift == pytest.approx([*seen.vision_error, 0.0], abs=1e-12)

@@ -32,9 +32,11 @@ class NoiseConfig:
     # The robot's own physical sources (issue 12); each draws from its own stream of the
     # trial's seed, so turning one on or off changes nothing else. Pairs are
     # (hand trials, tool trials); the evidence for each default is in experiments/paper.toml.
-    #: [m] sd per horizontal axis of the vision's error locating the object: the plan is
-    #: made from the estimate, the object stays where it is
+    #: [m] sd of the vision's error locating the object along x (the eyes' depth
+    #: direction) and along y (lateral): the plan is made from the estimate, the object
+    #: stays where it is. Stereo depth error grows with distance squared, lateral linearly.
     vision_sd: tuple[float, float] = (0.0, 0.0)
+    vision_lateral_sd: tuple[float, float] = (0.0, 0.0)
     #: [m] sd per horizontal axis of the Cartesian controller's error at each waypoint
     #: (the approach point and the end of the roll miss independently)
     tracking_sd: tuple[float, float] = (0.0, 0.0)
@@ -95,7 +97,7 @@ class ExperimentConfig:
 _SECTIONS = {"experiment", "imagination", "campaign", "noise"}
 #: [noise] keys in degrees, and keys that are a (hand, tool) pair in metres
 _DEGREE_KEYS = {"finger_sd", "grasp_yaw_sd", "grasp_tilt_sd", "grasp_roll_sd"}
-_PAIR_KEYS = {"vision_sd", "tracking_sd", "speed_sd"}
+_PAIR_KEYS = {"vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd"}
 
 
 def _keys(where: str, table: dict, allowed: set[str]) -> None:

@@ -149,7 +149,7 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
         return np.random.default_rng([spec.seed, _STREAMS[name]])
 
     kind = 1 if is_tool else 0
-    vision = stream("vision").normal(0.0, 1.0, 2) * noise.vision_sd[kind]
+    vision = stream("vision").normal(0.0, 1.0, 2) * (noise.vision_sd[kind], noise.vision_lateral_sd[kind])
     track = stream("tracking").normal(0.0, 1.0, 4) * noise.tracking_sd[kind]
     fingers: tuple[tuple[str, float], ...] = ()
     if not is_tool and noise.finger_sd > 0:
