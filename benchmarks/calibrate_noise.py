@@ -45,9 +45,11 @@ KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "ho
 #: The sources each kind's scale multiplies, at scale 1. A pair key means that kind's half.
 SHAPES = {
     "hands": {"vision_sd": 0.01, "vision_lateral_sd": 0.01, "tracking_sd": 0.005, "finger_sd": 5.0},
-    "tools": {"vision_sd": 0.02, "tracking_sd": 0.01, "grasp_slide_sd": 0.02,
-              "grasp_yaw_sd": 8.0, "grasp_tilt_sd": 1.0, "grasp_roll_sd": 10.0,
-              "grasp_compliance": 0.5},
+    # the tools' shape: what kept every cell's mean agreeing in the trials of the log
+    # (a wider yaw, a grasp roll or a compliant grasp made the tool miss or give way and
+    # broke cells before they added spread; see README, "The robot's own noise")
+    "tools": {"vision_sd": 0.03, "vision_lateral_sd": 0.005, "tracking_sd": 0.005,
+              "speed_sd": 0.5, "grasp_yaw_sd": 5.0},
 }
 OUT: Path | None = None  # --out
 PAIR = {"vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd"}

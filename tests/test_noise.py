@@ -188,3 +188,17 @@ def test_spread_ratio_is_population_sd_over_the_real_one():
     hands, tools = spread_summary(rows)
     assert (hands.kind, hands.cells, hands.median) == ("hands", 1, pytest.approx(k))
     assert (tools.kind, tools.cells, tools.median) == ("tools", 1, pytest.approx(k))
+
+
+def test_a_compliant_grasp_adds_springs_at_the_grasp_and_changes_no_draw():
+    s = spec("stick", "pear", "tapFromLeft", seed=9)
+    soft = dataclasses.replace(QUIET, grasp_compliance=0.5)
+    assert draw_noise(s, soft) == draw_noise(s, QUIET)
+    scene = TrialRunner(soft)._scene("stick", "pear")[0]
+    m = scene.model
+    names = {m.joint(j).name for j in range(m.njnt)}
+    assert {"icub/stick/grasp_yaw/", "icub/stick/grasp_tilt/"} <= names
+    assert m.jnt_stiffness[m.joint("icub/stick/grasp_yaw/").id] == pytest.approx(2.0)
+    rigid = TrialRunner(QUIET)._scene("stick", "pear")[0]
+    assert rigid.model.njnt == m.njnt - 2
+    assert TrialRunner(soft)._scene("bent", "pear")[0].model.njnt == rigid.model.njnt
