@@ -7,8 +7,10 @@ target is the median over cells and both axes of (sim sd / real sd) = 1 (REFEREN
 section 8; fidelity.spread_ratios), found by bisection on log(scale). The kinds do not
 share a magnitude (hand trials read only the hand half of each pair, tool trials only
 the tool half and the grasp), so each is fitted on its own manipulators' trials alone.
-Every iteration also counts the cells whose means agree (they must stay all agreeing)
-and the trial statuses (an ``unstable`` rate is reported, not hidden).
+Every iteration also counts the cells whose means agree and the trial statuses (an
+``unstable`` rate is reported, not hidden): a scale at which a cell's mean stops
+agreeing counts as too large, and the fitted scale is the one closest to a median of 1
+among those that kept every cell agreeing.
 
 Campaigns cost CPU: by default the fit runs the paper's trials with the first 6 of 10
 repetitions (the same trial ids and seeds as the paper campaign); ``--repetitions 10``

@@ -42,6 +42,10 @@ def test_reproduce_writes_every_stage(run):
     assert "![effects](effects.png)" in report and "measured draw success" in report
     # 2 trials per cell: the effects went the right way
     assert "4 of 4 cells agree" in report
+    # the spreads beside the means: the sd ratio per cell and the median per kind
+    assert "Spread of the effects: median over cells and both axes" in report
+    assert "median spread ratio (sim sd / real sd), hands:" in report
+    assert "median spread ratio (sim sd / real sd), tools:" in report
 
 
 def test_reproduce_again_reuses_everything(run):

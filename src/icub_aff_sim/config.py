@@ -31,25 +31,26 @@ class NoiseConfig:
     mass_range: tuple[float, float] = (0.8, 1.2)  # multiplies the object's mass
     # The robot's own physical sources (issue 12); each draws from its own stream of the
     # trial's seed, so turning one on or off changes nothing else. Pairs are
-    # (hand trials, tool trials); the evidence for each default is in experiments/paper.toml.
+    # (hand trials, tool trials); the defaults are experiments/paper.toml's, fitted by
+    # benchmarks/calibrate_noise.py, with the evidence for each in that file's comments.
     #: [m] sd of the vision's error locating the object along x (the eyes' depth
     #: direction) and along y (lateral): the plan is made from the estimate, the object
     #: stays where it is. Stereo depth error grows with distance squared, lateral linearly.
-    vision_sd: tuple[float, float] = (0.0, 0.0)
-    vision_lateral_sd: tuple[float, float] = (0.0, 0.0)
+    vision_sd: tuple[float, float] = (0.014, 0.034)
+    vision_lateral_sd: tuple[float, float] = (0.014, 0.0057)
     #: [m] sd per horizontal axis of the Cartesian controller's error at each waypoint
     #: (the approach point and the end of the roll miss independently)
-    tracking_sd: tuple[float, float] = (0.0, 0.0)
+    tracking_sd: tuple[float, float] = (0.007, 0.0057)
     #: sd of the log of the roll's speed factor (the controller's trial-to-trial speed;
     #: the roll's duration is divided by exp(N(0, sd))) [dimensionless]
-    speed_sd: tuple[float, float] = (0.0, 0.0)
+    speed_sd: tuple[float, float] = (0.0, 0.57)
     #: [deg] sd of each finger flexion joint about its posture (tendon-driven fingers)
-    finger_sd: float = 0.0
+    finger_sd: float = 7.0
     #: how the tool sits in the hand, drawn per trial; the controller still believes the
     #: nominal grasp: [m] along the handle; [deg] yaw (in the table plane), tilt (tip up or
     #: down) and roll (about the shaft)
     grasp_slide_sd: float = 0.0
-    grasp_yaw_sd: float = 0.0
+    grasp_yaw_sd: float = 5.7
     grasp_tilt_sd: float = 0.0
     grasp_roll_sd: float = 0.0
     #: [rad/(N m)] how the tool gives under load: 0 welds it to the hand; above 0 it turns
