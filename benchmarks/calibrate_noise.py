@@ -12,12 +12,15 @@ Every iteration also counts the cells whose means agree and the trial statuses (
 agreeing counts as too large, and the fitted scale is the one closest to a median of 1
 among those that kept every cell agreeing.
 
-Campaigns cost CPU: by default the fit runs the paper's trials with the first 6 of 10
-repetitions (the same trial ids and seeds as the paper campaign); ``--repetitions 10``
-is the paper itself. Each iteration is one line of JSON in ``--log``.
+Campaigns cost CPU, so a fit runs one kind's 240 trials, not the paper's 480 (the same
+trial ids and seeds as the paper campaign). It runs all 10 repetitions by default: fewer
+bias the median ratio low (the tools' effects are a mixture of hits and near-misses, and
+the sd of 4 or 6 draws of a mixture is usually below its sd: the same tool magnitudes gave
+0.40 on 4 repetitions and 0.60 on 10, see the log), so ``--repetitions 4`` is for a quick
+look, not a fit. Each evaluation is one line of JSON in ``--log``.
 
 Run:
-    python benchmarks/calibrate_noise.py --kind tools [--repetitions 6] [--iterations 5]
+    python benchmarks/calibrate_noise.py --kind tools [--workers 2] [--iterations 5]
     python benchmarks/calibrate_noise.py --sensitivity          # each source alone
     python benchmarks/calibrate_noise.py --kind hands --scale 1  # evaluate, no fit
 
@@ -46,12 +49,14 @@ ROOT = Path(__file__).resolve().parents[1]
 KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "hook")}
 #: The sources each kind's scale multiplies, at scale 1. A pair key means that kind's half.
 SHAPES = {
+    # the hands' shape: scale 1.41 (the fit of the log) gives experiments/paper.toml's values
     "hands": {"vision_sd": 0.01, "vision_lateral_sd": 0.01, "tracking_sd": 0.005, "finger_sd": 5.0},
-    # the tools' shape: what kept every cell's mean agreeing in the trials of the log
-    # (a wider yaw, a grasp roll or a compliant grasp made the tool miss or give way and
-    # broke cells before they added spread; see README, "The robot's own noise")
-    "tools": {"vision_sd": 0.03, "vision_lateral_sd": 0.005, "tracking_sd": 0.005,
-              "speed_sd": 0.5, "grasp_yaw_sd": 5.0},
+    # the tools' shape (at scale 1, experiments/paper.toml's values): chosen among the
+    # --set evaluations of the log as the one that kept every cell's mean agreeing with
+    # the most spread; a wider vision error, yaw, a grasp roll or a compliant grasp made
+    # the tool miss or give way and broke cells before they added spread
+    "tools": {"vision_sd": 0.025, "vision_lateral_sd": 0.006, "tracking_sd": 0.006,
+              "speed_sd": 0.6, "grasp_yaw_sd": 8.0, "grasp_slide_sd": 0.02},
 }
 OUT: Path | None = None  # --out
 PAIR = {"vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd"}
@@ -115,7 +120,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", type=Path, default=ROOT / "experiments" / "paper.toml")
     parser.add_argument("--kind", choices=[*KINDS, "both"], default="both")
-    parser.add_argument("--repetitions", type=int, default=6)
+    parser.add_argument("--repetitions", type=int, default=10)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--iterations", type=int, default=5)
     parser.add_argument("--low", type=float, default=0.25, help="lowest scale tried")

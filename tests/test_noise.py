@@ -21,7 +21,7 @@ from icub_aff_sim.trial import (
 )
 
 DATA = Path(__file__).parent / "data"
-#: the paper's noise with every source of issue 12 at zero
+#: the paper's noise of before issue 12: every new source at zero
 QUIET = dataclasses.replace(
     NoiseConfig(), vision_sd=(0.0, 0.0), vision_lateral_sd=(0.0, 0.0), tracking_sd=(0.0, 0.0), speed_sd=(0.0, 0.0), finger_sd=0.0,
     grasp_slide_sd=0.0, grasp_yaw_sd=0.0, grasp_tilt_sd=0.0, grasp_roll_sd=0.0, grasp_compliance=0.0,

@@ -464,7 +464,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Per manipulator x object x action: the simulated mean and sd of (dx, dy) "
         "beside the real iCub's (2017 datasets). A cell agrees when the mean along the "
         "action's main axis (y for taps, x for push and draw) has the real sign and class "
-        "(moving: |mean| >= 2.5 cm).",
+        "(moving: |mean| >= 2.5 cm). Beside them, each cell's spread ratio (sim sd / real sd, "
+        "dx and dy; the real sds are population sds) and the median ratio for hands and for tools.",
         epilog="example: icub-aff-sim fidelity runs/paper",
     )
     p.add_argument("run", type=Path, help="run directory")

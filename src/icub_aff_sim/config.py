@@ -36,21 +36,21 @@ class NoiseConfig:
     #: [m] sd of the vision's error locating the object along x (the eyes' depth
     #: direction) and along y (lateral): the plan is made from the estimate, the object
     #: stays where it is. Stereo depth error grows with distance squared, lateral linearly.
-    vision_sd: tuple[float, float] = (0.014, 0.034)
-    vision_lateral_sd: tuple[float, float] = (0.014, 0.0057)
+    vision_sd: tuple[float, float] = (0.014, 0.025)
+    vision_lateral_sd: tuple[float, float] = (0.014, 0.006)
     #: [m] sd per horizontal axis of the Cartesian controller's error at each waypoint
     #: (the approach point and the end of the roll miss independently)
-    tracking_sd: tuple[float, float] = (0.007, 0.0057)
+    tracking_sd: tuple[float, float] = (0.007, 0.006)
     #: sd of the log of the roll's speed factor (the controller's trial-to-trial speed;
     #: the roll's duration is divided by exp(N(0, sd))) [dimensionless]
-    speed_sd: tuple[float, float] = (0.0, 0.57)
+    speed_sd: tuple[float, float] = (0.0, 0.6)
     #: [deg] sd of each finger flexion joint about its posture (tendon-driven fingers)
     finger_sd: float = 7.0
     #: how the tool sits in the hand, drawn per trial; the controller still believes the
     #: nominal grasp: [m] along the handle; [deg] yaw (in the table plane), tilt (tip up or
     #: down) and roll (about the shaft)
-    grasp_slide_sd: float = 0.0
-    grasp_yaw_sd: float = 5.7
+    grasp_slide_sd: float = 0.02
+    grasp_yaw_sd: float = 8.0
     grasp_tilt_sd: float = 0.0
     grasp_roll_sd: float = 0.0
     #: [rad/(N m)] how the tool gives under load: 0 welds it to the hand; above 0 it turns
