@@ -9,6 +9,7 @@ intended, rewrite it with
 """
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -40,8 +41,12 @@ def test_reproduce_writes_every_stage(run):
     assert set(metrics["selection"]["hand_tool"]["draw"]) == {"rake"}
     report = (out / "report" / "report.md").read_text()
     assert "![effects](effects.png)" in report and "measured draw success" in report
-    # 2 trials per cell: the effects went the right way
-    assert "4 of 4 cells agree" in report
+    # 2 trials per cell: the taps and the rake's draw went the right way (with the robot's
+    # own noise a straight hand's draw sometimes drags the object: 2 trials cannot say)
+    assert re.search(r"\b[34] of 4 cells agree", report)
+    for cell in ("straight  ylego  tapFromLeft", "rake      ylego  tapFromLeft", "rake      ylego  draw"):
+        line = next(x for x in report.splitlines() if x.startswith(cell))
+        assert " yes " in line + " ", line
     # the spreads beside the means: the sd ratio per cell and the median per kind
     assert "Spread of the effects: median over cells and both axes" in report
     assert "median spread ratio (sim sd / real sd), hands:" in report
