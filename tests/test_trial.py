@@ -50,7 +50,9 @@ def test_a_trial_depends_on_its_seed_alone(runner):
 
 
 def test_unsafe_plans_are_recorded_not_attempted():
-    far = TrialRunner(NoiseConfig(hand_region=(-0.60, -0.58, -0.20, -0.18)))
+    # no vision error: the plan is made from where the object is (the check is on the plan)
+    far = TrialRunner(NoiseConfig(hand_region=(-0.60, -0.58, -0.20, -0.18), vision_sd=(0.0, 0.0),
+                                  vision_lateral_sd=(0.0, 0.0)))
     result = far.run(spec("straight", "pear", "push"))
     assert result.status == "unsafe"
     assert "outside [-0.51, -0.23]" in result.reason
