@@ -14,7 +14,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 
-from icub_aff_sim.campaign import run_campaign
+from icub_aff_sim.campaign import NOT_ATTEMPTED, run_campaign
 from icub_aff_sim.cli import main
 from icub_aff_sim.config import load_config, parse_config
 from icub_aff_sim.dataset import read_trajectories, read_trials, recorded_trial_ids
@@ -40,16 +40,20 @@ def test_recording_changes_no_trial(recorded, tmp_path):
     ids = read_trials(plain).column("trial_id").to_pylist()
     with_observer = read_trials(recorded)
     with_observer = with_observer.filter(pc.is_in(with_observer["trial_id"], pa.array(ids)))
-    assert len(ids) == 4 and with_observer.equals(read_trials(plain))
+    # to_pandas: a trial that did not act has NaN final positions, equal to themselves here
+    assert len(ids) == 4 and with_observer.to_pandas().equals(read_trials(plain).to_pandas())
     assert not (plain / "trajectories").exists()
 
 
 def test_one_trajectory_per_trial_ending_at_the_final_position(recorded):
     trials = read_trials(recorded).to_pylist()
     traj = read_trajectories(recorded)
-    assert len(trials) == 8 and {r["status"] for r in trials} == {"ok"}
-    assert set(traj.column("trial_id").to_pylist()) == {r["trial_id"] for r in trials}
-    for r in trials:
+    # with the robot's noise one smoke trial's plan is out of reach: it never acted, so it
+    # has no trajectory (NOT_ATTEMPTED); every trial that acted has one
+    acted = [r for r in trials if r["status"] not in NOT_ATTEMPTED]
+    assert len(trials) == 8 and {r["status"] for r in acted} == {"ok"} and len(acted) >= 7
+    assert set(traj.column("trial_id").to_pylist()) == {r["trial_id"] for r in acted}
+    for r in acted:
         t = traj.filter(pc.equal(traj["trial_id"], r["trial_id"])).to_pylist()
         # 25 Hz from the first control period to the end of the trial
         assert [s["step"] for s in t] == list(range(len(t)))
@@ -72,7 +76,8 @@ def test_record_resumes_and_fills_in_trials_collected_without_it(tmp_path):
     # the first trial is in RUN without a trajectory: run again, for it alone
     assert s.ran == 1 and len(recorded_trial_ids(out)) == 1 and len(read_trials(out)) == 2
     run_campaign(config, out, workers=1, progress=False, record=True)
-    assert len(read_trials(out)) == 4 and len(recorded_trial_ids(out)) == 4
+    acted = {r["trial_id"] for r in read_trials(out).to_pylist() if r["status"] not in NOT_ATTEMPTED}
+    assert len(read_trials(out)) == 4 and recorded_trial_ids(out) == acted and len(acted) >= 3
     assert len(set(read_trials(out).column("trial_id").to_pylist())) == 4
 
 
@@ -127,7 +132,8 @@ def test_replay_errors_are_one_line(recorded, argv, message, capsys, tmp_path, m
 def test_plot_effects_draws_the_paths(recorded, tmp_path, capsys):
     out = tmp_path / "paths.png"
     assert main(["plot-effects", str(recorded), "--paths", "--out", str(out)]) == 0
-    assert "8 object paths" in capsys.readouterr().out
+    ok = sum(r["status"] == "ok" for r in read_trials(recorded).to_pylist())
+    assert ok >= 7 and f"{ok} object paths" in capsys.readouterr().out
     assert out.stat().st_size > 10_000
 
 

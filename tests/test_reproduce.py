@@ -9,11 +9,13 @@ intended, rewrite it with
 """
 
 import json
+import re
 from pathlib import Path
 
 import pytest
 
 from icub_aff_sim.cli import main
+from icub_aff_sim.dataset import read_trials
 from icub_aff_sim.replay import read_video
 from icub_aff_sim.reproduce import reproduce
 
@@ -41,8 +43,16 @@ def test_reproduce_writes_every_stage(run):
     assert set(metrics["selection"]["hand_tool"]["draw"]) == {"rake"}
     report = (out / "report" / "report.md").read_text()
     assert "![effects](effects.png)" in report and "measured draw success" in report
-    # 2 trials per cell: the effects went the right way
-    assert "4 of 4 cells agree" in report
+    # 2 trials per cell: the taps and the rake's draw went the right way (with the robot's
+    # own noise a straight hand's draw sometimes drags the object: 2 trials cannot say)
+    assert re.search(r"\b[34] of 4 cells agree", report)
+    for cell in ("straight  ylego  tapFromLeft", "rake      ylego  tapFromLeft", "rake      ylego  draw"):
+        line = next(x for x in report.splitlines() if x.startswith(cell))
+        assert " yes " in line + " ", line
+    # the spreads beside the means: the sd ratio per cell and the median per kind
+    assert "Spread of the effects: median over cells and both axes" in report
+    assert "median spread ratio (sim sd / real sd), hands:" in report
+    assert "median spread ratio (sim sd / real sd), tools:" in report
     # the views' descriptor means beside the published ones, next to the effect table
     assert "## The silhouettes against the real iCub's" in report
     assert "hands: " in report and " of 5 means within 0.05" in report
@@ -107,7 +117,9 @@ def test_reproduce_real_adds_the_transfer_section(run, tmp_path):
         result["accuracy"]
     # the smoke run's metrics carry the baseline and the simulator's measured success
     metrics = json.loads((out / "report" / "metrics.json").read_text())
-    assert metrics["measured_success"]["draw"]["rake"] == 1.0
+    rake = [r for r in read_trials(out).to_pylist()
+            if r["trial_id"].startswith("rake-ylego-draw") and r["status"] == "ok"]
+    assert metrics["measured_success"]["draw"]["rake"] == sum(r["dx"] >= 0.025 for r in rake) / len(rake)
     assert metrics["baseline_action_only"]["hand_tool"] is not None
 
 

@@ -30,6 +30,43 @@ class NoiseConfig:
     timing_jitter: float = 0.10  # roll time multiplied by U(1 - j, 1 + j)
     friction_range: tuple[float, float] = (0.8, 1.2)  # multiplies the object's friction
     mass_range: tuple[float, float] = (0.8, 1.2)  # multiplies the object's mass
+    # The robot's own physical sources (issue 12); each draws from its own stream of the
+    # trial's seed, so turning one on or off changes nothing else. Pairs are
+    # (hand trials, tool trials); the defaults are experiments/paper.toml's, fitted by
+    # benchmarks/calibrate_noise.py, with the evidence for each in that file's comments.
+    #: [m] sd of the vision's error locating the object along x (the eyes' depth
+    #: direction) and along y (lateral): the plan is made from the estimate, the object
+    #: stays where it is. Stereo depth error grows with distance squared, lateral linearly.
+    vision_sd: tuple[float, float] = (0.014, 0.025)
+    vision_lateral_sd: tuple[float, float] = (0.014, 0.006)
+    #: [m] sd per horizontal axis of the Cartesian controller's error at each waypoint
+    #: (the approach point and the end of the roll miss independently)
+    tracking_sd: tuple[float, float] = (0.007, 0.006)
+    #: sd of the log of the roll's speed factor (the controller's trial-to-trial speed;
+    #: the roll's duration is divided by exp(N(0, sd))) [dimensionless]
+    speed_sd: tuple[float, float] = (0.0, 0.6)
+    #: [deg] sd of each finger flexion joint about its posture (tendon-driven fingers)
+    finger_sd: float = 7.0
+    #: how the tool sits in the hand, drawn per trial; the controller still believes the
+    #: nominal grasp: [m] along the handle; [deg] yaw (in the table plane), tilt (tip up or
+    #: down) and roll (about the shaft)
+    grasp_slide_sd: float = 0.02
+    grasp_yaw_sd: float = 8.0
+    grasp_tilt_sd: float = 0.0
+    grasp_roll_sd: float = 0.0
+    #: [rad/(N m)] how the tool gives under load: 0 welds it to the hand; above 0 it turns
+    #: in the fist (yaw and tilt) on springs of stiffness 1 / compliance
+    grasp_compliance: float = 0.0
+
+    def without_robot_noise(self) -> NoiseConfig:
+        """This config with every source of issue 12 at zero (placement, yaw, offsets,
+        timing, friction and mass kept): the trials as they were before the robot's noise."""
+        from dataclasses import replace
+
+        return replace(self, vision_sd=(0.0, 0.0), vision_lateral_sd=(0.0, 0.0),
+                       tracking_sd=(0.0, 0.0), speed_sd=(0.0, 0.0), finger_sd=0.0,
+                       grasp_slide_sd=0.0, grasp_yaw_sd=0.0, grasp_tilt_sd=0.0,
+                       grasp_roll_sd=0.0, grasp_compliance=0.0)
 
 
 @dataclass(frozen=True)
@@ -93,6 +130,9 @@ class ExperimentConfig:
 
 
 _SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning"}
+#: [noise] keys in degrees, and keys that are a (hand, tool) pair in metres
+_DEGREE_KEYS = {"finger_sd", "grasp_yaw_sd", "grasp_tilt_sd", "grasp_roll_sd"}
+_PAIR_KEYS = {"vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd"}
 
 
 def _keys(where: str, table: dict, allowed: set[str]) -> None:
@@ -184,10 +224,23 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
             if not isinstance(value, bool):
                 raise ConfigError(f"{where} must be true or false")
             kwargs[key] = value
-        elif key in ("offset_sd", "timing_jitter"):
+        elif key == "grasp_compliance":
+            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value <= 10:
+                raise ConfigError(f"{where} must be a number in [0, 10] rad/(N m), got {value!r}")
+            kwargs[key] = float(value)
+        elif key in ("offset_sd", "timing_jitter", "grasp_slide_sd"):
             if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 1:
                 raise ConfigError(f"{where} must be a number in [0, 1), got {value!r}")
             kwargs[key] = float(value)
+        elif key in _DEGREE_KEYS:
+            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 45:
+                raise ConfigError(f"{where} must be a number of degrees in [0, 45), got {value!r}")
+            kwargs[key] = float(value)
+        elif key in _PAIR_KEYS:
+            if not (isinstance(value, list) and len(value) == 2 and all(
+                    isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1 for v in value)):
+                raise ConfigError(f"{where} must be [hand, tool]: two numbers in [0, 1) m, got {value!r}")
+            kwargs[key] = tuple(float(v) for v in value)
         else:
             vals = _range(where, value)
             n = 4 if key.endswith("region") else 2

@@ -22,7 +22,7 @@ from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
 from .dataset import atomic_write_bytes, atomic_write_json
 from .errors import DatasetError
-from .fidelity import fidelity, format_fidelity
+from .fidelity import fidelity, format_fidelity, spread_summary
 from .published import check_real_path
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
 from .rundir import RunDir
@@ -142,6 +142,15 @@ def _view_fidelity_section(out: Path) -> list[str]:
     ]
 
 
+def _spread_text(fid) -> str:
+    """The spreads in one sentence: the median sim/real sd ratio per kind of manipulator."""
+    parts = [f"{s.kind} {s.median:.2f} (dx {s.median_dx:.2f}, dy {s.median_dy:.2f}; {s.cells} cells)"
+             for s in spread_summary(fid)]
+    return ("Spread of the effects: median over cells and both axes of the simulated sd over "
+            "the real robot's (1 = as varied as the robot; table's last columns): "
+            + ("; ".join(parts) if parts else "no cell with two or more ok trials") + ".")
+
+
 def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
                  stages: dict[str, str], sections: list[str] | None = None) -> Path:
     """RUN/report/report.md with its figures; ``sections``: more Markdown lines, added
@@ -186,6 +195,8 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
         "",
         f"{sum(1 for r in have if r.agree)} of {len(have)} cells agree (main-axis mean of the "
         "same sign and class as the real robot's; moving means |mean| >= 2.5 cm).",
+        "",
+        _spread_text(fid),
         "",
         "```",
         format_fidelity(fid),
