@@ -268,7 +268,7 @@ def test_fidelity_views_table_counts_what_matches(run, capsys):
     text = capsys.readouterr().out
     assert text.count("\n") == 1 + 50 + 2  # header, 10 shapes x 5 descriptors, counts
     hands = int(text.split("hands: ")[1].split(" of 15")[0])
-    assert hands >= 11  # measured: 11 of 15 hand means within 0.05 (README)
+    assert hands == 15  # measured: 15 of 15 hand means within 0.05 (README)
     assert "of which the 2017 campaign's tools and objects (stick, rake, hook, pear, ylego)" in text
     assert main(["fidelity", "--views", str(out / "nothing")]) == 2
 

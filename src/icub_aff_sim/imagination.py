@@ -37,7 +37,7 @@ import numpy as np  # noqa: E402
 from . import eye, features  # noqa: E402
 from .errors import ConfigError, FeatureError, RenderError  # noqa: E402
 from .postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS  # noqa: E402
-from .scene import EYE_CAMERA, TABLE_Z, Scene, build_scene  # noqa: E402
+from .scene import EYE_CAMERA, ROBOT, TABLE_Z, Scene, build_scene  # noqa: E402
 from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, check_shape  # noqa: E402
 
 #: The published views of the hand imagination (REFERENCE section 2; the joints logged
@@ -104,16 +104,23 @@ TOOL_HEIGHT = (0.03, 0.09)
 #: (assets/icub_mjcf/README.md); the trials never use these.
 IMAGINATION_FINGERS_DEG: dict[str, float] = {
     "l_hand_thumb_rotation_joint": 0.0,
-    "l_hand_metacarpus_joint": 40.0,
+    "l_hand_metacarpus_joint": 25.0,
     "l_hand_index_adduction_joint": 0.0,
 }
+#: The hand silhouette starts this far from the wrist [m], along the fingers (x of the
+#: ``l_hand`` frame, whose origin is the wrist): the mk3 palm's wrist block (its first
+#: 25 mm, a narrow stub below the palm as the eye sees it) is left out of the mask, as
+#: the classic hand's CAD imagination shows the hand, not the wrist. Each hand pixel's
+#: point comes from a depth render of the same view. Measured with the thumb and the
+#: closing (assets/icub_mjcf/README.md); 0 keeps the whole palm.
+HAND_WRIST_CUT_M = 0.025
 #: Diameters of the elliptic closing, then opening, applied to hand masks at 240 px
 #: image height [px] (scaled with the height): the closing merges the mk3 fingers' gaps
 #: and serrations into the smooth outline of the classic hand's CAD fingers; an
 #: opening would trim the slivers it leaves (off by default, see below).
-HAND_CLOSING_PX = 17
-HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30): 12 of 15 hand means, but
-# the hand-trained network then selects the hook for draw at 0.62 (measured 0.90)
+HAND_CLOSING_PX = 21
+HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30, no wrist cut): 12 of 15 hand
+# means, but the hand-trained network then selected the hook for draw at 0.62 (measured 0.90)
 #: A tool's silhouette is the tool alone. True adds the fist that holds it: measured, 10
 #: instead of 7 of the 25 tool and object means within one published sd, but the stick's
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
@@ -372,17 +379,44 @@ class Imaginer:
         self.renderer.update_scene(self.scene.data, camera=self.camera)
         seg = self.renderer.render()
         mask = np.isin(seg[..., 0], self.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+        if self.is_hand and HAND_WRIST_CUT_M > 0 and mask.any():
+            mask &= self._hand_x() >= HAND_WRIST_CUT_M
         return self.smooth(mask)
+
+    def _hand_x(self) -> np.ndarray:
+        """Per pixel, how far along the fingers from the wrist its surface point is [m]
+        (x in the ``l_hand`` frame), from a depth render of the current view."""
+        r, m, d = self.renderer, self.scene.model, self.scene.data
+        r.disable_segmentation_rendering()
+        r.enable_depth_rendering()
+        try:
+            r.update_scene(d, camera=self.camera)
+            depth = r.render()
+        finally:
+            r.disable_depth_rendering()
+            r.enable_segmentation_rendering()
+        h, w = depth.shape
+        f = h / 2.0 / np.tan(np.radians(m.cam_fovy[self.camera]) / 2.0)
+        u = (np.arange(w) + 0.5 - w / 2.0) / f
+        v = -(np.arange(h) + 0.5 - h / 2.0) / f
+        # the camera frame (MuJoCo: looking along -z, +y up) to the root frame, then l_hand
+        cam = np.stack([u[None, :] * depth, v[:, None] * depth, -depth], axis=-1)
+        world = cam @ d.cam_xmat[self.camera].reshape(3, 3).T + d.cam_xpos[self.camera]
+        hand = m.body(f"{ROBOT}l_hand").id
+        return (world - d.xpos[hand]) @ d.xmat[hand].reshape(3, 3)[:, 0]
 
     def smooth(self, mask: np.ndarray) -> np.ndarray:
         """The hands' closing and opening (:data:`HAND_CLOSING_PX`); other shapes as they are."""
         if not mask.any():
             return mask
-        out = mask.astype(np.uint8)
+        pad = max(self.closing, self.opening)
+        # padded, so that the closing's erosion does not take the image border for the
+        # silhouette (OpenCV's default border would glue a near-border hand to the edge)
+        out = cv2.copyMakeBorder(mask.astype(np.uint8), pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
         for size, op in ((self.closing, cv2.MORPH_CLOSE), (self.opening, cv2.MORPH_OPEN)):
             if size > 1:
                 out = cv2.morphologyEx(out, op, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
-        return out > 0
+        return out[pad:pad + mask.shape[0], pad:pad + mask.shape[1]] > 0
 
     def views(self, plan: list[View]) -> Iterator[RenderedView]:
         for view in plan:
