@@ -126,6 +126,13 @@ HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30, no wrist cut): 12
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
 #: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1).
 TOOL_WITH_HAND = False
+#: Objects the imagination shows lying on their side, with the height of their axis
+#: over the table [m] (their widest radius). The published pear silhouettes
+#: (eccentricity 0.70 +- 0.10, circularity 0.63) are those of a pear lying down: seen
+#: upright from the eye it is nearly round (0.92, 0.82), lying down 0.80 and 0.71, and
+#: all five of its descriptor means come within one published sd (assets README). The
+#: trials keep the pear standing (their calibrated physics); only its views lie.
+OBJECTS_LYING: dict[str, float] = {"pear": 0.031}
 #: Neck limits for the gaze at tools and objects [deg] (pitch, yaw), within V2_5's.
 _NECK_PITCH = (-40.0, 30.0)
 _NECK_YAW = (-55.0, 55.0)
@@ -361,17 +368,33 @@ class Imaginer:
         arm = self.arm_deg(view)
         sc.set_posture(arm_deg=arm, neck_deg=eye.LOGGED_NECK_DEG)
         if self.is_object:
-            sc.place_object(*view.object_xy, view.object_yaw)
+            self._place_object(view)
         gaze = Gaze(eye.LOGGED_NECK_DEG) if self.is_hand else gaze_at(self._centre())
         self._set_eye_tilt(gaze.tilt_deg)
         sc.set_posture(arm_deg=arm, neck_deg=gaze.neck_deg)
         if self.is_hand:
             sc.set_joint_targets({j: np.radians(v) for j, v in IMAGINATION_FINGERS_DEG.items()})
         if self.is_object:
-            sc.place_object(*view.object_xy, view.object_yaw)
+            self._place_object(view)
         else:
             mujoco.mj_forward(sc.model, sc.data)
         return gaze
+
+    def _place_object(self, view: View) -> None:
+        """The object on the table at the view's place and yaw; lying on its side when
+        :data:`OBJECTS_LYING` says so (its axis horizontal, its widest section on the table)."""
+        sc = self.scene
+        sc.place_object(*view.object_xy, view.object_yaw)
+        if self.shape not in OBJECTS_LYING:
+            return
+        adr = sc.object_qpos_adr()
+        yaw = np.array([np.cos(view.object_yaw / 2), 0.0, 0.0, np.sin(view.object_yaw / 2)])
+        side = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0])  # 90 deg about x
+        quat = np.zeros(4)
+        mujoco.mju_mulQuat(quat, yaw, side)
+        sc.data.qpos[adr + 2] = TABLE_Z + OBJECTS_LYING[self.shape]
+        sc.data.qpos[adr + 3 : adr + 7] = quat
+        mujoco.mj_forward(sc.model, sc.data)
 
     def render(self, view: View) -> np.ndarray:
         """The binary mask of one view, as the left eye sees it."""
