@@ -126,6 +126,11 @@ HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30, no wrist cut): 12
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
 #: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1).
 TOOL_WITH_HAND = False
+#: Diameter of the closing of tool masks at 240 px [px] (0: none).
+TOOL_CLOSING_PX = 0
+#: The robot's body (the fist over the handle, the arm) hides the parts of a held tool
+#: behind it, as in the eye's camera image the tool was segmented from.
+TOOL_OCCLUDED_BY_ROBOT = True
 #: Objects the imagination shows lying on their side, with the height of their axis
 #: over the table [m] (their widest radius). The published pear silhouettes
 #: (eccentricity 0.70 +- 0.10, circularity 0.63) are those of a pear lying down: seen
@@ -302,7 +307,8 @@ class Imaginer:
         # the eye's vertical field of view at this image height (fy scales with height)
         m.cam_fovy[self.camera] = eye.fovy_deg(height)
         scale = height / eye.EYE_IMAGE_SIZE[1]
-        self.closing = round(HAND_CLOSING_PX * scale) if self.is_hand else 0
+        is_tool = not (self.is_hand or self.is_object)
+        self.closing = round((HAND_CLOSING_PX if self.is_hand else TOOL_CLOSING_PX if is_tool else 0) * scale)
         self.opening = round(HAND_OPENING_PX * scale) if self.is_hand else 0
         self._cam_pos0 = m.cam_pos[self.camera].copy()
         self._cam_rot0 = np.zeros(9)
@@ -316,6 +322,10 @@ class Imaginer:
             self.geoms = np.concatenate([self.scene.tool_geoms, self.scene.hand_geoms])
         hidden = np.ones(m.ngeom, bool)
         hidden[self.geoms] = False
+        if not (self.is_hand or self.is_object) and TOOL_OCCLUDED_BY_ROBOT:
+            # the robot's own visual geoms stay drawn, in front of the tool where they are
+            # (the fist over the handle), but are not part of the silhouette
+            hidden[(m.geom_group == 2) & np.isin(m.geom_bodyid, self._robot_bodies())] = False
         m.geom_rgba[hidden, 3] = 0.0  # MuJoCo draws no geom whose alpha is 0
         try:
             self.renderer = mujoco.Renderer(m, height, width)
@@ -326,6 +336,10 @@ class Imaginer:
             ) from None
         self.renderer.enable_segmentation_rendering()
         self._controller = None
+
+    def _robot_bodies(self) -> np.ndarray:
+        m = self.scene.model
+        return np.array([b for b in range(m.nbody) if m.body(b).name.startswith(ROBOT)])
 
     def arm_deg(self, view: View) -> tuple[float, ...]:
         """The arm joints of ``view`` [deg]: its own, or for a held tool the trials' IK
