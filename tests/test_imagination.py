@@ -270,6 +270,8 @@ def test_fidelity_views_table_counts_what_matches(run, capsys):
     hands = int(text.split("hands: ")[1].split(" of 15")[0])
     assert hands == 15  # measured: 15 of 15 hand means within 0.05 (README)
     assert "of which the 2017 campaign's tools and objects (stick, rake, hook, pear, ylego)" in text
+    campaign = int(text.split("(stick, rake, hook, pear, ylego): ")[1].split(" of 25")[0])
+    assert campaign >= 13  # measured: 14 of 25 at seed 0 (13 at the paper's seed 2017)
     assert main(["fidelity", "--views", str(out / "nothing")]) == 2
 
 
@@ -283,3 +285,65 @@ def test_config_views_published_or_a_count():
         parse_config("[imagination]\nviews = 'all'\n" + base)
     paper = Path(__file__).resolve().parents[1] / "experiments" / "paper.toml"
     assert parse_config(paper.read_text(), str(paper)).views == "published"
+
+
+def test_the_hand_silhouette_starts_past_the_wrist(monkeypatch):
+    """The wrist cut leaves out exactly the pixels whose surface lies within
+    HAND_WRIST_CUT_M of the wrist, and nothing else (before the closing)."""
+    view = view_plan("bent", "published", 0)[0]
+    monkeypatch.setattr(imagination, "HAND_CLOSING_PX", 0)
+    imaginer = Imaginer("bent")
+    try:
+        cut = imaginer.render(view)
+        x = imaginer._hand_x()
+        monkeypatch.setattr(imagination, "HAND_WRIST_CUT_M", 0.0)
+        whole = imaginer.render(view)
+    finally:
+        imaginer.close()
+    assert imagination.HAND_WRIST_CUT_M == 0.0 and cut.sum() > 0
+    assert not (cut & ~whole).any()  # a cut only removes
+    removed = whole & ~cut
+    assert 0.05 * whole.sum() < removed.sum() < 0.5 * whole.sum()
+    assert (x[removed] < 0.025).all() and (x[cut] >= 0.025).all()
+    # the removed pixels are the palm's end at the wrist: the silhouette gets rounder
+    assert features.describe(cut)["eccentricity"] > features.describe(whole)["eccentricity"] + 0.03
+
+
+def test_the_closing_does_not_glue_a_silhouette_to_the_border():
+    imaginer = Imaginer("straight")
+    try:
+        mask = np.zeros((240, 320), bool)
+        mask[100:140, 3:12] = True  # 3 px from the left border
+        assert not features.touches_border(imaginer.smooth(mask))
+    finally:
+        imaginer.close()
+
+
+def test_the_pear_lies_on_its_side_in_its_views_only():
+    imaginer = Imaginer("pear")
+    try:
+        imaginer.pose(view_plan("pear", "published", 0)[0])
+        sc = imaginer.scene
+        axis = sc.data.xmat[sc.model.geom_bodyid[sc.object_geoms[0]]].reshape(3, 3)[:, 2]
+        assert abs(axis[2]) < 1e-6  # the pear's axis of revolution is horizontal
+    finally:
+        imaginer.close()
+    # the trials' scene is not the imagination's: there the pear stands
+    scene = build_scene("straight", "pear", table=True)
+    scene.place_object(-0.37, -0.2, 0.3)
+    axis = scene.data.xmat[scene.model.geom_bodyid[scene.object_geoms[0]]].reshape(3, 3)[:, 2]
+    assert axis[2] == pytest.approx(1.0)
+
+
+def test_the_fist_hides_the_handle_of_a_held_tool(monkeypatch):
+    view = view_plan("stick", "published", 0)[0]
+    seen = Imaginer("stick")
+    monkeypatch.setattr(imagination, "TOOL_OCCLUDED_BY_ROBOT", False)
+    bare = Imaginer("stick")
+    try:
+        behind, alone = seen.render(view), bare.render(view)
+    finally:
+        seen.close()
+        bare.close()
+    assert not (behind & ~alone).any()  # the robot only hides, it is never in the mask
+    assert 0.02 * alone.sum() < (alone & ~behind).sum() < 0.5 * alone.sum()

@@ -8,14 +8,16 @@ on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) s
   the head at the logged joints (neck pitch -30, roll 0, yaw +30, eyes 0);
 - tools: held in the hand at perturbed arm poses, the head turned to look at the tool;
 - objects: on the table at seeded positions of the trials' hand region, seeded yaw, the
-  head turned to look at the object (a gaze, as the robot fixated what it segmented).
+  head turned to look at the object (a gaze, as the robot fixated what it segmented);
+  the pear lying on its side (:data:`OBJECTS_LYING`).
 
 Each view is a binary segmentation mask of the manipulator (palm and fingers, or the
-tool alone) or the object, every other geom hidden. Hands are rendered with an
-imagination-only thumb (:data:`IMAGINATION_FINGERS_DEG`) and a morphological closing
-and opening (:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in
-for the classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md).
-The acting hand of the trials is not touched.
+tool where the robot's body does not hide it) or the object, every other geom hidden.
+Hands are rendered with an imagination-only thumb (:data:`IMAGINATION_FINGERS_DEG`),
+from :data:`HAND_WRIST_CUT_M` past the wrist, and with a morphological closing
+(:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in for the
+classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md). The acting
+hand, and the objects and tools of the trials, are not touched.
 
 Compute returns, edges write: :func:`imagine` returns the views (masks and
 descriptors); :func:`write_imagination` writes PNG masks, views tables and the contact
@@ -98,7 +100,7 @@ TOOL_REGION = (-0.52, -0.42, -0.24, -0.14)
 TOOL_HEIGHT = (0.03, 0.09)
 
 #: Imagination-only finger joints of the mk3 hand [deg], replacing the acting posture's
-#: thumb: opposition 40 and no rotation lay the mk3 thumb along the index, as the
+#: thumb: opposition 25 and no rotation lay the mk3 thumb along the index, as the
 #: classic hand's thumb (j8 10, j9 55, j10 33) lies in its CAD imagination; the finger
 #: adduction stays closed (j7 0). Measured against the published means
 #: (assets/icub_mjcf/README.md); the trials never use these.
@@ -117,17 +119,17 @@ HAND_WRIST_CUT_M = 0.025
 #: Diameters of the elliptic closing, then opening, applied to hand masks at 240 px
 #: image height [px] (scaled with the height): the closing merges the mk3 fingers' gaps
 #: and serrations into the smooth outline of the classic hand's CAD fingers; an
-#: opening would trim the slivers it leaves (off by default, see below).
+#: opening would trim the slivers it leaves (off by default, see below). With the
+#: thumb at 25 and the wrist cut, 21 px puts all 15 hand means within 0.05.
 HAND_CLOSING_PX = 21
 HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30, no wrist cut): 12 of 15 hand
 # means, but the hand-trained network then selected the hook for draw at 0.62 (measured 0.90)
 #: A tool's silhouette is the tool alone. True adds the fist that holds it: measured, 10
 #: instead of 7 of the 25 tool and object means within one published sd, but the stick's
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
-#: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1).
+#: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1). With
+#: today's hands and a 15 px closing: tools 10 of 15 means, HT draw 0.44, 0.12, 0.00.
 TOOL_WITH_HAND = False
-#: Diameter of the closing of tool masks at 240 px [px] (0: none).
-TOOL_CLOSING_PX = 0
 #: The robot's body (the fist over the handle, the arm) hides the parts of a held tool
 #: behind it, as in the eye's camera image the tool was segmented from.
 TOOL_OCCLUDED_BY_ROBOT = True
@@ -307,8 +309,7 @@ class Imaginer:
         # the eye's vertical field of view at this image height (fy scales with height)
         m.cam_fovy[self.camera] = eye.fovy_deg(height)
         scale = height / eye.EYE_IMAGE_SIZE[1]
-        is_tool = not (self.is_hand or self.is_object)
-        self.closing = round((HAND_CLOSING_PX if self.is_hand else TOOL_CLOSING_PX if is_tool else 0) * scale)
+        self.closing = round(HAND_CLOSING_PX * scale) if self.is_hand else 0
         self.opening = round(HAND_OPENING_PX * scale) if self.is_hand else 0
         self._cam_pos0 = m.cam_pos[self.camera].copy()
         self._cam_rot0 = np.zeros(9)
