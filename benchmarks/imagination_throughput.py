@@ -3,7 +3,8 @@
 Measures, side by side in one run and on the same scenes and viewpoints:
 
 - bare: pose the scene (arm, object, the head's gaze, a held tool's IK), update the
-  scene, render the segmentation from the left eye;
+  scene, render the segmentation from the left eye (hands: and the depth their wrist
+  cut reads);
 - full: the same plus mask extraction (and the hands' closing), the 13 descriptors,
   PNG encoding and the atomic write of the silhouette (what ``icub-aff-sim imagine``
   does per view).
@@ -27,7 +28,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from icub_aff_sim import features  # noqa: E402
+from icub_aff_sim import features, imagination  # noqa: E402
 from icub_aff_sim.dataset import atomic_write_bytes  # noqa: E402
 from icub_aff_sim.imagination import Imaginer, imagine, view_plan  # noqa: E402
 
@@ -36,10 +37,18 @@ SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego"
 
 def bare_render(im: Imaginer, view) -> None:
     """Pose (with the gaze and, for tools, the IK) + segmentation render from the eye,
-    nothing else (Imaginer.render without the mask and its closing)."""
+    and for hands the depth render their wrist cut reads, nothing else
+    (Imaginer.render without the mask, the cut's arithmetic and the closing)."""
     im.pose(view)
     im.renderer.update_scene(im.scene.data, camera=im.camera)
     im.renderer.render()
+    if im.is_hand and imagination.HAND_WRIST_CUT_M > 0:
+        im.renderer.disable_segmentation_rendering()
+        im.renderer.enable_depth_rendering()
+        im.renderer.update_scene(im.scene.data, camera=im.camera)
+        im.renderer.render()
+        im.renderer.disable_depth_rendering()
+        im.renderer.enable_segmentation_rendering()
 
 
 def main() -> None:
