@@ -8,14 +8,16 @@ on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) s
   the head at the logged joints (neck pitch -30, roll 0, yaw +30, eyes 0);
 - tools: held in the hand at perturbed arm poses, the head turned to look at the tool;
 - objects: on the table at seeded positions of the trials' hand region, seeded yaw, the
-  head turned to look at the object (a gaze, as the robot fixated what it segmented).
+  head turned to look at the object (a gaze, as the robot fixated what it segmented);
+  the pear lying on its side (:data:`OBJECTS_LYING`).
 
 Each view is a binary segmentation mask of the manipulator (palm and fingers, or the
-tool alone) or the object, every other geom hidden. Hands are rendered with an
-imagination-only thumb (:data:`IMAGINATION_FINGERS_DEG`) and a morphological closing
-and opening (:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in
-for the classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md).
-The acting hand of the trials is not touched.
+tool where the robot's body does not hide it) or the object, every other geom hidden.
+Hands are rendered with an imagination-only thumb (:data:`IMAGINATION_FINGERS_DEG`),
+from :data:`HAND_WRIST_CUT_M` past the wrist, and with a morphological closing
+(:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in for the
+classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md). The acting
+hand, and the objects and tools of the trials, are not touched.
 
 Compute returns, edges write: :func:`imagine` returns the views (masks and
 descriptors); :func:`write_imagination` writes PNG masks, views tables and the contact
@@ -37,7 +39,7 @@ import numpy as np  # noqa: E402
 from . import eye, features  # noqa: E402
 from .errors import ConfigError, FeatureError, RenderError  # noqa: E402
 from .postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS  # noqa: E402
-from .scene import EYE_CAMERA, TABLE_Z, Scene, build_scene  # noqa: E402
+from .scene import EYE_CAMERA, ROBOT, TABLE_Z, Scene, build_scene  # noqa: E402
 from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, check_shape  # noqa: E402
 
 #: The published views of the hand imagination (REFERENCE section 2; the joints logged
@@ -98,27 +100,46 @@ TOOL_REGION = (-0.52, -0.42, -0.24, -0.14)
 TOOL_HEIGHT = (0.03, 0.09)
 
 #: Imagination-only finger joints of the mk3 hand [deg], replacing the acting posture's
-#: thumb: opposition 40 and no rotation lay the mk3 thumb along the index, as the
+#: thumb: opposition 25 and no rotation lay the mk3 thumb along the index, as the
 #: classic hand's thumb (j8 10, j9 55, j10 33) lies in its CAD imagination; the finger
 #: adduction stays closed (j7 0). Measured against the published means
 #: (assets/icub_mjcf/README.md); the trials never use these.
 IMAGINATION_FINGERS_DEG: dict[str, float] = {
     "l_hand_thumb_rotation_joint": 0.0,
-    "l_hand_metacarpus_joint": 40.0,
+    "l_hand_metacarpus_joint": 25.0,
     "l_hand_index_adduction_joint": 0.0,
 }
+#: The hand silhouette starts this far from the wrist [m], along the fingers (x of the
+#: ``l_hand`` frame, whose origin is the wrist): the mk3 palm's wrist block (its first
+#: 25 mm, a narrow stub below the palm as the eye sees it) is left out of the mask, as
+#: the classic hand's CAD imagination shows the hand, not the wrist. Each hand pixel's
+#: point comes from a depth render of the same view. Measured with the thumb and the
+#: closing (assets/icub_mjcf/README.md); 0 keeps the whole palm.
+HAND_WRIST_CUT_M = 0.025
 #: Diameters of the elliptic closing, then opening, applied to hand masks at 240 px
 #: image height [px] (scaled with the height): the closing merges the mk3 fingers' gaps
 #: and serrations into the smooth outline of the classic hand's CAD fingers; an
-#: opening would trim the slivers it leaves (off by default, see below).
-HAND_CLOSING_PX = 17
-HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30): 12 of 15 hand means, but
-# the hand-trained network then selects the hook for draw at 0.62 (measured 0.90)
+#: opening would trim the slivers it leaves (off by default, see below). With the
+#: thumb at 25 and the wrist cut, 21 px puts all 15 hand means within 0.05.
+HAND_CLOSING_PX = 21
+HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30, no wrist cut): 12 of 15 hand
+# means, but the hand-trained network then selected the hook for draw at 0.62 (measured 0.90)
 #: A tool's silhouette is the tool alone. True adds the fist that holds it: measured, 10
 #: instead of 7 of the 25 tool and object means within one published sd, but the stick's
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
-#: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1).
+#: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1). With
+#: today's hands and a 15 px closing: tools 10 of 15 means, HT draw 0.44, 0.12, 0.00.
 TOOL_WITH_HAND = False
+#: The robot's body (the fist over the handle, the arm) hides the parts of a held tool
+#: behind it, as in the eye's camera image the tool was segmented from.
+TOOL_OCCLUDED_BY_ROBOT = True
+#: Objects the imagination shows lying on their side, with the height of their axis
+#: over the table [m] (their widest radius). The published pear silhouettes
+#: (eccentricity 0.70 +- 0.10, circularity 0.63) are those of a pear lying down: seen
+#: upright from the eye it is nearly round (0.92, 0.82), lying down 0.80 and 0.71, and
+#: all five of its descriptor means come within one published sd (assets README). The
+#: trials keep the pear standing (their calibrated physics); only its views lie.
+OBJECTS_LYING: dict[str, float] = {"pear": 0.031}
 #: Neck limits for the gaze at tools and objects [deg] (pitch, yaw), within V2_5's.
 _NECK_PITCH = (-40.0, 30.0)
 _NECK_YAW = (-55.0, 55.0)
@@ -302,6 +323,10 @@ class Imaginer:
             self.geoms = np.concatenate([self.scene.tool_geoms, self.scene.hand_geoms])
         hidden = np.ones(m.ngeom, bool)
         hidden[self.geoms] = False
+        if not (self.is_hand or self.is_object) and TOOL_OCCLUDED_BY_ROBOT:
+            # the robot's own visual geoms stay drawn, in front of the tool where they are
+            # (the fist over the handle), but are not part of the silhouette
+            hidden[(m.geom_group == 2) & np.isin(m.geom_bodyid, self._robot_bodies())] = False
         m.geom_rgba[hidden, 3] = 0.0  # MuJoCo draws no geom whose alpha is 0
         try:
             self.renderer = mujoco.Renderer(m, height, width)
@@ -312,6 +337,10 @@ class Imaginer:
             ) from None
         self.renderer.enable_segmentation_rendering()
         self._controller = None
+
+    def _robot_bodies(self) -> np.ndarray:
+        m = self.scene.model
+        return np.array([b for b in range(m.nbody) if m.body(b).name.startswith(ROBOT)])
 
     def arm_deg(self, view: View) -> tuple[float, ...]:
         """The arm joints of ``view`` [deg]: its own, or for a held tool the trials' IK
@@ -354,17 +383,33 @@ class Imaginer:
         arm = self.arm_deg(view)
         sc.set_posture(arm_deg=arm, neck_deg=eye.LOGGED_NECK_DEG)
         if self.is_object:
-            sc.place_object(*view.object_xy, view.object_yaw)
+            self._place_object(view)
         gaze = Gaze(eye.LOGGED_NECK_DEG) if self.is_hand else gaze_at(self._centre())
         self._set_eye_tilt(gaze.tilt_deg)
         sc.set_posture(arm_deg=arm, neck_deg=gaze.neck_deg)
         if self.is_hand:
             sc.set_joint_targets({j: np.radians(v) for j, v in IMAGINATION_FINGERS_DEG.items()})
         if self.is_object:
-            sc.place_object(*view.object_xy, view.object_yaw)
+            self._place_object(view)
         else:
             mujoco.mj_forward(sc.model, sc.data)
         return gaze
+
+    def _place_object(self, view: View) -> None:
+        """The object on the table at the view's place and yaw; lying on its side when
+        :data:`OBJECTS_LYING` says so (its axis horizontal, its widest section on the table)."""
+        sc = self.scene
+        sc.place_object(*view.object_xy, view.object_yaw)
+        if self.shape not in OBJECTS_LYING:
+            return
+        adr = sc.object_qpos_adr()
+        yaw = np.array([np.cos(view.object_yaw / 2), 0.0, 0.0, np.sin(view.object_yaw / 2)])
+        side = np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0])  # 90 deg about x
+        quat = np.zeros(4)
+        mujoco.mju_mulQuat(quat, yaw, side)
+        sc.data.qpos[adr + 2] = TABLE_Z + OBJECTS_LYING[self.shape]
+        sc.data.qpos[adr + 3 : adr + 7] = quat
+        mujoco.mj_forward(sc.model, sc.data)
 
     def render(self, view: View) -> np.ndarray:
         """The binary mask of one view, as the left eye sees it."""
@@ -372,17 +417,44 @@ class Imaginer:
         self.renderer.update_scene(self.scene.data, camera=self.camera)
         seg = self.renderer.render()
         mask = np.isin(seg[..., 0], self.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+        if self.is_hand and HAND_WRIST_CUT_M > 0 and mask.any():
+            mask &= self._hand_x() >= HAND_WRIST_CUT_M
         return self.smooth(mask)
+
+    def _hand_x(self) -> np.ndarray:
+        """Per pixel, how far along the fingers from the wrist its surface point is [m]
+        (x in the ``l_hand`` frame), from a depth render of the current view."""
+        r, m, d = self.renderer, self.scene.model, self.scene.data
+        r.disable_segmentation_rendering()
+        r.enable_depth_rendering()
+        try:
+            r.update_scene(d, camera=self.camera)
+            depth = r.render()
+        finally:
+            r.disable_depth_rendering()
+            r.enable_segmentation_rendering()
+        h, w = depth.shape
+        f = h / 2.0 / np.tan(np.radians(m.cam_fovy[self.camera]) / 2.0)
+        u = (np.arange(w) + 0.5 - w / 2.0) / f
+        v = -(np.arange(h) + 0.5 - h / 2.0) / f
+        # the camera frame (MuJoCo: looking along -z, +y up) to the root frame, then l_hand
+        cam = np.stack([u[None, :] * depth, v[:, None] * depth, -depth], axis=-1)
+        world = cam @ d.cam_xmat[self.camera].reshape(3, 3).T + d.cam_xpos[self.camera]
+        hand = m.body(f"{ROBOT}l_hand").id
+        return (world - d.xpos[hand]) @ d.xmat[hand].reshape(3, 3)[:, 0]
 
     def smooth(self, mask: np.ndarray) -> np.ndarray:
         """The hands' closing and opening (:data:`HAND_CLOSING_PX`); other shapes as they are."""
         if not mask.any():
             return mask
-        out = mask.astype(np.uint8)
+        pad = max(self.closing, self.opening)
+        # padded, so that the closing's erosion does not take the image border for the
+        # silhouette (OpenCV's default border would glue a near-border hand to the edge)
+        out = cv2.copyMakeBorder(mask.astype(np.uint8), pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=0)
         for size, op in ((self.closing, cv2.MORPH_CLOSE), (self.opening, cv2.MORPH_OPEN)):
             if size > 1:
                 out = cv2.morphologyEx(out, op, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size)))
-        return out > 0
+        return out[pad:pad + mask.shape[0], pad:pad + mask.shape[1]] > 0
 
     def views(self, plan: list[View]) -> Iterator[RenderedView]:
         for view in plan:
