@@ -148,18 +148,25 @@ def read_trials(run_dir: Path) -> pa.Table:
     return RunDir(run_dir).trials()
 
 
+def _read_part(part: Path, columns: Sequence[str], what: str) -> pa.Table:
+    """One part file of a table; a corrupt one, or one without ``columns``, is refused
+    with its name."""
+    try:
+        t = pq.read_table(part)
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise DatasetError(f"corrupt {what} file {part}: {exc}") from None
+    missing = [c for c in columns if c not in t.column_names]
+    if missing:
+        raise DatasetError(f"{part} is not a {what} table: it lacks columns {missing}")
+    return t
+
+
 def read_trial_parts(parts: Sequence[Path], extra: Sequence[pa.Table] = ()) -> pa.Table:
     """The trials table from part files (and tables already read), sorted by trial_id,
     one row per trial id. A corrupt or foreign part file is refused with its name."""
     tables = list(extra)
     for part in parts:
-        try:
-            t = pq.read_table(part)
-        except (OSError, pa.ArrowInvalid) as exc:
-            raise DatasetError(f"corrupt trials file {part}: {exc}") from None
-        missing = [c for c in TRIAL_COLUMNS if c not in t.column_names]
-        if missing:
-            raise DatasetError(f"{part} is not a trials table: it lacks columns {missing}")
+        t = _read_part(part, TRIAL_COLUMNS, "trials")
         tables.append(t.select(list(TRIAL_COLUMNS)).cast(TRIAL_SCHEMA))
     if not tables:
         return TRIAL_SCHEMA.empty_table()
@@ -378,13 +385,7 @@ def read_trajectories(run_dir: Path, trial_ids: Sequence[str] | None = None) -> 
     parts = sorted((Path(run_dir) / "trajectories").glob("part-*.parquet"))
     tables, seen = [], set()
     for part in parts:
-        try:
-            t = pq.read_table(part)
-        except (OSError, pa.ArrowInvalid) as exc:
-            raise DatasetError(f"corrupt trajectories file {part}: {exc}") from None
-        missing = [c for c in TRAJECTORY_COLUMNS if c not in t.column_names]
-        if missing:
-            raise DatasetError(f"{part} is not a trajectories table: it lacks columns {missing}")
+        t = _read_part(part, TRAJECTORY_COLUMNS, "trajectories")
         ids = np.asarray(t.column("trial_id").to_pylist(), dtype=object)
         new = set(ids.tolist()) - seen
         wanted = new if trial_ids is None else new & set(trial_ids)
