@@ -54,8 +54,10 @@ SHAPES = {
     # the tools' shape (at scale 1, experiments/paper.toml's values): chosen among the
     # --set evaluations of the log as the one that kept every cell's mean agreeing with
     # the most spread; a wider vision error, yaw, a grasp roll or a compliant grasp made
-    # the tool miss or give way and broke cells before they added spread
-    "tools": {"vision_sd": 0.025, "vision_lateral_sd": 0.006, "tracking_sd": 0.006,
+    # the tool miss or give way and broke cells before they added spread. Not scaled:
+    # grasp_slide_mean and tool_roll_extra (where the tool acts, from the config; the
+    # second round's --set lines of the log chose them with vision_sd 0.035)
+    "tools": {"vision_sd": 0.035, "vision_lateral_sd": 0.006, "tracking_sd": 0.006,
               "speed_sd": 0.6, "grasp_yaw_sd": 8.0, "grasp_slide_sd": 0.02},
 }
 OUT: Path | None = None  # --out
@@ -109,7 +111,8 @@ def log_line(path: Path, record: dict) -> None:
 def toml_lines(noise) -> str:
     out = []
     for key in ("vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd", "finger_sd", "grasp_slide_sd", "grasp_yaw_sd",
-                "grasp_tilt_sd", "grasp_roll_sd", "grasp_compliance"):
+                "grasp_tilt_sd", "grasp_roll_sd", "grasp_compliance", "grasp_slide_mean",
+                "tool_roll_extra"):
         value = getattr(noise, key)
         text = f"[{value[0]:.4g}, {value[1]:.4g}]" if isinstance(value, tuple) else f"{value:.4g}"
         out.append(f"{key} = {text}")

@@ -33,6 +33,8 @@ ONE_AT_A_TIME = {
     "grasp_yaw_sd": 10.0,
     "grasp_tilt_sd": 3.0,
     "grasp_roll_sd": 10.0,
+    "grasp_slide_mean": 0.04,
+    "tool_roll_extra": 0.06,
 }
 #: which fields of TrialNoise each source may change, for hands and for tools
 CHANGES = {
@@ -45,6 +47,8 @@ CHANGES = {
     "grasp_yaw_sd": (set(), {"grasp"}),
     "grasp_tilt_sd": (set(), {"grasp"}),
     "grasp_roll_sd": (set(), {"grasp"}),
+    "grasp_slide_mean": (set(), {"grasp"}),
+    "tool_roll_extra": (set(), {"roll_extra"}),
 }
 
 
@@ -199,3 +203,26 @@ def test_a_compliant_grasp_adds_springs_at_the_grasp_and_changes_no_draw():
     rigid = TrialRunner(QUIET)._scene("stick", "pear")[0]
     assert rigid.model.njnt == m.njnt - 2
     assert TrialRunner(soft)._scene("bent", "pear")[0].model.njnt == rigid.model.njnt
+
+
+def test_where_the_tool_acts_slide_mean_and_roll_extra():
+    """grasp_slide_mean shifts every tool trial's slide by itself; tool_roll_extra carries
+    a tool's tap and push roll further along its way, not the draw's, not a hand's."""
+    base = dataclasses.replace(QUIET, grasp_slide_sd=0.02)
+    moved = dataclasses.replace(base, grasp_slide_mean=0.04)
+    s = spec("stick", "pear", "push", seed=5)
+    assert draw_noise(s, moved).grasp.slide == pytest.approx(draw_noise(s, base).grasp.slide + 0.04)
+    assert draw_noise(spec("bent", "pear", "push"), moved).grasp == Grasp()
+    extra = dataclasses.replace(QUIET, tool_roll_extra=0.06)
+    for man, action, axis, sign in [("stick", "tapFromRight", 1, -1), ("hook", "tapFromLeft", 1, 1),
+                                    ("rake", "push", 0, -1)]:
+        t = spec(man, "ylego", action, seed=3)
+        a, b = trial_plan(t, draw_noise(t, QUIET)), trial_plan(t, draw_noise(t, extra))
+        ra, rb = np.array(a.segments[-1].target), np.array(b.segments[-1].target)
+        step = rb - ra
+        assert step[axis] == pytest.approx(sign * 0.06, abs=1e-9)
+        assert abs(np.delete(step, axis)).max() < 1e-9
+        assert a.segments[:-1] == b.segments[:-1]  # the approach is the same
+    for man, action in [("rake", "draw"), ("bent", "tapFromRight")]:
+        t = spec(man, "ylego", action, seed=3)
+        assert trial_plan(t, draw_noise(t, QUIET)) == trial_plan(t, draw_noise(t, extra))

@@ -117,12 +117,15 @@ def plan_action(
     object_centre,
     offset=(0.0, 0.0, 0.0),
     time_scale: float = 1.0,
+    roll_extra: float = 0.0,
 ) -> ActionPlan:
     """The plan of ``action`` on an object centred at ``object_centre`` [m].
 
     Args:
         offset: noise added to the approach and roll points [m] (the real robot is noisy).
         time_scale: multiplies the roll's trajectory time (timing jitter).
+        roll_extra: a tap's or push's roll ends this much further along its way [m]
+            (a held tool's carry-through, NoiseConfig.tool_roll_extra).
     Raises:
         UnsafeActionError: the final approach point breaks the safety limits.
     """
@@ -162,6 +165,9 @@ def plan_action(
         Segment("pause", PAUSE),
     ]
     if roll_velocity is None:
+        if roll_extra:
+            way = roll_end - approach
+            roll_end = roll_end + way / np.linalg.norm(way) * roll_extra
         segments.append(Segment("move", roll_time * time_scale, target=tuple(roll_end), contact=True))
     else:
         segments.append(

@@ -37,7 +37,7 @@ class NoiseConfig:
     #: [m] sd of the vision's error locating the object along x (the eyes' depth
     #: direction) and along y (lateral): the plan is made from the estimate, the object
     #: stays where it is. Stereo depth error grows with distance squared, lateral linearly.
-    vision_sd: tuple[float, float] = (0.014, 0.025)
+    vision_sd: tuple[float, float] = (0.014, 0.035)
     vision_lateral_sd: tuple[float, float] = (0.014, 0.006)
     #: [m] sd per horizontal axis of the Cartesian controller's error at each waypoint
     #: (the approach point and the end of the roll miss independently)
@@ -57,6 +57,13 @@ class NoiseConfig:
     #: [rad/(N m)] how the tool gives under load: 0 welds it to the hand; above 0 it turns
     #: in the fist (yaw and tilt) on springs of stiffness 1 / compliance
     grasp_compliance: float = 0.0
+    #: [m] where the tool sits along the handle on average, beyond the robot's model of
+    #: it (> 0: the tip reaches further out than the plan believes; the trial's slide is
+    #: this plus N(0, grasp_slide_sd))
+    grasp_slide_mean: float = 0.04
+    #: [m] how much further than planned a held tool's tap and push roll carries its
+    #: working point along the roll (the arm's momentum with the tool's lever)
+    tool_roll_extra: float = 0.06
 
     def without_robot_noise(self) -> NoiseConfig:
         """This config with every source of issue 12 at zero (placement, yaw, offsets,
@@ -66,7 +73,8 @@ class NoiseConfig:
         return replace(self, vision_sd=(0.0, 0.0), vision_lateral_sd=(0.0, 0.0),
                        tracking_sd=(0.0, 0.0), speed_sd=(0.0, 0.0), finger_sd=0.0,
                        grasp_slide_sd=0.0, grasp_yaw_sd=0.0, grasp_tilt_sd=0.0,
-                       grasp_roll_sd=0.0, grasp_compliance=0.0)
+                       grasp_roll_sd=0.0, grasp_compliance=0.0, grasp_slide_mean=0.0,
+                       tool_roll_extra=0.0)
 
 
 @dataclass(frozen=True)
@@ -228,7 +236,8 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
             if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value <= 10:
                 raise ConfigError(f"{where} must be a number in [0, 10] rad/(N m), got {value!r}")
             kwargs[key] = float(value)
-        elif key in ("offset_sd", "timing_jitter", "grasp_slide_sd"):
+        elif key in ("offset_sd", "timing_jitter", "grasp_slide_sd", "grasp_slide_mean",
+                     "tool_roll_extra"):
             if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 1:
                 raise ConfigError(f"{where} must be a number in [0, 1), got {value!r}")
             kwargs[key] = float(value)

@@ -143,6 +143,7 @@ class TrialNoise:
     finger_offsets_deg: tuple[tuple[str, float], ...] = ()  # per finger joint [deg]
     grasp: Grasp = Grasp()
     speed_scale: float = 1.0  # x the roll's speed (the controller's trial-to-trial speed)
+    roll_extra: float = 0.0  # [m] a tool's tap or push roll goes this much further
 
     @property
     def estimated_centre(self) -> tuple[float, float, float]:
@@ -184,7 +185,7 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
     if is_tool:
         g = stream("grasp").normal(0.0, 1.0, 4)
         grasp = Grasp(
-            slide=float(g[0] * noise.grasp_slide_sd),
+            slide=float(noise.grasp_slide_mean + g[0] * noise.grasp_slide_sd),
             yaw=float(np.radians(g[1] * noise.grasp_yaw_sd)),
             tilt=float(np.radians(g[2] * noise.grasp_tilt_sd)),
             roll=float(np.radians(g[3] * noise.grasp_roll_sd)),
@@ -196,6 +197,7 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
         approach_error=(float(track[0]), float(track[1]), 0.0),
         roll_error=(float(track[2]), float(track[3]), 0.0),
         finger_offsets_deg=fingers, grasp=grasp, speed_scale=speed,
+        roll_extra=float(noise.tool_roll_extra) if is_tool else 0.0,
     )
 
 
@@ -203,7 +205,8 @@ def trial_plan(spec: TrialSpec, drawn: TrialNoise) -> ActionPlan:
     """The plan the robot executes: made from its estimate of the object, with the
     controller's errors at the waypoints. Raises UnsafeActionError like plan_action."""
     plan = plan_action(spec.action, spec.manipulator, np.array(drawn.estimated_centre),
-                       offset=np.array(drawn.offset), time_scale=drawn.time_scale / drawn.speed_scale)
+                       offset=np.array(drawn.offset), time_scale=drawn.time_scale / drawn.speed_scale,
+                       roll_extra=drawn.roll_extra)
     return with_waypoint_errors(plan, drawn.approach_error, drawn.roll_error)
 
 
