@@ -87,6 +87,16 @@ class ActionPlan:
     segments: tuple[Segment, ...]
 
 
+def tool_offsets(manipulator_name: str) -> tuple[float, float]:
+    """(z shift, draw clearance) [m] of a tool: the built-in ones' above, a generated
+    tool's from its geometry (family.check_tool, recorded in the run's family.csv)."""
+    if manipulator_name in TOOL_Z_SHIFT:
+        return TOOL_Z_SHIFT[manipulator_name], TOOL_DRAW_CLEARANCE[manipulator_name]
+    from .family import plan_offsets
+
+    return plan_offsets(manipulator_name)
+
+
 def safety_limits(manipulator_name: str) -> SafetyLimits:
     return TOOL_SAFETY if manipulator(manipulator_name).is_tool else HAND_SAFETY
 
@@ -129,8 +139,9 @@ def plan_action(
     action = Action.parse(action)
     man = manipulator(manipulator_name)
     c = np.asarray(object_centre, dtype=float) + np.asarray(offset, dtype=float)
+    z_shift, draw_clearance = tool_offsets(man.name) if man.is_tool else (0.0, 0.0)
     if man.is_tool:
-        c = c + np.array([0.0, 0.0, TOOL_Z_SHIFT[man.name]])
+        c = c + np.array([0.0, 0.0, z_shift])
     roll_velocity = None
     x_stop = None
     if action is Action.TAP_FROM_RIGHT:
@@ -146,7 +157,7 @@ def plan_action(
         roll_end = c + (-(0.12 - 0.08), 0.0, 0.04)
         roll_time = 0.9
     else:  # draw
-        clearance = TOOL_DRAW_CLEARANCE[man.name] if man.is_tool else 0.0
+        clearance = draw_clearance
         approach = c + (-0.03 - clearance, DRAW_Y_SHIFT, 0.03)
         roll_end = None
         roll_velocity = (DRAW_SPEED, 0.0, 0.0)

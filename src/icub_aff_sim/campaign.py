@@ -36,6 +36,7 @@ from .dataset import (
 )
 from .errors import ConfigError, DatasetError
 from .trial import TrialRunner, TrialSpec
+from .vocabulary import manipulator
 
 FORMAT_VERSION = 1
 #: Results are flushed to a part file after this many trials or this many seconds
@@ -50,14 +51,28 @@ def trial_seed(experiment_seed: int, trial_id: str) -> int:
     return int.from_bytes(digest[:8], "little") >> 1
 
 
+def campaign_manipulators(config: ExperimentConfig) -> tuple[str, ...]:
+    """The listed manipulators, then the tools of the config's family (``<prefix>-NNN``)."""
+    if config.tool_family is None:
+        return config.campaign.manipulators
+    from .family import generate_family
+
+    return config.campaign.manipulators + generate_family(config.tool_family).names
+
+
 def trial_specs(config: ExperimentConfig) -> list[TrialSpec]:
-    """Every trial of the config, in a stable order."""
+    """Every trial of the config, in a stable order: the listed manipulators, then the
+    family's tools (each with every object and action of the campaign); tools repeat
+    ``tool_repetitions`` times when it is set."""
     c = config.campaign
     specs = []
-    for man in c.manipulators:
+    for man in campaign_manipulators(config):
+        family_tool = man not in c.manipulators
+        reps = (c.tool_repetitions if c.tool_repetitions is not None
+                and (family_tool or manipulator(man).is_tool) else c.repetitions)
         for obj in c.objects:
             for action in c.actions:
-                for rep in range(c.repetitions):
+                for rep in range(reps):
                     tid = f"{man}-{obj}-{action}-{rep:03d}"
                     specs.append(TrialSpec(tid, man, obj, action, rep, trial_seed(config.seed, tid)))
     return specs
@@ -103,6 +118,9 @@ def prepare_run(run_dir: Path, config: ExperimentConfig) -> None:
         raise ConfigError(f"{run_dir} has trials but no manifest.json; choose another --out")
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "trials").mkdir(exist_ok=True)
+    from .family import prepare_family
+
+    prepare_family(config.tool_family, run_dir)  # RUN/assets/tools, and the names known here
     atomic_write_json(path, manifest(config))
     if config.source and Path(config.source).is_file():
         atomic_write_bytes(run_dir / "config.toml", Path(config.source).read_bytes())
@@ -118,7 +136,7 @@ def done_trial_ids(run_dir: Path) -> set[str]:
 _RUNNER: TrialRunner | None = None
 
 
-def _init_worker(noise: NoiseConfig) -> None:
+def _init_worker(noise: NoiseConfig, family_dir: str | None = None) -> None:
     """Per worker: one TrialRunner, and one BLAS/OpenMP thread.
 
     Each worker is one core's worth of work: BLAS threads would oversubscribe the
@@ -130,6 +148,10 @@ def _init_worker(noise: NoiseConfig) -> None:
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     threadpool_limits(1)
+    if family_dir is not None:  # the run's tool family (RUN/assets/tools), in this process too
+        from .family import use_tools_dir
+
+        use_tools_dir(Path(family_dir))
     _RUNNER = TrialRunner(noise)
 
 
@@ -138,19 +160,21 @@ def _run_one(spec: TrialSpec) -> dict:
     return _RUNNER.run(spec).row()
 
 
-def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[dict]:
+def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
+           family_dir: str | None = None) -> Iterator[dict]:
     if workers == 1:
-        _init_worker(noise)
+        _init_worker(noise, family_dir)
         for spec in specs:
             yield _run_one(spec)
         return
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_worker, initargs=(noise,)) as pool:
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(noise, family_dir)) as pool:
         # group by scene so each worker reuses its compiled scenes
         yield from pool.imap_unordered(_run_one, specs, chunksize=4)
 
 
-def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[dict]:
+def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
+         family_dir: str | None = None) -> Iterator[dict]:
     try:
         import ray
     except ImportError:
@@ -168,14 +192,14 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int) -> Iterator[d
 
     @ray.remote
     class Worker:
-        def __init__(self, noise):
-            _init_worker(noise)
+        def __init__(self, noise, family_dir):
+            _init_worker(noise, family_dir)
 
         def run(self, batch):
             return [_run_one(s) for s in batch]
 
     try:
-        actors = [Worker.remote(noise) for _ in range(workers)]
+        actors = [Worker.remote(noise, family_dir) for _ in range(workers)]
         batches = [specs[i : i + 4] for i in range(0, len(specs), 4)]
         pending = {}
         queue = list(batches)
@@ -249,7 +273,11 @@ def run_campaign(
     bar = tqdm(total=len(specs), initial=len(done),
                unit="trial", disable=not progress, desc="collect", smoothing=0.05)
     try:
-        for row in EXECUTORS[executor](todo, config.noise, min(workers, max(1, len(todo)))):
+        from .family import active_folder
+
+        folder = active_folder()
+        extra = {} if folder is None else {"family_dir": str(folder)}
+        for row in EXECUTORS[executor](todo, config.noise, min(workers, max(1, len(todo))), **extra):
             buffer.append(row)
             counts[row["status"]] += 1
             bar.update(1)

@@ -465,6 +465,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--size", type=_size, default=(320, 240), help="image size WxH (default 320x240)")
     p.add_argument("--seed", type=int, default=0, help="seed of the viewpoint order (default 0)")
+    p.add_argument("--run", type=Path, default=None,
+                   help="a run whose generated tools (RUN/assets/tools, [tool_family]) may be named")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_imagine)
 
@@ -556,10 +558,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _use_run_family(args: argparse.Namespace) -> None:
+    """A command on a run (RUN, or imagine --run) knows the run's generated tools by name."""
+    run = getattr(args, "run", None)
+    if isinstance(run, Path) and (run / "assets" / "tools").is_dir():
+        from .family import use_run_family
+
+        use_run_family(run)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _use_run_family(args)
         return args.func(args)
     except IcubAffSimError as exc:
         print(f"icub-aff-sim {args.command}: error: {exc}", file=sys.stderr)

@@ -58,6 +58,38 @@ class CampaignConfig:
     objects: tuple[str, ...]
     actions: tuple[str, ...]
     repetitions: int
+    #: repetitions of every tool (the listed ones and the family's); None: ``repetitions``
+    tool_repetitions: int | None = None
+
+
+#: Head kinds of a generated tool: a straight stick, a hook (90 deg), a rake (bar and
+#: blade), an angled head (a tip at ``head_angle`` from the shaft, in the hook's plane).
+HEAD_KINDS: tuple[str, ...] = ("none", "hook", "rake", "angled")
+#: What each [tool_family] range may span: [m] or [deg].
+FAMILY_LIMITS: dict[str, tuple[float, float]] = {
+    "shaft_length": (0.08, 0.45),
+    "head_length": (0.0, 0.20),
+    "head_angle": (0.0, 180.0),
+    "blade_drop": (0.0, 0.06),
+    "radius": (0.004, 0.025),
+}
+
+
+@dataclass(frozen=True)
+class ToolFamilyConfig:
+    """A family of generated tools (family.py): ``count`` tools ``<prefix>-NNN``, their
+    parameters drawn uniformly from these ranges by a generator seeded with ``seed``.
+    The defaults span tools that can and cannot draw, push and tap."""
+
+    count: int = 24
+    seed: int = 0
+    prefix: str = "gen"
+    heads: tuple[str, ...] = HEAD_KINDS
+    shaft_length: tuple[float, float] = (0.14, 0.30)  # [m] grip centre to the working point
+    head_length: tuple[float, float] = (0.03, 0.12)  # [m] hook tip, rake bar width, angled tip
+    head_angle: tuple[float, float] = (30.0, 150.0)  # [deg] angled head, from the shaft's line
+    blade_drop: tuple[float, float] = (0.005, 0.04)  # [m] rake blade below the shaft axis
+    radius: tuple[float, float] = (0.006, 0.014)  # [m] shaft and tip radius
 
 
 @dataclass(frozen=True)
@@ -70,29 +102,42 @@ class ExperimentConfig:
     image_size: tuple[int, int] = (320, 240)
     source: str = ""
     learning: LearningConfig = field(default_factory=LearningConfig)
+    tool_family: ToolFamilyConfig | None = None
 
     def digest(self) -> str:
-        """A hash of everything that shapes the trial data (not the file's name or path)."""
+        """A hash of everything that shapes the trial data (not the file's name or path).
+        Keys a config does not use (tool_repetitions, [tool_family]) are left out, so
+        configs written before them keep their hash."""
+        campaign = asdict(self.campaign)
+        if campaign["tool_repetitions"] is None:
+            del campaign["tool_repetitions"]
         payload = {
             "seed": self.seed,
-            "campaign": asdict(self.campaign),
+            "campaign": campaign,
             "noise": asdict(self.noise),
         }
+        if self.tool_family is not None:
+            payload["tool_family"] = asdict(self.tool_family)
         text = json.dumps(payload, sort_keys=True, default=list)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def as_dict(self) -> dict:
-        return {
+        out = {
             "experiment": {"name": self.name, "seed": self.seed},
             "imagination": {"views": self.views, "size": f"{self.image_size[0]}x{self.image_size[1]}"},
-            "campaign": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self.campaign).items()},
+            "campaign": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self.campaign).items()
+                         if not (k == "tool_repetitions" and v is None)},
             "noise": {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self.noise).items()},
             "learning": {k: list(v) if isinstance(v, tuple) else v
                          for k, v in asdict(self.learning).items()},
         }
+        if self.tool_family is not None:
+            out["tool_family"] = {k: list(v) if isinstance(v, tuple) else v
+                                  for k, v in asdict(self.tool_family).items()}
+        return out
 
 
-_SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning"}
+_SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning", "tool_family"}
 
 
 def _keys(where: str, table: dict, allowed: set[str]) -> None:
@@ -151,7 +196,8 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
     if "campaign" not in raw:
         raise ConfigError(f"{source} has no [campaign] section")
     camp = raw["campaign"]
-    _keys(f"{source} [campaign]", camp, {"manipulators", "objects", "actions", "repetitions"})
+    _keys(f"{source} [campaign]", camp, {"manipulators", "objects", "actions", "repetitions",
+                                         "tool_repetitions"})
     for key in ("manipulators", "objects", "actions", "repetitions"):
         if key not in camp:
             raise ConfigError(f"{source} [campaign] lacks {key}")
@@ -161,10 +207,14 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
         actions=_names(f"{source} [campaign] actions", camp["actions"], Action.parse),
         repetitions=_int(f"{source} [campaign] repetitions", camp["repetitions"], 1),
     )
+    tool_reps = None
+    if "tool_repetitions" in camp:
+        tool_reps = _int(f"{source} [campaign] tool_repetitions", camp["tool_repetitions"], 1)
     campaign = CampaignConfig(
         campaign.manipulators, campaign.objects,
-        tuple(Action.parse(a).label for a in campaign.actions), campaign.repetitions,
+        tuple(Action.parse(a).label for a in campaign.actions), campaign.repetitions, tool_reps,
     )
+    family = parse_tool_family(raw["tool_family"], source) if "tool_family" in raw else None
 
     noise_raw = raw.get("noise", {})
     allowed = {f.name for f in fields(NoiseConfig)}
@@ -193,7 +243,55 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
             kwargs[key] = vals
     return ExperimentConfig(name=name, seed=seed, campaign=campaign, noise=NoiseConfig(**kwargs),
                             learning=parse_learning(raw.get("learning", {}), source),
-                            views=views, image_size=(w, h), source=source)
+                            views=views, image_size=(w, h), source=source, tool_family=family)
+
+
+def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig:
+    """Validate a ``[tool_family]`` table; missing keys take the defaults."""
+    import re
+
+    where = f"{source} [tool_family]"
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table")
+    _keys(where, table, {f.name for f in fields(ToolFamilyConfig)})
+    kwargs: dict = {}
+    if "count" in table:
+        kwargs["count"] = _int(f"{where} count", table["count"], 1)
+        if kwargs["count"] > 999:
+            raise ConfigError(f"{where} count must be at most 999 (names are <prefix>-NNN), "
+                              f"got {kwargs['count']}")
+    if "seed" in table:
+        kwargs["seed"] = _int(f"{where} seed", table["seed"], 0)
+    if "prefix" in table:
+        prefix = table["prefix"]
+        if not isinstance(prefix, str) or not re.fullmatch(r"[a-z][a-z0-9]{0,11}", prefix):
+            raise ConfigError(f"{where} prefix must be 1-12 lower-case letters or digits, "
+                              f"starting with a letter, got {prefix!r}")
+        kwargs["prefix"] = prefix
+    if "heads" in table:
+        heads = table["heads"]
+        if (not isinstance(heads, list) or not heads or not all(isinstance(h, str) for h in heads)
+                or len(set(heads)) != len(heads)):
+            raise ConfigError(f"{where} heads must be a non-empty list of distinct head kinds "
+                              f"among {', '.join(HEAD_KINDS)}")
+        bad = [h for h in heads if h not in HEAD_KINDS]
+        if bad:
+            raise ConfigError(f"{where} heads: unknown head kind(s) {', '.join(bad)}; known: "
+                              f"{', '.join(HEAD_KINDS)}")
+        kwargs["heads"] = tuple(heads)
+    for key, (lo, hi) in FAMILY_LIMITS.items():
+        if key not in table:
+            continue
+        vals = _range(f"{where} {key}", table[key])
+        unit = "deg" if key == "head_angle" else "m"
+        if len(vals) != 2 or not all(math.isfinite(v) for v in vals) or vals[0] > vals[1]:
+            raise ConfigError(f"{where} {key} must be a range [low, high] [{unit}], got "
+                              f"{table[key]!r}")
+        if vals[0] < lo or vals[1] > hi:
+            raise ConfigError(f"{where} {key} must lie within [{lo:g}, {hi:g}] [{unit}], got "
+                              f"{list(vals)}")
+        kwargs[key] = vals
+    return ToolFamilyConfig(**kwargs)
 
 
 def _number(where: str, value, lo: float, hi: float, closed_hi: bool = False) -> float:
@@ -248,5 +346,5 @@ def load_config(path: str | Path) -> ExperimentConfig:
     return parse_config(text, str(path))
 
 
-__all__ = ["ExperimentConfig", "CampaignConfig", "LearningConfig", "load_config", "parse_config",
-           "parse_learning", "ACTION_NAMES"]
+__all__ = ["ExperimentConfig", "CampaignConfig", "LearningConfig", "ToolFamilyConfig", "load_config",
+           "parse_config", "parse_learning", "parse_tool_family", "ACTION_NAMES", "HEAD_KINDS"]

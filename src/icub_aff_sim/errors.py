@@ -42,3 +42,7 @@ class DatasetError(IcubAffSimError):
 
 class ModelError(IcubAffSimError):
     """A saved network is tampered with, of the wrong version, or not trained."""
+
+
+class ToolGeometryError(ConfigError):
+    """A generated tool cannot be used: its head hits the hand, or it meets the table."""

@@ -272,3 +272,42 @@ def measured_success(trials: pa.Table, edges: tuple[float, ...] = EFFECT_EDGES
     (see measured_success_counts)."""
     return {a: {m: s / n for m, (s, n) in by.items()}
             for a, by in measured_success_counts(trials, edges).items()}
+
+
+# --- the tool benchmark: selection scores graded against measured success -----------------
+
+#: A tool succeeds at an action when at least this fraction of its ok trials did.
+SUCCESS_THRESHOLD = 0.5
+#: How many of the best-scored tools the top-k precision looks at.
+TOP_K = 5
+
+
+def benchmark_summary(scores: dict[str, float], success: dict[str, float],
+                      threshold: float = SUCCESS_THRESHOLD, top: int = TOP_K) -> dict:
+    """How well selection scores tell the tools that succeed from the others, over the
+    tools that have both a score and a measured success:
+
+    - ``auc``: ROC AUC of the score for "measured success >= threshold" (scikit-learn's
+      roc_auc_score; None when all tools are on one side);
+    - ``spearman``: Spearman's rank correlation of score and success (scipy; None when
+      either is constant);
+    - ``top5_precision``: the share of succeeding tools among the ``top`` best scored
+      (ties broken by name).
+    """
+    from scipy.stats import spearmanr
+    from sklearn.metrics import roc_auc_score
+
+    names = sorted(set(scores) & set(success))
+    s = np.array([scores[n] for n in names], dtype=float)
+    y = np.array([success[n] for n in names], dtype=float)
+    good = y >= threshold
+    auc = float(roc_auc_score(good, s)) if 0 < good.sum() < len(names) else None
+    rho = None
+    if len(names) >= 3 and np.ptp(s) > 0 and np.ptp(y) > 0:
+        rho = float(spearmanr(s, y).statistic)
+    ranked = sorted(names, key=lambda n: (-scores[n], n))[:top]
+    return {"auc": auc, "spearman": rho,
+            "top5_precision": float(np.mean([success[n] >= threshold for n in ranked]))
+            if ranked else None,
+            "tools_scored": len(names), "tools_succeeding": int(good.sum()),
+            "top5": ranked}

@@ -24,7 +24,7 @@ from . import features  # noqa: E402
 from .errors import ConfigError, FeatureError, RenderError  # noqa: E402
 from .postures import ARM_HOME_DEG, ARM_JOINTS  # noqa: E402
 from .scene import Scene, build_scene  # noqa: E402
-from .vocabulary import MANIPULATORS, OBJECTS, check_shape  # noqa: E402
+from .vocabulary import MANIPULATORS, OBJECTS, check_shape, manipulator  # noqa: E402
 
 #: Single-joint perturbations of the imagination pose [deg] (REFERENCE section 2).
 PERTURBED_VALUES_DEG: dict[str, tuple[float, ...]] = {
@@ -173,7 +173,7 @@ class Imaginer:
         if self.is_object:
             return centre, centre
         d = self.scene.data
-        if self.scene.manipulator in ("stick", "rake", "hook"):
+        if manipulator(self.scene.manipulator).is_tool:
             # tool frame: y = normal of the plane of shaft and head, -z = along the shaft
             frame = d.site(self.scene.effector_site).xmat.reshape(3, 3)
             normal = frame[:, 1] if frame[2, 1] > 0 else -frame[:, 1]
@@ -185,7 +185,7 @@ class Imaginer:
             # from the robot's eye, which looks down at the hand (neck pitch -30 deg)
             eye = d.body("icub/head").xpos + np.array([-0.06, -0.034, 0.05])
             axis = (eye - centre) / np.linalg.norm(eye - centre)
-        fill = FILL if self.scene.manipulator in ("stick", "rake", "hook") else HAND_FILL
+        fill = FILL if manipulator(self.scene.manipulator).is_tool else HAND_FILL
         dist = radius / np.tan(np.radians(self.fovy) / 2) / fill
         return centre + axis * dist, centre
 

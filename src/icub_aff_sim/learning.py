@@ -39,14 +39,16 @@ from .evaluation import (
     AffordanceRows,
     accuracy,
     action_only_accuracy,
+    benchmark_summary,
     effect_bins,
     measured_success,
     measured_success_counts,
     selection_scores,
     split,
 )
+from .family import FAMILY_FILE, tools_dir, use_run_family
 from .network import AffordanceNetwork, training_fingerprint
-from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
+from .vocabulary import FAMILY_TOOLS, MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
 
 #: The paper's effect noise for hand data [m] (REFERENCE section 5); tool data had none.
 HAND_EFFECT_NOISE = LearningConfig.hand_effect_noise
@@ -130,6 +132,14 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
                 table = cached
         except DatasetError:
             table = None  # unreadable cache: rebuilt below
+    if (tools_dir(run_dir) / FAMILY_FILE).is_file():
+        use_run_family(run_dir)  # the run's generated tools are names of its vocabulary
+    # a tool family's trials are graded (tool_benchmark), not learned from
+    fam = np.asarray([m in FAMILY_TOOLS for m in ok.column("manipulator").to_pylist()], bool)
+    if fam.any():
+        ok = ok.filter(pa.array(~fam))
+        if ok.num_rows == 0:
+            raise DatasetError(f"{run_dir} has no ok trials outside its tool family")
     if table is None:
         kinds = np.asarray([MANIPULATORS[m].kind if m in MANIPULATORS else "?"
                             for m in ok.column("manipulator").to_pylist()], dtype=object)
@@ -637,6 +647,62 @@ def query_views(data: LearningData, manipulator: str, obj: str) -> tuple[np.ndar
     return m, o
 
 
+# --- the tool benchmark: tools the robot never saw ----------------------------------------
+
+
+def tool_benchmark(run_dir: Path, settings: LearningConfig | None = None
+                   ) -> tuple[dict, dict] | None:
+    """For a run with a tool family: per action, every family tool's selection score by
+    the network trained on every hand trial (strict criterion, over every view of the
+    tool x every object view, as in evaluate) beside its measured success (the share of
+    its ok trials whose effect reached the action's strict bins), summarised by ROC AUC,
+    Spearman correlation and top-5 precision (evaluation.benchmark_summary); the same
+    for the network trained on the three classic tools (``baseline_tool_trained``).
+    Returns ({action: ...}, metrics.json "tool_benchmark"; a record of how it was made),
+    or None when the run has no family."""
+    start = time.perf_counter()
+    names = use_run_family(run_dir)
+    if not names:
+        return None
+    from .family import parameters
+
+    cfg, _ = learning_settings(run_dir, settings)
+    data = run_learning_data(run_dir, cfg)
+    for kind in ("hand", "tool"):
+        if getattr(data, kind) is None:
+            raise DatasetError(f"{run_dir}: the tool benchmark needs ok {kind} trials to train on")
+    present = set(data.views.column("shape").to_pylist())
+    unseen = [n for n in names if n not in present]
+    if unseen:
+        raise DatasetError(f"{run_dir}: the views table has no views of family tools "
+                           f"{', '.join(unseen[:5])}{' ...' if len(unseen) > 5 else ''}")
+    tools = {n: shape_views(data.views, n)[1] for n in names}
+    objects = object_views(data.views, "tool")
+    args = cfg.network_args()
+    edges = tuple(cfg.effect_edges)
+    success = measured_success(data.trials, edges)
+    counts = measured_success_counts(data.trials, edges)
+    actions = tuple(a for a in success if any(n in success[a] for n in names))
+    hand = trained_network(run_dir, "hand_100", data.hand, args)
+    tool = trained_network(run_dir, "tool_100", data.tool, args)
+    hand_scores = selection_scores(hand, tools, objects, actions, "strict")
+    tool_scores = selection_scores(tool, tools, objects, actions, "strict")
+    out: dict = {}
+    for a in actions:
+        truth = {n: success[a][n] for n in names if n in success[a]}
+        out[a] = {**benchmark_summary(hand_scores[a], truth),
+                  "baseline_tool_trained": benchmark_summary(tool_scores[a], truth),
+                  "tools": {n: {"score": hand_scores[a][n], "score_tool_trained": tool_scores[a][n],
+                                "success": truth.get(n),
+                                "trials": counts[a].get(n, (0, 0))[1],
+                                "parameters": parameters(n)} for n in names}}
+    meta = {"networks": {"hand_trained": "models/hand_100.json",
+                         "tool_trained": "models/tool_100.json"},
+            "criterion": "strict", "success_threshold": 0.5, "tools": len(names),
+            "seconds": round(time.perf_counter() - start, 3)}
+    return out, meta
+
+
 __all__ = [
     "HAND_EFFECT_NOISE",
     "LearningData",
@@ -652,6 +718,7 @@ __all__ = [
     "run_learning_config",
     "run_learning_data",
     "run_name",
+    "tool_benchmark",
     "trained_network",
     "transfer_path",
     "transfer_runs",

@@ -411,3 +411,180 @@ def transfer_section(result: dict, figure: str | None = None) -> list[str]:
         lines += ["Not available: " + "; ".join(f"{k}: {v}" for k, v in
                                                  result["not_available"].items()) + ".", ""]
     return lines
+
+
+# --- the tool benchmark: tools the robot never saw ---------------------------------------
+
+
+def _save_figure(fig, path: Path) -> Path:
+    import io
+
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+    return path
+
+
+def misjudged_tools(entry: dict) -> dict[str, str]:
+    """{tool: "scored high, failed" | "scored low, succeeded"} for one action of a
+    tool benchmark: with k tools succeeding (measured success >= 0.5), the tools among the
+    k best scored that failed, and the succeeding tools scored below them (the
+    threshold-free cut the AUC summarises)."""
+    tools = {n: t for n, t in entry["tools"].items() if t["success"] is not None}
+    k = sum(t["success"] >= 0.5 for t in tools.values())
+    ranked = sorted(tools, key=lambda n: (-tools[n]["score"], n))
+    top = set(ranked[:k])
+    out = {}
+    for n in ranked:
+        good = tools[n]["success"] >= 0.5
+        if n in top and not good:
+            out[n] = "scored high, failed"
+        elif n not in top and good:
+            out[n] = "scored low, succeeded"
+    return out
+
+
+def family_sheet(bench: dict, views_dir: Path, path: Path, action: str = "draw",
+                 view: int = 0, columns: int = 6) -> Path:
+    """A contact sheet of the family: one silhouette per tool (its view ``view``), each
+    tile marked with its measured success at ``action`` and the hand-trained network's
+    score; green frame: succeeded (>= 0.5), grey: failed; a red title marks the tools
+    the network misjudges (misjudged_tools)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    entry = bench[action]
+    names = list(entry["tools"])
+    wrong = misjudged_tools(entry)
+    rows = (len(names) + columns - 1) // columns
+    fig, axes = plt.subplots(rows, columns, figsize=(2.3 * columns, 2.2 * rows), squeeze=False)
+    for ax in axes.flat:
+        ax.axis("off")
+    for ax, name in zip(axes.flat, names, strict=False):
+        t = entry["tools"][name]
+        png = Path(views_dir) / name / f"{view:03d}.png"
+        img = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE) if png.exists() else None
+        if img is not None:
+            ax.imshow(255 - img, cmap="gray", vmin=0, vmax=255)
+        ok = t["success"] is not None and t["success"] >= 0.5
+        ax.axis("on")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        for spine in ax.spines.values():
+            spine.set_color("#2ca02c" if ok else "0.6")
+            spine.set_linewidth(3 if ok else 1)
+        success = "n/a" if t["success"] is None else f"{t['success']:.2f}"
+        head = t["parameters"].get("head", "")
+        ax.set_title(f"{name} ({head})\n{action} {success} | score {t['score']:.2f}", fontsize=8,
+                     color="#d62728" if name in wrong else "black")
+    fig.suptitle(f"The tool family: measured {action} success | hand-trained score "
+                 f"(green frame: success >= 0.5; red title: misjudged)", fontsize=10)
+    fig.tight_layout()
+    return _save_figure(fig, path)
+
+
+def benchmark_scatter(bench: dict, path: Path) -> Path:
+    """Per action: each family tool's selection score (hand-trained: filled; trained on
+    the classic tools: hollow) against its measured success."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    actions = list(bench)
+    fig, axes = plt.subplots(1, len(actions), figsize=(4.2 * len(actions), 4.2), squeeze=False)
+    for ax, a in zip(axes.flat, actions, strict=True):
+        e = bench[a]
+        tools = [t for t in e["tools"].values() if t["success"] is not None]
+        x = np.array([t["success"] for t in tools])
+        ax.scatter(x, [t["score"] for t in tools], s=22, c=ACTION_COLOURS.get(a, "k"),
+                   label="trained on hands")
+        ax.scatter(x, [t["score_tool_trained"] for t in tools], s=22, facecolors="none",
+                   edgecolors="0.4", label="trained on stick, rake, hook")
+        ax.axvline(0.5, c="0.8", lw=0.8, ls="--")
+        auc = e["auc"]
+        base = e["baseline_tool_trained"]["auc"]
+        ax.set_title(f"{a}: AUC {'n/a' if auc is None else f'{auc:.2f}'} "
+                     f"(tool-trained {'n/a' if base is None else f'{base:.2f}'})", fontsize=9)
+        ax.set_xlim(-0.05, 1.05)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_xlabel("measured success")
+        ax.set_ylabel("selection score (strict)")
+    axes.flat[0].legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    return _save_figure(fig, path)
+
+
+def _num(x: float | None) -> str:
+    return "n/a" if x is None else f"{x:.2f}"
+
+
+def tool_benchmark_table(bench: dict) -> str:
+    """Per action: AUC, Spearman and top-5 precision of the hand-trained network beside
+    the network trained on the classic tools."""
+    lines = ["| action | tools succeeding | AUC (hands) | AUC (classic tools) | Spearman (hands) | "
+             "Spearman (classic tools) | top-5 precision (hands) | top-5 precision (classic tools) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for a, e in bench.items():
+        b = e["baseline_tool_trained"]
+        lines.append(f"| {a} | {e['tools_succeeding']} of {e['tools_scored']} | {_num(e['auc'])} | "
+                     f"{_num(b['auc'])} | {_num(e['spearman'])} | {_num(b['spearman'])} | "
+                     f"{_num(e['top5_precision'])} | {_num(b['top5_precision'])} |")
+    return "\n".join(lines)
+
+
+def tool_ranking_table(bench: dict, action: str = "draw") -> str:
+    """Every family tool for one action, best hand-trained score first, with its
+    parameters, measured success and whether the network misjudges it."""
+    e = bench[action]
+    wrong = misjudged_tools(e)
+    lines = ["| rank | tool | head | shaft [cm] | head [cm] | angle [deg] | drop [cm] | "
+             "radius [mm] | success | score (hands) | score (classic tools) | misjudged |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    ranked = sorted(e["tools"], key=lambda n: (-e["tools"][n]["score"], n))
+    for i, n in enumerate(ranked, start=1):
+        t = e["tools"][n]
+        p = t["parameters"]
+        head = p["head"]
+        angle = f"{p['head_angle']:.0f}" if head == "angled" else ""
+        drop = f"{p['blade_drop'] * 100:.1f}" if head == "rake" else ""
+        length = f"{p['head_length'] * 100:.1f}" if head != "none" else ""
+        lines.append(f"| {i} | {n} | {head} | {p['shaft_length'] * 100:.1f} | {length} | {angle} | "
+                     f"{drop} | {p['radius'] * 1000:.1f} | {_num(t['success'])} | "
+                     f"{t['score']:.2f} | {t['score_tool_trained']:.2f} | {wrong.get(n, '')} |")
+    return "\n".join(lines)
+
+
+def tool_benchmark_section(bench: dict, rejected: list[dict] | None = None,
+                           sheet: str | None = None, scatter: str | None = None) -> list[str]:
+    """The report section "Tools the robot never saw" (Markdown lines)."""
+    n = len(next(iter(bench.values()))["tools"]) if bench else 0
+    text = ["## Tools the robot never saw: the generated family", "",
+            f"{n} generated tools, each tried in simulation (measured success: the share of its "
+            "ok trials whose effect reached the action's strict bins) and scored, never having "
+            "been tried, by the network trained on every hand trial (strict criterion over "
+            "every view of the tool x every object view), beside the network trained on the "
+            "stick, rake and hook (the baseline the paper would have had). AUC: how well the "
+            "score tells the tools that succeed (success >= 0.5) from the others.", "",
+            tool_benchmark_table(bench)]
+    if scatter:
+        text += ["", f"![score against success]({scatter})"]
+    if sheet:
+        text += ["", f"![the family]({sheet})"]
+    if "draw" in bench:
+        wrong = misjudged_tools(bench["draw"])
+        text += ["", "### Draw, tool by tool", "",
+                 f"Misjudged: {', '.join(f'{k} ({v})' for k, v in wrong.items()) or 'none'}.", "",
+                 tool_ranking_table(bench, "draw")]
+    if rejected:
+        text += ["", "### Rejected at generation (not run)", ""]
+        text += [f"- candidate {r['candidate']} ({r['head']} head, shaft "
+                 f"{float(r['shaft_length']) * 100:.1f} cm): {r['reason']}" for r in rejected]
+    return text

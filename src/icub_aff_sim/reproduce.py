@@ -39,9 +39,10 @@ class ReproduceSummary:
 
 
 def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
+    from .campaign import campaign_manipulators
     from .imagination import imagine
 
-    shapes = list(dict.fromkeys(config.campaign.manipulators + config.campaign.objects))
+    shapes = list(dict.fromkeys(campaign_manipulators(config) + config.campaign.objects))
     views_dir = out / "views"
     stamp = {"shapes": shapes, "views": config.views, "seed": config.seed,
              "size": list(config.image_size), "package_version": __version__}
@@ -200,6 +201,37 @@ def _transfer_to_real(out: Path, real: Path, stages: dict[str, str]) -> list[str
     return transfer_section(result, figure)
 
 
+def _tool_benchmark(out: Path, metrics: dict, stages: dict[str, str]) -> list[str] | None:
+    """The benchmark of a run's tool family into ``metrics`` ("tool_benchmark") and its
+    figures into RUN/report; the report section's lines, or None without a family."""
+    from .family import read_family, tools_dir
+    from .learning import tool_benchmark
+    from .report import benchmark_scatter, family_sheet, tool_benchmark_section
+
+    made = tool_benchmark(out)
+    if made is None:
+        return None
+    bench, meta = made
+    metrics["tool_benchmark"] = bench
+    metrics["tool_benchmark_settings"] = meta
+    figures = {}
+    if "draw" in bench:
+        family_sheet(bench, out / "views", out / "report" / "family.png")
+        figures["sheet"] = "family.png"
+    if bench:
+        benchmark_scatter(bench, out / "report" / "tool_benchmark.png")
+        figures["scatter"] = "tool_benchmark.png"
+    rejected = [r for r in read_family(tools_dir(out)) if r["status"] != "accepted"]
+    def auc(x: float | None) -> str:
+        return "n/a" if x is None else f"{x:.2f}"
+
+    summary = ", ".join(f"{a} AUC {auc(e['auc'])} (classic tools {auc(e['baseline_tool_trained']['auc'])})"
+                        for a, e in bench.items())
+    stages["tool benchmark"] = (f"{meta['tools']} family tools ({len(rejected)} candidates "
+                                f"rejected) scored in {meta['seconds']:.1f} s: {summary}")
+    return tool_benchmark_section(bench, rejected, **figures)
+
+
 def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = True,
               real: Path | None = None) -> ReproduceSummary:
     """Run every stage of the experiment of ``config_path`` into ``out``; with ``real``
@@ -224,13 +256,16 @@ def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = T
                           f"({counts})")
     t = time.perf_counter()
     metrics = evaluate_run(out)
-    write_metrics(out, metrics)
     stages["learning"] = (f"affordance rows: {metrics['rows']['hand']} hand, {metrics['rows']['tool']} "
                           f"tool; networks trained or reused and evaluated in {time.perf_counter() - t:.1f} s")
+    bench = _tool_benchmark(out, metrics, stages)
+    write_metrics(out, metrics)
     exported = export_published(out, out / "published", overwrite=True)
     stages["export"] = (f"published plain-text format in {out / 'published'} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
     sections = _transfer_to_real(out, real, stages) if real is not None else None
+    if bench is not None:
+        sections = (sections or []) + [""] + bench
     summary.report = write_report(out, config, metrics, stages, sections)
     summary.seconds = time.perf_counter() - start
     return summary

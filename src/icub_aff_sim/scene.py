@@ -149,6 +149,7 @@ def build_scene(
     object_xy: tuple[float, float] = (-0.35, -0.15),
     table: bool = True,
     image_size: tuple[int, int] = (640, 480),
+    tool_model: str | os.PathLike | None = None,
 ) -> Scene:
     """Compose and compile a scene.
 
@@ -158,6 +159,9 @@ def build_scene(
         object_xy: where the object stands on the table, root frame [m].
         table: include the table (the hand imagination renders without it).
         image_size: the largest offscreen image (width, height) [px] this scene will render.
+        tool_model: the held tool's MJCF file; default: assets/tools/<name>.xml for a
+            built-in tool, the run's RUN/assets/tools/<name>.xml for a family tool
+            (family.use_run_family).
     """
     man = manipulator(manipulator_name)
     if object_name is not None:
@@ -182,7 +186,11 @@ def build_scene(
              fovy=40)
     if man.is_tool:
         mount = robot.find("site", "tool_mount")
-        mount.attach(_load(assets.tools_dir() / f"{man.name}.xml"))
+        if tool_model is None and man.family:
+            from .family import model_path
+
+            tool_model = model_path(man.name)
+        mount.attach(_load(tool_model or assets.tools_dir() / f"{man.name}.xml"))
     arena.attach(robot)
 
     if table:

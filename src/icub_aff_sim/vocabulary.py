@@ -69,6 +69,7 @@ class Manipulator:
     kind: str
     published_id: int
     published_name: str
+    family: bool = False  # a generated tool of the run's [tool_family] (published id 0)
 
     @property
     def is_tool(self) -> bool:
@@ -93,7 +94,10 @@ TOOLS: dict[str, Manipulator] = {
     "rake": Manipulator("rake", "tool", 10, "rake"),
     "hook": Manipulator("hook", "tool", 8, "hook"),
 }
+#: The built-in manipulators; a run's tool family is added to it by use_family.
 MANIPULATORS: dict[str, Manipulator] = {**POSTURES, **TOOLS}
+#: The tools of the run in hand's family (``<prefix>-NNN``), empty when it has none.
+FAMILY_TOOLS: dict[str, Manipulator] = {}
 
 OBJECTS: dict[str, ObjectKind] = {
     "pear": ObjectKind("pear", 4),
@@ -146,7 +150,24 @@ def object_kind(name: str) -> ObjectKind:
 
 
 def check_shape(name: str) -> str:
-    """``name`` if it is a manipulator or object, else UnknownNameError listing all shapes."""
-    if name not in SHAPES:
-        raise UnknownNameError(f"unknown shape {name!r}; known shapes: {', '.join(SHAPES)}")
+    """``name`` if it is a manipulator (a family tool of the run in hand included) or
+    object, else UnknownNameError listing all shapes."""
+    shapes = (*MANIPULATORS, *OBJECTS)
+    if name not in shapes:
+        raise UnknownNameError(f"unknown shape {name!r}; known shapes: {', '.join(shapes)}")
     return name
+
+
+def use_family(names) -> None:
+    """Make ``names`` (a run's generated tools) the family tools of this process: they
+    join MANIPULATORS (kind "tool", ``family`` set) and FAMILY_TOOLS, replacing the
+    family of any run used before; ``()`` leaves only the built-in names."""
+    names = tuple(names)
+    clash = sorted(set(names) & (set(POSTURES) | set(TOOLS) | set(OBJECTS)))
+    if clash:
+        raise UnknownNameError(f"family tool names {clash} clash with built-in names")
+    for old in FAMILY_TOOLS:
+        MANIPULATORS.pop(old, None)
+    FAMILY_TOOLS.clear()
+    for n in names:
+        FAMILY_TOOLS[n] = MANIPULATORS[n] = Manipulator(n, "tool", 0, n, family=True)
