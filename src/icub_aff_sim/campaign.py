@@ -160,6 +160,23 @@ def _run_one(spec: TrialSpec) -> dict:
     return _RUNNER.run(spec).row()
 
 
+#: Trials of one scene handed to a worker at once.
+SCENE_BATCH = 20
+
+
+def scene_batches(specs: list[TrialSpec], size: int = SCENE_BATCH) -> list[list[TrialSpec]]:
+    """The specs grouped by scene (manipulator, object), in their order, in batches of at
+    most ``size``."""
+    groups: dict[tuple[str, str], list[TrialSpec]] = {}
+    for s in specs:
+        groups.setdefault((s.manipulator, s.object), []).append(s)
+    return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
+def _run_batch(specs: list[TrialSpec]) -> list[dict]:
+    return [_run_one(s) for s in specs]
+
+
 def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
            family_dir: str | None = None) -> Iterator[dict]:
     if workers == 1:
@@ -169,8 +186,10 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
         return
     ctx = mp.get_context("spawn")
     with ctx.Pool(workers, initializer=_init_worker, initargs=(noise, family_dir)) as pool:
-        # group by scene so each worker reuses its compiled scenes
-        yield from pool.imap_unordered(_run_one, specs, chunksize=4)
+        # one task per scene (at most SCENE_BATCH trials): a worker compiles a scene once
+        # and runs its trials, instead of every worker compiling every scene
+        for rows in pool.imap_unordered(_run_batch, scene_batches(specs)):
+            yield from rows
 
 
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
