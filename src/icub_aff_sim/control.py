@@ -34,6 +34,8 @@ CONTROL_DT = 0.04
 #: Integration step of :meth:`CartesianController.settle` [s]: larger, so the velocity
 #: limit lets the reference converge in a few dozen solves.
 SETTLE_DT = 0.1
+#: settle stops early once the reference is within this share of both tolerances.
+SETTLE_EARLY = 0.25
 #: A target is reached when the IK reference is this close [m], [rad].
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.10
@@ -87,6 +89,10 @@ class CartesianController:
         joint_ids = [m.joint(ROBOT + j).id for j in CONTROLLED_JOINTS]
         self._qadr = np.array([m.jnt_qposadr[j] for j in joint_ids])
         self._act = np.array([scene.actuator_id(j) for j in CONTROLLED_JOINTS])
+        # a slice where the actuators are consecutive (cheaper than fancy indexing per step)
+        runs = np.split(self._act, np.flatnonzero(np.diff(self._act) != 1) + 1)
+        self._act_index = (slice(int(self._act[0]), int(self._act[-1]) + 1) if len(runs) == 1
+                           else self._act)
         controlled_dofs = {int(m.jnt_dofadr[j]) for j in joint_ids}
         frozen = [i for i in range(m.nv) if i not in controlled_dofs]
         self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
@@ -122,7 +128,7 @@ class CartesianController:
         """Effector position [m] in the simulation (where the arm really is)."""
         return self.scene.data.site(self.scene.effector_site).xpos.copy()
 
-    def _solve(self, position: np.ndarray, rotation: np.ndarray, dt: float = CONTROL_DT) -> None:
+    def _solve(self, position: np.ndarray, rotation: np.ndarray, dt: float = CONTROL_DT) -> np.ndarray:
         self.frame_task.set_target(
             mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
         )
@@ -131,15 +137,19 @@ class CartesianController:
             damping=1e-4, limits=self.limits, constraints=self.constraints,
         )
         self.configuration.integrate_inplace(vel, dt)
+        return vel
 
     def _step_physics(self, duration: float) -> None:
         m, d = self.scene.model, self.scene.data
-        start = d.ctrl[self._act].copy()
-        goal = self.configuration.q[self._qadr]
+        ctrl = d.ctrl  # one view for the whole period (MjData makes a new one per access)
+        start = ctrl[self._act].copy()
+        delta = self.configuration.q[self._qadr] - start
         n = max(1, round(duration / m.opt.timestep))
+        act = self._act_index
+        step = mujoco.mj_step
         for k in range(1, n + 1):
-            d.ctrl[self._act] = start + (goal - start) * (k / n)
-            mujoco.mj_step(m, d)
+            ctrl[act] = start + delta * (k / n)
+            step(m, d)
 
     def _track(self, targets, rotation: np.ndarray | None, on_step) -> None:
         """One IK solve and one control period of physics per target position [m]."""
@@ -189,8 +199,15 @@ class CartesianController:
         """Solve the IK reference toward a fixed target (no physics) and report the error."""
         rot = self.rotation if rotation is None else rotation
         goal = np.asarray(position, dtype=float)
-        for _ in range(iterations):
+        for i in range(iterations):
             self._solve(goal, rot, SETTLE_DT)
+            # well inside the tolerance: the IK converges geometrically from here on, so
+            # the remaining iterations would not change the verdict (5 of 25 saved or more)
+            if i % 4 == 3:
+                err = self.tracking_error(goal, rot)
+                if (err.position < SETTLE_EARLY * POSITION_TOLERANCE
+                        and err.orientation < SETTLE_EARLY * ORIENTATION_TOLERANCE):
+                    return err
         return self.tracking_error(goal, rot)
 
     def tracking_error(self, position, rotation: np.ndarray | None = None) -> TrackingError:
