@@ -178,3 +178,11 @@ def test_commands_on_the_run_know_its_family(tiny_run, capsys):
                  "--action", "draw"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "gen-000, gen-001" in err
+
+
+def test_select_ranks_the_family_too(tiny_run, capsys):
+    out, _ = tiny_run
+    fam.use_tools_dir(None)
+    assert main(["select", str(out), "--action", "draw"]) == 0
+    printed = capsys.readouterr().out
+    assert "rake" in printed and "gen-000" in printed and "gen-001" in printed

@@ -250,7 +250,7 @@ def _cmd_select(args: argparse.Namespace) -> int:
     if args.object is not None:
         object_kind(args.object)
     data, name, net = _query_network(args)
-    tools = manipulator_views(data.views, "tool")
+    tools = {**manipulator_views(data.views, "tool"), **manipulator_views(data.views, "family")}
     objects = object_views(data.views, "tool", only=args.object)
     if not tools:
         raise ConfigError(f"{args.run} has no tool views to select among")
@@ -262,9 +262,10 @@ def _cmd_select(args: argparse.Namespace) -> int:
     print(f"tools for {action}, network {name} ({net.training_rows} training rows), over every "
           f"(tool view x object view) of {', '.join(objects)}: the fraction of queries whose "
           "posterior promises the effect")
-    print(f"{'rank':<6}{'tool':<8}{'strict (2 vs 3)':>17}{'generous (2 vs 2)':>19}")
+    w = max(8, *(len(t) + 2 for t in ranked))
+    print(f"{'rank':<6}{'tool':<{w}}{'strict (2 vs 3)':>17}{'generous (2 vs 2)':>19}")
     for i, t in enumerate(ranked, start=1):
-        print(f"{i:<6}{t:<8}{strict[t]:>17.2f}{generous[t]:>19.2f}")
+        print(f"{i:<6}{t:<{w}}{strict[t]:>17.2f}{generous[t]:>19.2f}")
     return 0
 
 
@@ -367,7 +368,8 @@ def _add_learning_commands(sub) -> None:
         help="rank the tools for an action by their selection score",
         description="For each tool, the fraction of (tool view x object view) queries whose "
         "posterior meets the action's criterion (strict: two bins vs three; generous: two vs "
-        "two); tools ranked by the strict score. By default over every object's views.",
+        "two); tools ranked by the strict score. By default over every object's views. A run "
+        "with a tool family ranks its generated tools too.",
         epilog="example: icub-aff-sim select runs/real --action draw --object pear",
     )
     p.add_argument("run", type=Path, help="run directory")

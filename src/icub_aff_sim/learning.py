@@ -213,8 +213,9 @@ def run_learning_data(run_dir: Path, cfg: LearningConfig, write_cache: bool = Tr
 
 
 def manipulator_views(views: pa.Table, kind: str) -> dict[str, np.ndarray]:
-    """{name: (n, 12) views} of the hand postures or tools present in the views table."""
-    names = POSTURES if kind == "hand" else TOOLS
+    """{name: (n, 12) views} of the hand postures, built-in tools or (``"family"``) the
+    run's generated tools present in the views table."""
+    names = POSTURES if kind == "hand" else FAMILY_TOOLS if kind == "family" else TOOLS
     present = set(views.column("shape").to_pylist())
     return {m: shape_views(views, m)[1] for m in names if m in present}
 

@@ -464,15 +464,20 @@ def family_sheet(bench: dict, views_dir: Path, path: Path, action: str = "draw",
     names = list(entry["tools"])
     wrong = misjudged_tools(entry)
     rows = (len(names) + columns - 1) // columns
-    fig, axes = plt.subplots(rows, columns, figsize=(2.3 * columns, 2.2 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, columns, figsize=(2.1 * columns, 2.4 * rows), squeeze=False)
     for ax in axes.flat:
         ax.axis("off")
     for ax, name in zip(axes.flat, names, strict=False):
         t = entry["tools"][name]
         png = Path(views_dir) / name / f"{view:03d}.png"
         img = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE) if png.exists() else None
-        if img is not None:
-            ax.imshow(255 - img, cmap="gray", vmin=0, vmax=255)
+        if img is not None and img.any():
+            ys, xs = np.nonzero(img)  # crop to the silhouette, a square with a margin
+            cy, cx = (ys.min() + ys.max()) / 2, (xs.min() + xs.max()) / 2
+            half = 0.6 * max(ys.max() - ys.min(), xs.max() - xs.min(), 8)
+            y0, y1 = int(max(0, cy - half)), int(min(img.shape[0], cy + half + 1))
+            x0, x1 = int(max(0, cx - half)), int(min(img.shape[1], cx + half + 1))
+            ax.imshow(255 - img[y0:y1, x0:x1], cmap="gray", vmin=0, vmax=255)
         ok = t["success"] is not None and t["success"] >= 0.5
         ax.axis("on")
         ax.set_xticks([])
