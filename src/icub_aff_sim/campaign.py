@@ -4,7 +4,11 @@
   the experiment seed and its id, so neither the number of workers nor the order in
   which they finish changes any trial.
 - Executors: ``local`` (worker processes started with *spawn*: each makes its own MuJoCo
-  and EGL state) and ``ray`` (the same trials as Ray tasks; optional extra).
+  and EGL state; one task per scene, so a worker compiles a scene once) and ``ray`` (the
+  same trials as Ray tasks; optional extra).
+- A config's ``[tool_family]`` adds its generated tools after the listed manipulators
+  (family.py); prepare_run writes them into RUN/assets/tools and workers load them from
+  there.
 - Results go to ``RUN/trials/part-*.parquet``, written atomically by this process alone
   every few trials; a campaign killed at any moment (even ``kill -9``) loses at most the
   trials not yet written, and the same command finishes it: trials already in RUN are
