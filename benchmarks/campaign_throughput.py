@@ -51,11 +51,43 @@ def bare_stepping(rows: list[dict]) -> float:
     return total
 
 
+def interleaved(config, limit: int) -> tuple[float, float, float, int]:
+    """Trial execution against bare mj_step of the same scene and simulated time,
+    alternated trial by trial in one process, so a load that comes and goes weighs on
+    both alike. Scenes are built first (not timed). Returns (trial s, bare s, scene build
+    s, trials)."""
+    from icub_aff_sim.campaign import trial_specs
+
+    runner = TrialRunner(config.noise)
+    specs = trial_specs(config)[:: max(1, len(trial_specs(config)) // limit)][:limit]
+    t = time.perf_counter()
+    for s in specs:
+        runner._scene(s.manipulator, s.object)
+    build = time.perf_counter() - t
+    trial_s = bare_s = 0.0
+    n = 0
+    for s in specs:
+        t = time.perf_counter()
+        r = runner.run(s)
+        trial_s += time.perf_counter() - t
+        if r.status != "ok":
+            continue
+        n += 1
+        bare_s += bare_stepping([r.row()])
+    return trial_s, bare_s, build, n
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repetitions", type=int, default=4)
+    parser.add_argument("--interleaved", type=int, default=0, metavar="N",
+                        help="also time N trials against bare stepping, alternated trial by trial")
     args = parser.parse_args()
     config = config_with(args.repetitions)
+    if args.interleaved:
+        trial_s, bare_s, build, n = interleaved(config, args.interleaved)
+        print(f"interleaved, {n} ok trials: bare mj_step / trial execution = {bare_s / trial_s:.2f} "
+              f"(scenes built beforehand in {build:.1f} s, not counted)")
     one = Path(tempfile.mkdtemp())
     s1 = run_campaign(config, one, workers=1, progress=False)
     two = Path(tempfile.mkdtemp())
