@@ -586,7 +586,9 @@ def tool_benchmark_section(bench: dict, rejected: list[dict] | None = None,
     if "draw" in bench:
         wrong = misjudged_tools(bench["draw"])
         text += ["", "### Draw, tool by tool", "",
-                 f"Misjudged: {', '.join(f'{k} ({v})' for k, v in wrong.items()) or 'none'}.", "",
+                 "Misjudged (with k tools succeeding: those among the k best scored that "
+                 "failed, and the succeeding ones scored below them; ties broken by name): "
+                 f"{', '.join(f'{k} ({v})' for k, v in wrong.items()) or 'none'}.", "",
                  tool_ranking_table(bench, "draw")]
     if rejected:
         text += ["", "### Rejected at generation (not run)", ""]
