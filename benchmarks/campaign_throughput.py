@@ -1,8 +1,11 @@
 """Campaign throughput: trials/s and simulated seconds per wall second, side by side with
 bare ``mj_step`` of the same scenes for the same simulated time, and the 2-worker speedup.
 
-Run: ``python benchmarks/campaign_throughput.py [--repetitions 2]``. Uses the paper's
-design (6 manipulators x 2 objects x 4 actions) with fewer repetitions.
+Run: ``python benchmarks/campaign_throughput.py [--repetitions 2] [--interleaved N]
+[--physics-share N]``. Uses the paper's design (6 manipulators x 2 objects x 4 actions)
+with fewer repetitions. ``--physics-share`` times ``mj_step`` inside the trials
+themselves: a resting scene's steps are cheaper than a trial's (no motion, few
+contacts), so the bare-stepping ratio understates how much of a trial is physics.
 """
 
 from __future__ import annotations
@@ -77,13 +80,57 @@ def interleaved(config, limit: int) -> tuple[float, float, float, int]:
     return trial_s, bare_s, build, n
 
 
+def physics_share(config, limit: int) -> tuple[float, float, int, float, float]:
+    """The trials' own physics: the time spent inside mj_step (timed around every call)
+    over the trial execution time, for ``limit`` trials in one process (scenes built
+    first, not timed). Bare stepping of a resting scene is no fair yardstick for this:
+    a trial's steps (arm moving, contacts) cost more than a resting scene's. Returns
+    (trial s, of it in mj_step s, trials, us per trial step, us per bare step)."""
+    from icub_aff_sim.campaign import trial_specs
+
+    runner = TrialRunner(config.noise)
+    all_specs = trial_specs(config)
+    specs = all_specs[:: max(1, len(all_specs) // limit)][:limit]
+    for s in specs:
+        runner._scene(s.manipulator, s.object)
+    real_step = mujoco.mj_step
+    inside = [0.0, 0]
+
+    def timed_step(m, d):
+        t = time.perf_counter()
+        real_step(m, d)
+        inside[0] += time.perf_counter() - t
+        inside[1] += 1
+
+    mujoco.mj_step = timed_step
+    rows = []
+    try:
+        t = time.perf_counter()
+        for s in specs:
+            rows.append(runner.run(s).row())
+        total = time.perf_counter() - t
+    finally:
+        mujoco.mj_step = real_step
+    ok = [r for r in rows if r["status"] == "ok"]
+    bare = bare_stepping(ok)
+    bare_steps = sum(round(r["sim_time"] / 0.002) for r in ok)
+    return total, inside[0], len(specs), 1e6 * inside[0] / max(1, inside[1]), 1e6 * bare / max(1, bare_steps)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repetitions", type=int, default=4)
     parser.add_argument("--interleaved", type=int, default=0, metavar="N",
                         help="also time N trials against bare stepping, alternated trial by trial")
+    parser.add_argument("--physics-share", type=int, default=0, metavar="N",
+                        help="also time mj_step inside N trials: the share of trial time that is physics")
     args = parser.parse_args()
     config = config_with(args.repetitions)
+    if args.physics_share:
+        total, inside, n, per_step, per_bare = physics_share(config, args.physics_share)
+        print(f"physics share, {n} trials: {inside:.2f} s of {total:.2f} s in mj_step = {inside / total:.2f} "
+              f"of trial execution (aim >= 0.6); a trial step costs {per_step:.0f} us, a resting "
+              f"scene's step {per_bare:.0f} us")
     if args.interleaved:
         trial_s, bare_s, build, n = interleaved(config, args.interleaved)
         print(f"interleaved, {n} ok trials: bare mj_step / trial execution = {bare_s / trial_s:.2f} "
