@@ -55,7 +55,9 @@ def test_reference_run_is_complete_and_ok(reference, tmp_path):
     assert reference.num_rows == 4
     assert set(reference.column("status").to_pylist()) == {"ok"}
     rows = {r["trial_id"]: r for r in reference.to_pylist()}
-    assert rows["rake-ylego-draw-000"]["dx"] > 0.07
+    # with the robot's own noise (issue 12) this seed's rake draw lands short of the object:
+    # a full simulation, not an effect to pin (tests/test_trial.py pins the directions)
+    assert rows["rake-ylego-draw-000"]["sim_time"] > 5.0
     assert rows["straight-ylego-tapFromLeft-000"]["dy"] > 0.05
 
 
@@ -66,8 +68,19 @@ def test_two_workers_give_the_same_table(tiny, reference, tmp_path):
 
 def test_ray_gives_the_same_table(tiny, reference, tmp_path):
     pytest.importorskip("ray", reason="ray is in the test extras; install with .[test]")
-    run_campaign(tiny, tmp_path, workers=2, executor="ray", progress=False)
-    assert read_trials(tmp_path).equals(reference)
+    from loopback import run_python, unavailable
+
+    if (why := unavailable()) is not None:
+        pytest.skip(why)
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(TINY)
+    code = ("import sys; from icub_aff_sim.campaign import run_campaign; "
+            "from icub_aff_sim.config import load_config; "
+            "run_campaign(load_config(sys.argv[1]), sys.argv[2], workers=2, executor='ray', "
+            "progress=False)")
+    done = run_python(["-c", code, str(cfg), str(tmp_path / "run")], timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert read_trials(tmp_path / "run").equals(reference)
 
 
 def test_resume_finishes_with_one_row_per_trial(tiny, reference, tmp_path):
@@ -102,7 +115,7 @@ def test_kill_9_then_rerun_gives_the_uninterrupted_table(tiny, reference, tmp_pa
 def test_manifest_and_refusing_another_experiment(tiny, tmp_path, capsys):
     run_campaign(tiny, tmp_path, workers=1, limit=0, progress=False)
     manifest = json.loads((tmp_path / "manifest.json").read_text())
-    assert manifest["format_version"] == 1 and manifest["config_hash"] == tiny.digest()
+    assert manifest["format_version"] == 2 and manifest["config_hash"] == tiny.digest()
     other = tmp_path / "other.toml"
     other.write_text(TINY.replace("seed = 3", "seed = 4"))
     assert main(["collect", "--config", str(other), "--out", str(tmp_path), "--quiet"]) == 2
@@ -143,4 +156,25 @@ def test_shipped_configs_are_valid():
     paper = load_config(root / "paper.toml")
     assert len(trial_specs(paper)) == 480
     assert len(trial_specs(load_config(root / "smoke.toml"))) == 8
+    soak = load_config(root / "soak.toml")  # the paper's design, every noise widened
+    assert len(trial_specs(soak)) == 2016
+    assert soak.noise.hand_region == pytest.approx(
+        [v + d for v, d in zip(paper.noise.hand_region, (-0.04, 0.04, -0.04, 0.04), strict=True)])
+    assert (soak.noise.friction_range, soak.noise.mass_range) == ((0.4, 1.6), (0.5, 1.5))
     assert parse_config(TINY).campaign.actions == ("tapFromLeft", "draw")
+
+
+@pytest.mark.slow
+def test_ray_campaign_survives_losing_a_node():
+    """A real two-node Ray cluster (CPU-less head, two 1-CPU nodes) in a loopback-only
+    namespace; one worker node removed mid-campaign: every trial exactly once, exit 0
+    (benchmarks/ray_lost_node.py; minutes on a busy 2-core machine, hence slow)."""
+    pytest.importorskip("ray", reason="ray is in the test extras; install with .[test]")
+    from loopback import unavailable
+
+    if (why := unavailable()) is not None:
+        pytest.skip(why)
+    script = Path(__file__).parents[1] / "benchmarks" / "ray_lost_node.py"
+    done = subprocess.run([sys.executable, str(script), "--repetitions", "1"], capture_output=True,
+                          text=True, timeout=1800)
+    assert done.returncode == 0 and "PASS" in done.stdout, done.stdout[-3000:]

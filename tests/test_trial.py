@@ -13,7 +13,9 @@ from icub_aff_sim.trial import TrialRunner, TrialSpec
 
 @pytest.fixture(scope="module")
 def runner():
-    return TrialRunner()
+    # the directions are the actions' geometry: without the robot's noise (its spread is
+    # tests/test_noise.py's), so that one trial per case can say
+    return TrialRunner(NoiseConfig().without_robot_noise())
 
 
 def spec(man, obj, action, seed=11, rep=0):
@@ -43,14 +45,16 @@ def test_a_trial_depends_on_its_seed_alone(runner):
     a = runner.run(spec("arched", "pear", "tapFromLeft", seed=5)).row()
     runner.run(spec("arched", "pear", "push", seed=6))  # the scene is reused in between
     b = runner.run(spec("arched", "pear", "tapFromLeft", seed=5)).row()
-    fresh = TrialRunner().run(spec("arched", "pear", "tapFromLeft", seed=5)).row()
+    fresh = TrialRunner(runner.noise).run(spec("arched", "pear", "tapFromLeft", seed=5)).row()
     assert a == b == fresh
     c = runner.run(spec("arched", "pear", "tapFromLeft", seed=8)).row()
     assert c["init_x"] != a["init_x"]
 
 
 def test_unsafe_plans_are_recorded_not_attempted():
-    far = TrialRunner(NoiseConfig(hand_region=(-0.60, -0.58, -0.20, -0.18)))
+    # no vision error: the plan is made from where the object is (the check is on the plan)
+    far = TrialRunner(NoiseConfig(hand_region=(-0.60, -0.58, -0.20, -0.18), vision_sd=(0.0, 0.0),
+                                  vision_lateral_sd=(0.0, 0.0)))
     result = far.run(spec("straight", "pear", "push"))
     assert result.status == "unsafe"
     assert "outside [-0.51, -0.23]" in result.reason

@@ -40,6 +40,10 @@ _LAZY = {
     "Scene": "scene",
     "Imaginer": "imagination",
     "imagine": "imagination",
+    "write_imagination": "imagination",
+    "view_plan": "imagination",
+    "left_eye_pose": "eye",
+    "view_fidelity": "fidelity",
     "CartesianController": "control",
     "plan_action": "actions",
     "TrialRunner": "trial",
@@ -58,6 +62,9 @@ _LAZY = {
     "export_published": "published",
     "expand_affordances": "dataset",
     "read_trials": "dataset",
+    "read_trajectories": "dataset",
+    "TrajectoryRecorder": "trajectory",
+    "replay_trial": "replay",
 }
 
 

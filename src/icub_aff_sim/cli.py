@@ -14,7 +14,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from . import __version__  # noqa: E402
-from .errors import ConfigError, IcubAffSimError  # noqa: E402
+from .errors import ConfigError, IcubAffSimError, Interrupted  # noqa: E402
 from .vocabulary import DESCRIPTORS, MANIPULATORS, OBJECTS, SHAPES  # noqa: E402
 
 EXIT_ERROR = 2
@@ -31,12 +31,25 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def _cmd_imagine(args: argparse.Namespace) -> int:
-    from .imagination import imagine
+def _views(text: str) -> int | str:
+    if text == "published":
+        return text
+    try:
+        return int(text)  # imagine checks the count (one-line error, exit 2)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a count or 'published', got {text!r}") from None
 
-    summary = imagine(args.shapes, args.views, args.out, size=args.size, seed=args.seed,
+
+def _cmd_imagine(args: argparse.Namespace) -> int:
+    from .imagination import imagine, write_imagination
+    from .rundir import check_output_dir
+
+    check_output_dir(args.out)
+
+    summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
                       progress=not args.quiet)
-    total = len(dict.fromkeys(args.shapes)) * args.views
+    write_imagination(summary, args.out)
+    total = len(summary.views)
     print(f"rendered {total} views of {len(dict.fromkeys(args.shapes))} shapes in "
           f"{summary.seconds:.1f} s: {len(summary.rows)} silhouettes described, "
           f"{len(summary.failures)} failed")
@@ -58,19 +71,40 @@ def _cmd_describe(args: argparse.Namespace) -> int:
         raise ConfigError(f"--threshold must be within 0..254, got {args.threshold}")
     if args.smooth < 0:
         raise ConfigError(f"--smooth must be 0 (off) or a kernel size in px, got {args.smooth}")
-    rows = [(str(path), describe_image(path, args.threshold, args.smooth)) for path in args.images]
+    from .errors import FeatureError
+
     writer = csv.writer(sys.stdout, lineterminator="\n")
     writer.writerow(["image", *DESCRIPTORS])
-    for path, d in rows:
-        writer.writerow([path, *(f"{d[k]:.6g}" for k in DESCRIPTORS)])
+    failed = 0
+    for path in args.images:  # a bad image is reported by name; the others go on
+        try:
+            d = describe_image(path, args.threshold, args.smooth)
+        except FeatureError as exc:
+            failed += 1
+            said = str(exc) if str(path) in str(exc) else f"{path}: {exc}"
+            print(f"icub-aff-sim describe: error: {said}", file=sys.stderr)
+            continue
+        writer.writerow([str(path), *(f"{d[k]:.6g}" for k in DESCRIPTORS)])
+    if failed:
+        return EXIT_ERROR if failed == len(args.images) else EXIT_PARTIAL
     return 0
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce
+    from .config import load_config
+    from .rundir import RunDir, check_output_dir
 
-    summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet,
-                        real=args.real)
+    load_config(args.config)  # config errors first, then the lock, then the heavy imports
+    check_output_dir(args.out)
+    if args.real is not None:
+        from .published import check_real_path
+
+        check_real_path(args.real)
+    with RunDir(args.out).lock("reproduce"):
+        from .reproduce import reproduce
+
+        summary = reproduce(args.config, args.out, workers=args.workers, progress=not args.quiet,
+                            real=args.real)
     for name, what in summary.stages.items():
         print(f"{name}: {what}")
     print(f"wrote {summary.report} in {summary.seconds:.0f} s")
@@ -78,49 +112,100 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_collect(args: argparse.Namespace) -> int:
-    from .campaign import run_campaign
     from .config import load_config
+    from .rundir import RunDir, check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
-    summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
-                           limit=args.limit, progress=not args.quiet)
+    check_output_dir(args.out)
+    # the lock before the simulator's imports: a second collect is refused at once
+    with RunDir(args.out).lock("collect"):
+        from .campaign import run_campaign
+
+        summary = run_campaign(config, args.out, workers=args.workers, executor=args.executor,
+                               limit=args.limit, progress=not args.quiet, record=args.record)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(summary.counts.items())) or "nothing to do"
     rate = summary.ran / summary.seconds if summary.seconds > 0 else 0.0
     print(f"collect {config.name}: {summary.ran} trials run in {summary.seconds:.1f} s "
           f"({rate:.2f} trials/s), {summary.skipped} already done, of {summary.total}: {counts}")
     print(f"wrote {args.out}/trials/part-*.parquet and {args.out}/manifest.json")
+    if args.record:
+        print(f"wrote {args.out}/trajectories/part-*.parquet (25 Hz, every attempted trial)")
     return 0
 
 
-def _trials(run: Path):
-    from .dataset import read_trials
+def _run(path: Path):
+    """The RunDir at ``path``, refused in one line if it is not a run (manifest checked)."""
+    from .rundir import RunDir
 
-    if not (Path(run) / "trials").is_dir():
-        raise ConfigError(f"{run} is not a run directory (no trials/ folder); run `icub-aff-sim collect` first")
-    return read_trials(run)
+    return RunDir(path).require_run()
+
+
+def _trials(run: Path):
+    return _run(run).trials()
 
 
 def _cmd_plot_effects(args: argparse.Namespace) -> int:
     import pyarrow.compute as pc
 
     from .report import effects_figure
+    from .rundir import check_output_file
 
-    trials = _trials(args.run)
+    run = _run(args.run)
+    out = args.out or run.effects_figure
+    check_output_file(out)
+    trials = run.trials()
     ok = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
     if not ok:
         raise ConfigError(f"{args.run} has no ok trial to plot")
-    out = args.out or Path(args.run) / "report" / "effects.png"
-    effects_figure(ok, out, title=f"effects of {len(ok)} trials in {args.run}")
-    print(f"wrote {out} ({len(ok)} trials)")
+    paths = None
+    if args.paths:
+        from .dataset import read_trajectories
+
+        table = read_trajectories(args.run, [r["trial_id"] for r in ok])
+        if table.num_rows == 0:
+            raise ConfigError(f"{args.run} has no trajectories; collect with --record first")
+        import numpy as np
+
+        ids = np.asarray(table.column("trial_id").to_pylist(), dtype=object)
+        xy = np.column_stack([table.column("object_x").to_numpy(), table.column("object_y").to_numpy()])
+        starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+        paths = {ids[a]: xy[a:b] for a, b in zip(starts, np.r_[starts[1:], len(ids)], strict=True)}
+    effects_figure(ok, out, title=f"effects of {len(ok)} trials in {args.run}", paths=paths)
+    drawn = f", {len(paths)} object paths" if paths is not None else ""
+    print(f"wrote {out} ({len(ok)} trials{drawn})")
     return 0
 
 
 def _cmd_fidelity(args: argparse.Namespace) -> int:
     from .fidelity import fidelity, format_fidelity
 
-    trials = _trials(args.run)
-    print(format_fidelity(fidelity(trials), include_missing=args.all))
+    if args.run is None and args.views is None:
+        raise ConfigError("give a run directory, --views RUN_OR_VIEWS_DIR, or both")
+    if args.run is not None:
+        trials = _trials(args.run)
+        print(format_fidelity(fidelity(trials), include_missing=args.all))
+    if args.views is not None:
+        if args.run is not None:
+            print()
+        print(_view_fidelity_text(args.views))
     return 0
+
+
+def _view_fidelity_text(path: Path) -> str:
+    """The descriptor table of the views in PATH (a run, or a folder imagine wrote)."""
+    from .dataset import read_views
+    from .fidelity import format_view_fidelity, view_fidelity
+
+    path = Path(path)
+    table = path / "views" / "views.parquet" if (path / "views" / "views.parquet").exists() \
+        else path / "views.parquet"
+    if not table.exists():
+        raise ConfigError(f"{path} holds no views.parquet (nor views/views.parquet); run "
+                          "`icub-aff-sim imagine ... --out DIR` first")
+    rows = view_fidelity(read_views(table))
+    if not rows:
+        raise ConfigError(f"{table} has no views of a shape with published descriptors")
+    return format_view_fidelity(rows)
 
 
 # --- learning: published data, evaluation, queries, regression (issue 4) --------------
@@ -140,9 +225,10 @@ def _cmd_import_published(args: argparse.Namespace) -> int:
 def _cmd_export_published(args: argparse.Namespace) -> int:
     from .published import export_published
 
-    out = args.out or Path(args.run) / "published"
-    own = out.resolve() == (Path(args.run) / "published").resolve()
-    s = export_published(args.run, out, overwrite=args.force or own)
+    run = _run(args.run)
+    out = args.out or run.published_dir
+    own = out.resolve() == run.published_dir.resolve()
+    s = export_published(run, out, overwrite=args.force or own)
     print(f"exported {s.hand_trials} hand trials and {s.tool_trials} tool trials of {args.run} "
           f"to {', '.join(str(f) for f in s.files)} (u, v pixel columns written as 0)")
     for note in s.notes:
@@ -180,9 +266,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .learning import evaluate_run
     from .report import metrics_text, write_metrics
 
-    metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction,
-                           tool_effect_noise=args.tool_noise)
-    path = write_metrics(args.run, metrics)
+    run = _run(args.run)
+    with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
+        metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction,
+                               tool_effect_noise=args.tool_noise)
+        path = write_metrics(run, metrics)
     if args.json:
         print(json.dumps(metrics, indent=2))
     else:
@@ -271,9 +359,12 @@ def _cmd_select(args: argparse.Namespace) -> int:
 
 def _cmd_regress(args: argparse.Namespace) -> int:
     from .regression import compare_golden, read_golden, regression_predictions, write_golden
+    from .rundir import check_output_file
 
     if not args.tolerance >= 0:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
+    if args.update:
+        check_output_file(args.golden, "--golden")
     current = regression_predictions(args.run, args.hand_noise, args.seed,
                                      tool_effect_noise=args.tool_noise)
     n = len(current["predictions"])
@@ -441,6 +532,86 @@ def _add_transfer_command(sub) -> None:
     p.set_defaults(func=_cmd_transfer)
 
 
+# --- looking at a trial: replay and the viewer (issue 11) ------------------------------
+
+def _fps(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected frames per second, got {text!r}") from None
+    if not 0 < value <= 25:
+        raise argparse.ArgumentTypeError(f"--fps must be within (0, 25] (the control rate), got {text}")
+    return value
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from .replay import check_video_path, replay_trial
+
+    out = check_video_path(args.out or Path(f"{args.trial_id}.mp4"))
+    s = replay_trial(args.run, args.trial_id, out, camera=args.camera, size=args.size,
+                     fps=args.fps, overlay=not args.no_overlay)
+    phases = ", ".join(f"{k} {v}" for k, v in s.phases.items())
+    print(f"wrote {s.path}: {s.frames} frames {s.size[0]}x{s.size[1]} at {args.fps:g} fps "
+          f"({phases}) in {s.seconds:.1f} s")
+    print(f"{s.trial_id}: {s.verdict()}")
+    return 0 if s.matches else 1
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .replay import view
+
+    def opened():
+        print(f"viewer open: {args.manipulator}" + (f" and {args.object}" if args.object else "")
+              + " at the home pose; close the window to quit", flush=True)
+
+    view(args.manipulator, args.object, seconds=args.seconds, on_open=opened)
+    # the viewer's GLFW state and MuJoCo's EGL teardown crash the interpreter's
+    # finalisation now and then (segfault after the window closed): nothing is left to
+    # write, so leave without it
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
+
+
+def _add_replay_commands(sub) -> None:
+    p = sub.add_parser(
+        "replay",
+        help="re-simulate one trial of a run and write it as a video",
+        description="Run trial TRIAL_ID of RUN again from the run's config and the trial's "
+        "seed (a trial depends on nothing else), render it offscreen (EGL) and write an MP4 "
+        "or GIF. The replayed final object position is compared with the stored one "
+        "(exactly: float64) and the verdict printed; exit status 1 on a mismatch (both "
+        "positions are shown). Cameras: side (default, from the robot's left front), eye "
+        "(the robot's eye), or any camera of the scene.",
+        epilog="example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4",
+    )
+    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("trial_id", metavar="TRIAL_ID", help="e.g. rake-pear-draw-000")
+    p.add_argument("--out", type=Path, default=None,
+                   help="FILE.mp4 or FILE.gif (default ./TRIAL_ID.mp4)")
+    p.add_argument("--camera", default="side", help="side (default), eye or a scene camera name")
+    p.add_argument("--size", type=_size, default=(320, 240), help="frame size WxH (default 320x240)")
+    p.add_argument("--fps", type=_fps, default=25.0,
+                   help="frames per simulated second, at most 25 (default 25: real time)")
+    p.add_argument("--no-overlay", action="store_true",
+                   help="no text (trial, phase, time) and no object path")
+    p.set_defaults(func=_cmd_replay)
+
+    p = sub.add_parser(
+        "view",
+        help="open the interactive MuJoCo viewer on a scene at the home pose",
+        description="mujoco.viewer on the scene of a manipulator (and an object on the "
+        "table), the arm at its home pose, the physics running in real time. Needs a "
+        "display; on a headless machine use `replay`.",
+        epilog="example: icub-aff-sim view --manipulator rake --object pear",
+    )
+    p.add_argument("--manipulator", required=True, help=f"one of {', '.join(MANIPULATORS)}")
+    p.add_argument("--object", default=None, help=f"one of {', '.join(OBJECTS)} (default none)")
+    p.add_argument("--seconds", type=float, default=None,
+                   help="close the viewer after this long (default: when its window closes)")
+    p.set_defaults(func=_cmd_view)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="icub-aff-sim",
@@ -454,16 +625,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "imagine",
         help="render silhouettes of hand postures, tools or objects from many viewpoints",
-        description="Render N viewpoints per shape offscreen (EGL) and describe each silhouette. "
-        "Hands and tools: the arm perturbation scheme of the 2017 experiment, seen from above "
-        "the hand; objects: on the table, seen from above at varied poses. Writes "
+        description="Render the viewpoints of each shape offscreen (EGL) from the robot's left eye "
+        "(iKin's eye chain, the iCub camera's intrinsics) and describe each silhouette. "
+        "Hands: the published arm perturbations of the 2017 imagination, head at the logged "
+        "joints (neck pitch -30, yaw +30); tools: held over the table as in the trials; objects: "
+        "on the table at the trials' positions; the head looks at tools and objects. Writes "
         "DIR/<shape>/NNN.png, DIR/views.parquet, DIR/views.csv and DIR/contact_sheet.png. "
         f"Shapes: {', '.join(SHAPES)}.",
         epilog="example: icub-aff-sim imagine straight arched bent stick rake hook pear ylego "
-        "--views 12 --out runs/imagination",
+        "lemon wball --out runs/imagination",
     )
     p.add_argument("shapes", nargs="+", metavar="SHAPE", help="manipulator or object names")
-    p.add_argument("--views", type=int, default=12, help="viewpoints per shape (default 12)")
+    p.add_argument("--views", type=_views, default="published",
+                   help="viewpoints per shape, or 'published' (default): the published arm "
+                   "perturbations of each hand posture (15, 15, 13), 12-13 per tool and object")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--size", type=_size, default=(320, 240), help="image size WxH (default 320x240)")
     p.add_argument("--seed", type=int, default=0, help="seed of the viewpoint order (default 0)")
@@ -506,6 +681,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="local processes (default) or Ray tasks (pip install -e '.[ray]')")
     p.add_argument("--limit", type=int, default=None, help="run at most N of the remaining trials")
+    p.add_argument("--record", action="store_true",
+                   help="also write per-step trajectories (25 Hz: time, phase, torso and arm "
+                   "joints, effector and object poses, contact) to OUT/trajectories/; trials "
+                   "already in OUT without one are simulated again for it")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_collect)
 
@@ -518,6 +697,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("run", type=Path, help="run directory")
     p.add_argument("--out", type=Path, default=None, help="PNG path (default RUN/report/effects.png)")
+    p.add_argument("--paths", action="store_true",
+                   help="draw each trial's object path from RUN/trajectories (collect --record)")
     p.set_defaults(func=_cmd_plot_effects)
 
     p = sub.add_parser(
@@ -526,11 +707,16 @@ def build_parser() -> argparse.ArgumentParser:
         description="Per manipulator x object x action: the simulated mean and sd of (dx, dy) "
         "beside the real iCub's (2017 datasets). A cell agrees when the mean along the "
         "action's main axis (y for taps, x for push and draw) has the real sign and class "
-        "(moving: |mean| >= 2.5 cm).",
-        epilog="example: icub-aff-sim fidelity runs/paper",
+        "(moving: |mean| >= 2.5 cm). Beside them, each cell's spread ratio (sim sd / real sd, "
+        "dx and dy; the real sds are population sds) and the median ratio for hands and for tools.",
+        epilog="example: icub-aff-sim fidelity runs/paper --views runs/paper",
     )
-    p.add_argument("run", type=Path, help="run directory")
+    p.add_argument("run", type=Path, nargs="?", default=None, help="run directory")
     p.add_argument("--all", action="store_true", help="also list real cells the run has no trial for")
+    p.add_argument("--views", type=Path, default=None, metavar="RUN_OR_VIEWS_DIR",
+                   help="also (or only) compare the views' descriptor means with the published "
+                   "means and spreads: distance in published sd; within tolerance: hands within "
+                   "0.05, tools and objects within 1 sd")
     p.set_defaults(func=_cmd_fidelity)
 
     p = sub.add_parser(
@@ -557,6 +743,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_learning_commands(sub)
     _add_transfer_command(sub)
+    _add_replay_commands(sub)
     return parser
 
 
@@ -575,6 +762,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         _use_run_family(args)
         return args.func(args)
+    except Interrupted as exc:  # saved what it had: say so, and how to resume
+        print(f"icub-aff-sim {args.command}: {exc}", file=sys.stderr)
+        return exc.exit_status
     except IcubAffSimError as exc:
         print(f"icub-aff-sim {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR

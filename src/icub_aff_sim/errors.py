@@ -28,6 +28,10 @@ class RenderError(IcubAffSimError):
     """Offscreen rendering failed (no EGL, bad size, ...)."""
 
 
+class DisplayError(RenderError):
+    """The interactive viewer needs a display, and there is none."""
+
+
 class SimulationError(IcubAffSimError):
     """The physics became unstable (NaN, object off the table, ...)."""
 
@@ -46,3 +50,14 @@ class ModelError(IcubAffSimError):
 
 class ToolGeometryError(ConfigError):
     """A generated tool cannot be used: its head hits the hand, or it meets the table."""
+
+
+class Interrupted(IcubAffSimError):
+    """The user stopped a command (Ctrl-C, SIGTERM) after it saved what it had.
+
+    ``exit_status`` is 128 + the signal number (130 for Ctrl-C, 143 for SIGTERM).
+    """
+
+    def __init__(self, message: str, exit_status: int):
+        super().__init__(message)
+        self.exit_status = exit_status

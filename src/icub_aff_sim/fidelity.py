@@ -89,7 +89,7 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
     """The fidelity table as text; cells without simulated trials only with include_missing."""
     lines = [
         f"{'manipulator':<9} {'object':<6} {'action':<13} {'n':>3}  "
-        f"{'sim dx':>14} {'real dx':>14}  {'sim dy':>14} {'real dy':>14}  agree",
+        f"{'sim dx':>14} {'real dx':>14}  {'sim dy':>14} {'real dy':>14}  agree  sd ratio dx  dy",
     ]
 
     def ms(mean, sd):
@@ -106,9 +106,11 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
         else:
             sim_dx, sim_dy = ms(r.sim.mean_dx, r.sim.sd_dx), ms(r.sim.mean_dy, r.sim.sd_dy)
             n, mark = r.sim.n, "yes" if r.agree else "NO"
+        ratio = spread_ratios(r)
+        ratio_text = "" if ratio is None else f"  {ratio[0]:>11.2f} {ratio[1]:>4.2f}"
         lines.append(
             f"{m:<9} {o:<6} {a:<13} {n:>3}  {sim_dx:>14} {ms(r.real.mean_dx, r.real.sd_dx):>14}  "
-            f"{sim_dy:>14} {ms(r.real.mean_dy, r.real.sd_dy):>14}  {mark}"
+            f"{sim_dy:>14} {ms(r.real.mean_dy, r.real.sd_dy):>14}  {mark:<5}{ratio_text}"
         )
     have = [r for r in rows if r.agree is not None]
     agree = sum(1 for r in have if r.agree)
@@ -118,4 +120,159 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
         f"agreement: {agree} of {len(have)} cells with data (of {len(rows)} real cells): main-axis "
         f"mean of the same sign and class (moving: |mean| >= {MOVING * 100:.1f} cm)"
     )
+    lines += [spread_line(s) for s in spread_summary(rows)]
     return "\n".join(lines)
+
+
+# --- the imagination against the real robot's views (REFERENCE section 4) -------------
+
+#: The five shape descriptors whose published means and spreads are compared.
+SHAPE_DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
+#: A hand mean is within tolerance when within this of the published mean: the hands
+#: come from one CAD model, so their published spreads (0.01-0.04) are tighter than any
+#: stand-in hand can be held to.
+HAND_TOLERANCE = 0.05
+#: A tool or object mean is within tolerance when within this many published sd.
+SD_TOLERANCE = 1.0
+#: The tools and objects of the 2017 trials (the others have published views only).
+CAMPAIGN_SHAPES = ("stick", "rake", "hook", "pear", "ylego")
+
+
+@dataclass(frozen=True)
+class PublishedDescriptor:
+    views: int
+    mean: float
+    sd: float
+
+
+@dataclass(frozen=True)
+class DescriptorRow:
+    """One shape's descriptor: simulated mean and sd over its views, published mean and sd."""
+
+    shape: str
+    descriptor: str
+    n: int
+    mean: float
+    sd: float
+    real: PublishedDescriptor
+    is_hand: bool
+
+    @property
+    def distance_sd(self) -> float:
+        """|simulated mean - published mean| in published standard deviations."""
+        return abs(self.mean - self.real.mean) / self.real.sd
+
+    @property
+    def within(self) -> bool:
+        if self.is_hand:
+            return abs(self.mean - self.real.mean) <= HAND_TOLERANCE + 1e-9
+        return self.distance_sd <= SD_TOLERANCE
+
+
+def published_descriptors() -> dict[tuple[str, str], PublishedDescriptor]:
+    """The real robot's descriptor mean and sd per (shape, descriptor)."""
+    text = resources.files("icub_aff_sim").joinpath("data/real_descriptors.csv").read_text()
+    rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
+    return {
+        (r["shape"], r["descriptor"]): PublishedDescriptor(int(r["views"]), float(r["mean"]), float(r["sd"]))
+        for r in rows
+    }
+
+
+def view_fidelity(views: pa.Table) -> list[DescriptorRow]:
+    """One row per (shape with published descriptors and views here) x descriptor."""
+    from .vocabulary import POSTURES
+
+    real = published_descriptors()
+    shapes = views.column("shape").to_pylist()
+    out = []
+    for shape in dict.fromkeys(s for s, _ in real):
+        keep = [i for i, s in enumerate(shapes) if s == shape]
+        if not keep:
+            continue
+        for d in SHAPE_DESCRIPTORS:
+            a = np.asarray(views.column(d).take(keep).to_pylist(), dtype=float)
+            sd = float(a.std(ddof=1)) if len(a) > 1 else 0.0
+            out.append(DescriptorRow(shape, d, len(a), float(a.mean()), sd, real[(shape, d)],
+                                     shape in POSTURES))
+    return out
+
+
+def view_fidelity_counts(rows: list[DescriptorRow]) -> dict[str, tuple[int, int]]:
+    """(within tolerance, compared) for the hands and for the tools and objects."""
+    hands = [r for r in rows if r.is_hand]
+    others = [r for r in rows if not r.is_hand]
+    return {"hands": (sum(r.within for r in hands), len(hands)),
+            "tools_objects": (sum(r.within for r in others), len(others))}
+
+
+def format_view_fidelity(rows: list[DescriptorRow]) -> str:
+    """The descriptor table as text, with the counts within tolerance."""
+    lines = [f"{'shape':<9} {'descriptor':<13} {'n':>3}  {'sim':>12} {'real':>12}  {'|d|/sd':>6}  within"]
+    for r in rows:
+        lines.append(
+            f"{r.shape:<9} {r.descriptor:<13} {r.n:>3}  {r.mean:6.3f}±{r.sd:5.3f} "
+            f"{r.real.mean:6.3f}±{r.real.sd:5.3f}  {r.distance_sd:6.1f}  {'yes' if r.within else 'NO'}"
+        )
+    counts = view_fidelity_counts(rows)
+    lines.append(
+        f"hands: {counts['hands'][0]} of {counts['hands'][1]} means within "
+        f"{HAND_TOLERANCE} of the published; tools and objects: {counts['tools_objects'][0]} of "
+        f"{counts['tools_objects'][1]} within {SD_TOLERANCE:g} published sd"
+    )
+    campaign = [r for r in rows if r.shape in CAMPAIGN_SHAPES and not r.is_hand]
+    if campaign and len(campaign) != counts["tools_objects"][1]:
+        lines.append(f"  of which the 2017 campaign's tools and objects "
+                     f"({', '.join(s for s in CAMPAIGN_SHAPES if any(r.shape == s for r in campaign))}): "
+                     f"{sum(r.within for r in campaign)} of {len(campaign)}")
+    return "\n".join(lines)
+
+
+# --- spreads (issue 12) ------------------------------------------------------------------
+
+
+def spread_ratios(row: FidelityRow) -> tuple[float, float] | None:
+    """(sim sd / real sd) of dx and of dy for one cell; None without >= 2 simulated trials.
+
+    The real table's sds are population sds (divided by n: the per-trial data of the
+    published dataset gives them so), the simulated ones sample sds (n - 1): the ratio
+    puts the simulated one on the real one's footing, so the real data against itself
+    gives 1.
+    """
+    if row.sim is None or row.sim.n < 2:
+        return None
+    k = np.sqrt((row.sim.n - 1) / row.sim.n)
+    return (k * row.sim.sd_dx / row.real.sd_dx if row.real.sd_dx > 0 else float("nan"),
+            k * row.sim.sd_dy / row.real.sd_dy if row.real.sd_dy > 0 else float("nan"))
+
+
+@dataclass(frozen=True)
+class SpreadSummary:
+    """Median sim/real sd ratio over the cells of one kind of manipulator [dimensionless]."""
+
+    kind: str  # "hands" or "tools"
+    cells: int
+    median: float  # over cells and both axes
+    median_dx: float
+    median_dy: float
+
+
+def spread_summary(rows: list[FidelityRow]) -> list[SpreadSummary]:
+    """The median spread ratio for hands and for tools (kinds without data are left out)."""
+    from .vocabulary import manipulator
+
+    out = []
+    for kind, is_tool in (("hands", False), ("tools", True)):
+        ratios = [r for row in rows if manipulator(row.cell[0]).is_tool == is_tool
+                  if (r := spread_ratios(row)) is not None]
+        if not ratios:
+            continue
+        a = np.asarray(ratios, dtype=float)
+        out.append(SpreadSummary(kind, len(a), float(np.nanmedian(a)), float(np.nanmedian(a[:, 0])),
+                                 float(np.nanmedian(a[:, 1]))))
+    return out
+
+
+def spread_line(s: SpreadSummary) -> str:
+    return (f"median spread ratio (sim sd / real sd), {s.kind}: {s.median:.2f} over {s.cells} cells "
+            f"and both axes (dx {s.median_dx:.2f}, dy {s.median_dy:.2f})")

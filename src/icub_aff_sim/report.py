@@ -17,10 +17,29 @@ THUMB = (128, 96)  # (width, height) [px]
 LABEL_W = 110  # [px]
 
 
+def _crop(mask: np.ndarray, thumb: tuple[int, int], margin: float = 0.15) -> np.ndarray:
+    """``mask`` cut to its foreground's box (plus ``margin``) at the thumbnail's aspect."""
+    ys, xs = np.nonzero(mask)
+    if not len(xs):
+        return mask
+    cx, cy = (xs.min() + xs.max()) / 2, (ys.min() + ys.max()) / 2
+    half_w = max(xs.max() - xs.min() + 1, (ys.max() - ys.min() + 1) * thumb[0] / thumb[1]) * (0.5 + margin)
+    half_h = half_w * thumb[1] / thumb[0]
+    x0, x1 = int(round(cx - half_w)), int(round(cx + half_w))
+    y0, y1 = int(round(cy - half_h)), int(round(cy + half_h))
+    out = np.zeros((y1 - y0, x1 - x0), mask.dtype)
+    sx0, sy0 = max(x0, 0), max(y0, 0)
+    sx1, sy1 = min(x1, mask.shape[1]), min(y1, mask.shape[0])
+    out[sy0 - y0 : sy1 - y0, sx0 - x0 : sx1 - x0] = mask[sy0:sy1, sx0:sx1]
+    return out
+
+
 def contact_sheet(
-    masks: Mapping[str, Sequence[np.ndarray | None]], path: Path, thumb: tuple[int, int] = THUMB
+    masks: Mapping[str, Sequence[np.ndarray | None]], path: Path, thumb: tuple[int, int] = THUMB,
+    crop: bool = False,
 ) -> Path:
-    """One row of thumbnails per shape (label on the left); failed views drawn crossed out."""
+    """One row of thumbnails per shape (label on the left); failed views drawn crossed out.
+    With ``crop`` each tile shows its silhouette's box (the silhouettes' scale differs)."""
     w, h = thumb
     n = max((len(v) for v in masks.values()), default=1)
     rows = []
@@ -34,7 +53,8 @@ def contact_sheet(
                 cv2.line(tile, (0, 0), (w - 1, h - 1), 90, 2)
                 cv2.line(tile, (0, h - 1), (w - 1, 0), 90, 2)
             else:
-                tile = 255 - cv2.resize(mask.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_AREA)
+                shown = _crop(mask, thumb) if crop else mask
+                tile = 255 - cv2.resize(shown.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_AREA)
             row[:, x : x + w] = tile
         rows.append(row)
         rows.append(np.full((2, row.shape[1]), 180, np.uint8))
@@ -52,11 +72,14 @@ ACTION_COLOURS = {
 }
 
 
-def effects_figure(rows: Sequence[dict], path: Path, title: str = "") -> Path:
+def effects_figure(rows: Sequence[dict], path: Path, title: str = "",
+                   paths: Mapping[str, np.ndarray] | None = None) -> Path:
     """The paper's Figure 3: one panel per manipulator, effects coloured by action.
 
     Each point is one ``ok`` trial's effect, drawn as seen from above with the robot at
     the bottom: right = the robot's right (+dy), up = away from the robot (-dx) [m].
+    ``paths``: per trial id, the object's positions (n, 2) (x, y) [m] during the trial
+    (RUN/trajectories), drawn as lines from its initial position to the point.
     """
     import matplotlib
 
@@ -73,6 +96,11 @@ def effects_figure(rows: Sequence[dict], path: Path, title: str = "") -> Path:
     fig, axes = plt.subplots(nrows, cols, figsize=(4.2 * cols, 4.2 * nrows), squeeze=False)
     lim = max([0.05] + [max(abs(r["dx"]), abs(r["dy"])) for r in rows]) * 1.1
     for ax, man in zip(axes.flat, manipulators, strict=False):
+        for r in rows if paths else ():
+            xy = paths.get(r["trial_id"]) if r["manipulator"] == man else None
+            if xy is not None and len(xy):
+                ax.plot(xy[:, 1] - r["init_y"], -(xy[:, 0] - r["init_x"]), lw=0.7, alpha=0.5,
+                        c=ACTION_COLOURS.get(r["action"], "0.5"))
         for action, colour in ACTION_COLOURS.items():
             pts = [(r["dy"], -r["dx"]) for r in rows if r["manipulator"] == man and r["action"] == action]
             if pts:
@@ -219,10 +247,11 @@ def metrics_text(metrics: dict) -> str:
     return "\n".join(parts)
 
 
-def write_metrics(run_dir: Path, metrics: dict) -> Path:
-    """Write RUN/report/metrics.json atomically."""
+def write_metrics(run_dir, metrics: dict) -> Path:
+    """Write RUN/report/metrics.json atomically (``run_dir``: a RunDir or its path)."""
+    from .rundir import RunDir
 
-    path = Path(run_dir) / "report" / "metrics.json"
+    path = (run_dir if isinstance(run_dir, RunDir) else RunDir(run_dir)).metrics
     atomic_write_json(path, metrics)
     return path
 

@@ -20,10 +20,12 @@ import pyarrow.compute as pc
 from . import __version__
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
-from .dataset import atomic_write_bytes, atomic_write_json, read_trials
+from .dataset import atomic_write_bytes, atomic_write_json
 from .errors import DatasetError
-from .fidelity import fidelity, format_fidelity
+from .fidelity import fidelity, format_fidelity, spread_summary
+from .published import check_real_path
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
+from .rundir import RunDir
 
 #: A draw succeeds when it brings the object at least this far toward the robot [m]:
 #: the lower edge of the two "toward the robot" effect bins of the strict criterion.
@@ -38,26 +40,58 @@ class ReproduceSummary:
     report: Path | None = None
 
 
-def _imagination(config: ExperimentConfig, out: Path, progress: bool) -> str:
+def _imagination(config: ExperimentConfig, run: RunDir, progress: bool) -> str:
     from .campaign import campaign_manipulators
-    from .imagination import imagine
+    from .imagination import imagine, write_imagination
 
     shapes = list(dict.fromkeys(campaign_manipulators(config) + config.campaign.objects))
-    views_dir = out / "views"
+    views_dir = run.views_dir
     stamp = {"shapes": shapes, "views": config.views, "seed": config.seed,
              "size": list(config.image_size), "package_version": __version__}
-    stamp_path = views_dir / "imagination.json"
-    if stamp_path.exists() and (views_dir / "views.parquet").exists():
+    stamp_path = run.imagination_stamp
+    if stamp_path.exists() and run.views_table.exists():
         try:
             if json.loads(stamp_path.read_text()) == stamp:
                 return f"reused {len(shapes)} shapes x {config.views} views in {views_dir}"
         except json.JSONDecodeError:
             pass
-    summary = imagine(shapes, config.views, views_dir, size=config.image_size, seed=config.seed,
+    summary = imagine(shapes, config.views, size=config.image_size, seed=config.seed,
                       progress=progress)
+    write_imagination(summary, views_dir)
     atomic_write_json(stamp_path, stamp)
     failed = f", {len(summary.failures)} failed (views/view_errors.csv)" if summary.failures else ""
     return f"rendered {len(shapes)} shapes x {config.views} views in {summary.seconds:.1f} s{failed}"
+
+
+def _clips(out: Path, progress: bool) -> str:
+    from .replay import CLIP_FPS, CLIP_SIZE, report_clips
+
+    clips = report_clips(out, out / "report" / "clips", progress=progress)
+    if not clips:
+        return "no ok trial to show"
+    reused = sum(c["reused"] for c in clips)
+    matched = sum(bool(c["matches"]) for c in clips)
+    return (f"{len(clips)} clips ({CLIP_SIZE[0]}x{CLIP_SIZE[1]}, {CLIP_FPS:g} fps GIF, "
+            f"{reused} reused), replayed final position equal to the stored one in "
+            f"{matched} of {len(clips)}")
+
+
+def _clips_section(report: Path) -> list[str]:
+    """The report's clips beside the effects figure: one GIF per manipulator."""
+    try:
+        clips = json.loads((report / "clips" / "clips.json").read_text())["clips"]
+    except (OSError, json.JSONDecodeError, KeyError):
+        return []
+    if not clips:
+        return []
+    lines = ["", "One trial per manipulator, replayed from its seed (`icub-aff-sim replay RUN "
+             "TRIAL_ID` makes a larger video of any trial):", "",
+             "| " + " | ".join(c["manipulator"] for c in clips) + " |",
+             "|" + "---|" * len(clips),
+             "| " + " | ".join(f"![{c['trial_id']}](clips/{c['file']})" for c in clips) + " |",
+             "| " + " | ".join(f"`{c['trial_id']}`" + ("" if c["matches"] else " (replay MISMATCH)")
+                              for c in clips) + " |"]
+    return lines
 
 
 def draw_success(trials) -> dict[str, dict]:
@@ -84,21 +118,56 @@ def _draw_table(success: dict, metrics: dict) -> str:
     return "\n".join(lines)
 
 
-def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dict[str, str],
-                 sections: list[str] | None = None) -> Path:
+def _view_fidelity_section(out: Path) -> list[str]:
+    """report.md lines: the views' descriptor means beside the published (none without views)."""
+    from .dataset import read_views
+    from .fidelity import HAND_TOLERANCE, SD_TOLERANCE, format_view_fidelity, view_fidelity
+
+    table = RunDir(out).views_table
+    if not table.exists():
+        return []
+    rows = view_fidelity(read_views(table))
+    if not rows:
+        return []
+    return [
+        "## The silhouettes against the real iCub's",
+        "",
+        "Descriptor means over each shape's views beside the published means and spreads "
+        f"(REFERENCE section 4); within tolerance: hands within {HAND_TOLERANCE} of the "
+        f"published mean, tools and objects within {SD_TOLERANCE:g} published sd.",
+        "",
+        "```",
+        format_view_fidelity(rows),
+        "```",
+        "",
+    ]
+
+
+def _spread_text(fid) -> str:
+    """The spreads in one sentence: the median sim/real sd ratio per kind of manipulator."""
+    parts = [f"{s.kind} {s.median:.2f} (dx {s.median_dx:.2f}, dy {s.median_dy:.2f}; {s.cells} cells)"
+             for s in spread_summary(fid)]
+    return ("Spread of the effects: median over cells and both axes of the simulated sd over "
+            "the real robot's (1 = as varied as the robot; table's last columns): "
+            + ("; ".join(parts) if parts else "no cell with two or more ok trials") + ".")
+
+
+def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
+                 stages: dict[str, str], sections: list[str] | None = None) -> Path:
     """RUN/report/report.md with its figures; ``sections``: more Markdown lines, added
     after the draw table (the transfer to the real robot, say)."""
-    report = out / "report"
+    run = out if isinstance(out, RunDir) else RunDir(out)
+    report = run.report_dir
     report.mkdir(parents=True, exist_ok=True)
-    trials = read_trials(out)
+    trials = run.trials()
     counts = {}
     for s in trials.column("status").to_pylist():
         counts[s] = counts.get(s, 0) + 1
     ok_rows = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
-    effects_figure(ok_rows, report / "effects.png", title=f"{config.name}: {len(ok_rows)} ok trials")
-    sheet = out / "views" / "contact_sheet.png"
+    effects_figure(ok_rows, run.effects_figure, title=f"{config.name}: {len(ok_rows)} ok trials")
+    sheet = run.contact_sheet
     if sheet.exists():
-        shutil.copyfile(sheet, report / "contact_sheet.png")
+        shutil.copyfile(sheet, report / sheet.name)
     success = draw_success(trials)
     fid = fidelity(trials)
     have = [r for r in fid if r.agree is not None]
@@ -121,16 +190,20 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
         "## Effects (the paper's Figure 3)",
         "",
         "![effects](effects.png)",
+        *_clips_section(report),
         "",
         "## The simulator against the real iCub",
         "",
         f"{sum(1 for r in have if r.agree)} of {len(have)} cells agree (main-axis mean of the "
         "same sign and class as the real robot's; moving means |mean| >= 2.5 cm).",
         "",
+        _spread_text(fid),
+        "",
         "```",
         format_fidelity(fid),
         "```",
         "",
+        *_view_fidelity_section(run.root),
         "## Effect prediction",
         "",
         accuracy_table(metrics),
@@ -154,7 +227,7 @@ def write_report(out: Path, config: ExperimentConfig, metrics: dict, stages: dic
         text += ["", *sections]
     if metrics.get("not_available"):
         text += ["", "## Not available", ""] + [f"- {k}: {v}" for k, v in metrics["not_available"].items()]
-    path = report / "report.md"
+    path = run.report
     atomic_write_bytes(path, ("\n".join(text) + "\n").encode())
     return path
 
@@ -175,16 +248,6 @@ def real_run(path: Path, out: Path) -> tuple[Path, str]:
                         f"{s.tool_trials} tool trials)")
     raise DatasetError(f"--real {path} is neither a run directory (trials/, views/views.parquet) "
                        f"nor a published-format folder ({HAND_DESC}, ...)")
-
-
-def _check_real(path: Path) -> None:
-    from .published import PUBLISHED_FILES
-
-    path = Path(path)
-    if not ((path / "trials").is_dir() or (path.is_dir() and any(
-            (path / f).exists() for f in PUBLISHED_FILES))):
-        raise DatasetError(f"--real {path} is neither a run directory (trials/, "
-                           "views/views.parquet) nor a published-format folder")
 
 
 def _transfer_to_real(out: Path, real: Path, stages: dict[str, str]) -> list[str]:
@@ -237,35 +300,43 @@ def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = T
     """Run every stage of the experiment of ``config_path`` into ``out``; with ``real``
     (the real robot's run, or the published dataset folder), also the transfer from
     this simulated run to it (report section "From simulation to the real robot")."""
-    from .learning import evaluate_run
-    from .published import export_published
-
     start = time.perf_counter()
     config = load_config(config_path)
     if real is not None:
-        _check_real(real)  # before any work
-    out = Path(out)
+        check_real_path(real)  # before any work
+    run = RunDir(Path(out))
+    with run.lock("reproduce"):
+        return _reproduce(config, run, workers, progress, start, real)
+
+
+def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bool,
+               start: float, real: Path | None) -> ReproduceSummary:
+    from .learning import evaluate_run
+    from .published import export_published
+
+    out = run.root
     summary = ReproduceSummary(out)
     stages = summary.stages
     # check (and claim) OUT first, so a foreign run is refused before anything renders
-    prepare_run(out, config)
-    stages["imagination"] = _imagination(config, out, progress)
-    camp = run_campaign(config, out, workers=workers, progress=progress)
+    prepare_run(run, config)
+    stages["imagination"] = _imagination(config, run, progress)
+    camp = run_campaign(config, run, workers=workers, progress=progress)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(camp.counts.items())) or "all reused"
     stages["campaign"] = (f"{camp.ran} trials run in {camp.seconds:.1f} s, {camp.skipped} reused "
                           f"({counts})")
+    stages["clips"] = _clips(out, progress)
     t = time.perf_counter()
-    metrics = evaluate_run(out)
+    metrics = evaluate_run(out)  # evaluation.py takes a path until it is split (issue 10)
     stages["learning"] = (f"affordance rows: {metrics['rows']['hand']} hand, {metrics['rows']['tool']} "
                           f"tool; networks trained or reused and evaluated in {time.perf_counter() - t:.1f} s")
     bench = _tool_benchmark(out, metrics, stages)
-    write_metrics(out, metrics)
-    exported = export_published(out, out / "published", overwrite=True)
-    stages["export"] = (f"published plain-text format in {out / 'published'} "
+    write_metrics(run, metrics)
+    exported = export_published(run, run.published_dir, overwrite=True)
+    stages["export"] = (f"published plain-text format in {run.published_dir} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
     sections = _transfer_to_real(out, real, stages) if real is not None else None
     if bench is not None:
         sections = (sections or []) + [""] + bench
-    summary.report = write_report(out, config, metrics, stages, sections)
+    summary.report = write_report(run, config, metrics, stages, sections)
     summary.seconds = time.perf_counter() - start
     return summary

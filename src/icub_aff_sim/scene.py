@@ -40,6 +40,15 @@ TABLE_Y = (-0.60, 0.40)
 TABLE_THICKNESS = 0.04
 
 ROBOT = "icub/"  # prefix PyMJCF gives the robot's names
+#: The robot's left eye camera (on the head; iKin's eye chain, icub_aff_sim.eye): what
+#: the robot sees. Every imagination view is rendered from it.
+EYE_CAMERA = ROBOT + "eye"
+#: An optional camera above the table (``build_scene(..., overview_camera=True)``).
+OVERVIEW_CAMERA = "overview"
+#: A compliant grasp's damping as a fraction of critical, and the tool's moment of inertia
+#: about the grip it is computed with [kg m^2] (0.1 kg about 0.1 m from the fist).
+GRASP_DAMPING_RATIO = 0.7
+GRASP_INERTIA = 0.0015
 
 
 @cache
@@ -137,6 +146,12 @@ class Scene:
         d.qvel[:] = 0.0
         mujoco.mj_forward(self.model, d)
 
+    def object_dof_adr(self) -> int:
+        """Index of the object's free joint in qvel: linear velocity [m/s] first, then angular."""
+        if self.object is None:
+            raise ConfigError("this scene has no object")
+        return int(self.model.jnt_dofadr[self.model.joint(f"{self.object}/").id])
+
     def object_position(self) -> np.ndarray:
         """Object frame position (x, y, z) in the root frame [m]."""
         adr = self.object_qpos_adr()
@@ -149,6 +164,8 @@ def build_scene(
     object_xy: tuple[float, float] = (-0.35, -0.15),
     table: bool = True,
     image_size: tuple[int, int] = (640, 480),
+    overview_camera: bool = False,
+    grasp_compliance: float = 0.0,
     tool_model: str | os.PathLike | None = None,
 ) -> Scene:
     """Compose and compile a scene.
@@ -159,6 +176,11 @@ def build_scene(
         object_xy: where the object stands on the table, root frame [m].
         table: include the table (the hand imagination renders without it).
         image_size: the largest offscreen image (width, height) [px] this scene will render.
+        overview_camera: also add :data:`OVERVIEW_CAMERA` above the table (not the robot's
+            view; the robot's left eye is always there as :data:`EYE_CAMERA`).
+        grasp_compliance: how a held tool gives under load [rad/(N m)]: 0 welds it to the
+            hand; above 0 it turns in the fist about the vertical and the horizontal
+            normal to the shaft, on springs of stiffness 1 / compliance (GRASP_DAMPING_RATIO).
         tool_model: the held tool's MJCF file; default: assets/tools/<name>.xml for a
             built-in tool, the run's RUN/assets/tools/<name>.xml for a family tool
             (family.use_run_family).
@@ -168,7 +190,11 @@ def build_scene(
         object_kind(object_name)
     arena = mjcf.RootElement(model="scene")
     arena.option.timestep = 0.002
-    arena.option.integrator = "implicitfast"
+    # "implicit", not "implicitfast": the light objects (20-90 g, inertia ~1e-5 kg m^2)
+    # spin at tens of rad/s after a glancing tap, and implicitfast leaves the gyroscopic
+    # (Coriolis) term explicit, which then grows without bound (BADQACC, objects thrown
+    # 10^5 m). The full implicit integrator differentiates it: ~15% more time per step.
+    arena.option.integrator = "implicit"
     arena.option.cone = "elliptic"
     arena.option.noslip_iterations = 0
     getattr(arena.visual, "global").offwidth = max(640, image_size[0])
@@ -177,20 +203,22 @@ def build_scene(
     arena.worldbody.add("light", pos=(-0.4, 0.0, 1.5), dir=(0, 0, -1), directional=True)
 
     robot = robot_model()
-    # the robot's eye camera for the hand imagination: from the head, tracking the palm
-    palm_body = robot.find("body", "l_hand_palm_link")
-    head = robot.find("body", "head")
-    if palm_body is None or head is None:
-        raise AssetError("the iCub model lacks l_hand_palm_link or head; regenerate it")
-    head.add("camera", name="hand_view", mode="targetbody", target=palm_body, pos=(0, 0.05, 0.06),
-             fovy=40)
+    if robot.find("camera", "eye") is None:
+        raise AssetError("the iCub model lacks the eye camera; run `python -m icub_aff_sim.build_model`")
     if man.is_tool:
         mount = robot.find("site", "tool_mount")
         if tool_model is None and man.family:
             from .family import model_path
 
             tool_model = model_path(man.name)
-        mount.attach(_load(tool_model or assets.tools_dir() / f"{man.name}.xml"))
+        frame = mount.attach(_load(tool_model or assets.tools_dir() / f"{man.name}.xml"))
+        if grasp_compliance > 0:
+            k = 1.0 / grasp_compliance
+            damping = 2.0 * GRASP_DAMPING_RATIO * np.sqrt(k * GRASP_INERTIA)
+            # tool frame while acting: -y is up, x the horizontal normal to the shaft (z)
+            for name, axis in (("grasp_yaw", (0, 1, 0)), ("grasp_tilt", (1, 0, 0))):
+                frame.add("joint", name=name, type="hinge", axis=axis, stiffness=k,
+                          damping=damping, armature=1e-4, limited=False)
     arena.attach(robot)
 
     if table:
@@ -206,9 +234,10 @@ def build_scene(
         frame = arena.attach(obj)
         frame.add("freejoint")
         frame.pos = (object_xy[0], object_xy[1], TABLE_Z)
-    # a camera above the table for the object imagination; moved per view
-    arena.worldbody.add("camera", name="top", pos=(-0.35, -0.15, TABLE_Z + 0.45),
-                        xyaxes=(0, 1, 0, -1, 0, 0), fovy=30)
+    if overview_camera:
+        # not the robot's view: a camera above the table, for a person watching a trial
+        arena.worldbody.add("camera", name=OVERVIEW_CAMERA, pos=(-0.35, -0.15, TABLE_Z + 0.6),
+                            xyaxes=(0, 1, 0, -1, 0, 0), fovy=45)
 
     try:
         physics = mjcf.Physics.from_mjcf_model(arena)
@@ -243,4 +272,4 @@ def known_objects() -> tuple[str, ...]:
     return tuple(OBJECTS)
 
 
-__all__ = ["Scene", "build_scene", "TABLE_Z", "FINGER_JOINTS"]
+__all__ = ["Scene", "build_scene", "TABLE_Z", "FINGER_JOINTS", "EYE_CAMERA", "OVERVIEW_CAMERA"]
