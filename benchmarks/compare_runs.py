@@ -38,8 +38,12 @@ def main() -> int:
     ra = {r["trial_id"]: r for r in read_trials(args.a).to_pylist()}
     rb = {r["trial_id"]: r for r in read_trials(args.b).to_pylist()}
     both = sorted(set(ra) & set(rb))
+    def same(x: dict, y: dict) -> bool:  # NaN (a trial that measured nothing) equals NaN
+        return x.keys() == y.keys() and all(
+            x[k] == y[k] or (isinstance(x[k], float) and x[k] != x[k] and y[k] != y[k]) for k in x)
+
     # sim_time and everything else the trial measured; nothing of the host
-    bad = [t for t in both if ra[t] != rb[t]]
+    bad = [t for t in both if not same(ra[t], rb[t])]
     print(f"trials: {len(ra)} and {len(rb)}, {len(both)} ids in both, {len(bad)} rows differ")
     if bad:
         problems.append(f"trial rows differ: {bad[:5]}")
