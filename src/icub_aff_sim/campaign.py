@@ -4,7 +4,11 @@
   the experiment seed and its id, so neither the number of workers nor the order in
   which they finish changes any trial.
 - Executors: ``local`` (worker processes started with *spawn*: each makes its own MuJoCo
-  and EGL state) and ``ray`` (the same trials as Ray tasks; optional extra).
+  and EGL state; one task per scene, so a worker compiles a scene once) and ``ray`` (the
+  same trials as Ray tasks; optional extra).
+- A config's ``[tool_family]`` adds its generated tools after the listed manipulators
+  (family.py); prepare_run writes them into RUN/assets/tools and workers load them from
+  there.
 - Results go to ``RUN/trials/part-*.parquet``, written atomically by this process alone
   every few trials; a campaign killed at any moment (even ``kill -9``) loses at most the
   trials not yet written, and the same command finishes it: trials already in RUN are
@@ -41,6 +45,7 @@ from .dataset import (
 from .errors import ConfigError, DatasetError, Interrupted
 from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from .trial import TrialRunner, TrialSpec
+from .vocabulary import manipulator
 
 #: Results are flushed to a part file after this many trials or this many seconds
 #: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9).
@@ -54,14 +59,28 @@ def trial_seed(experiment_seed: int, trial_id: str) -> int:
     return int.from_bytes(digest[:8], "little") >> 1
 
 
+def campaign_manipulators(config: ExperimentConfig) -> tuple[str, ...]:
+    """The listed manipulators, then the tools of the config's family (``<prefix>-NNN``)."""
+    if config.tool_family is None:
+        return config.campaign.manipulators
+    from .family import generate_family
+
+    return config.campaign.manipulators + generate_family(config.tool_family).names
+
+
 def trial_specs(config: ExperimentConfig) -> list[TrialSpec]:
-    """Every trial of the config, in a stable order."""
+    """Every trial of the config, in a stable order: the listed manipulators, then the
+    family's tools (each with every object and action of the campaign); tools repeat
+    ``tool_repetitions`` times when it is set."""
     c = config.campaign
     specs = []
-    for man in c.manipulators:
+    for man in campaign_manipulators(config):
+        family_tool = man not in c.manipulators
+        reps = (c.tool_repetitions if c.tool_repetitions is not None
+                and (family_tool or manipulator(man).is_tool) else c.repetitions)
         for obj in c.objects:
             for action in c.actions:
-                for rep in range(c.repetitions):
+                for rep in range(reps):
                     tid = f"{man}-{obj}-{action}-{rep:03d}"
                     specs.append(TrialSpec(tid, man, obj, action, rep, trial_seed(config.seed, tid)))
     return specs
@@ -83,6 +102,9 @@ def prepare_run(run: RunDir | Path, config: ExperimentConfig) -> RunDir:
     """Create RUN or check that it holds this very experiment; write the manifest."""
     run = _rundir(run)
     run.claim(manifest(config), f"{config.name!r}")
+    from .family import prepare_family
+
+    prepare_family(config.tool_family, run.root)  # RUN/assets/tools, and the names known here
     if config.source and Path(config.source).is_file():
         run.write_config(Path(config.source))
     return run
@@ -111,7 +133,7 @@ _RECORD = False
 NOT_ATTEMPTED = ("unsafe", "unreachable")
 
 
-def _init_worker(noise: NoiseConfig, record: bool = False) -> None:
+def _init_worker(noise: NoiseConfig, record: bool = False, family_dir: str | None = None) -> None:
     """Per worker: one TrialRunner, and one BLAS/OpenMP thread.
 
     Each worker is one core's worth of work: BLAS threads would oversubscribe the
@@ -123,16 +145,21 @@ def _init_worker(noise: NoiseConfig, record: bool = False) -> None:
 
     os.environ.setdefault("MUJOCO_GL", "egl")
     threadpool_limits(1)
+    if family_dir is not None:  # the run's tool family (RUN/assets/tools), in this process too
+        from .family import use_tools_dir
+
+        use_tools_dir(Path(family_dir))
     _RUNNER = TrialRunner(noise)
     _RECORD = record
 
 
-def _init_pool_worker(noise: NoiseConfig, record: bool = False) -> None:
+def _init_pool_worker(noise: NoiseConfig, record: bool = False,
+                      family_dir: str | None = None) -> None:
     """A worker process: Ctrl-C is the driver's to handle (it stops the pool), and
     SIGTERM ends the worker quietly (the default action, no traceback)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _init_worker(noise, record)
+    _init_worker(noise, record, family_dir)
 
 
 def _run_one(spec: TrialSpec) -> dict:
@@ -148,17 +175,37 @@ def _run_one(spec: TrialSpec) -> dict:
     return row
 
 
+#: Trials of one scene handed to a local worker at once.
+SCENE_BATCH = 20
+
+
+def scene_batches(specs: list[TrialSpec], size: int = SCENE_BATCH) -> list[list[TrialSpec]]:
+    """The specs grouped by scene (manipulator, object), in their order, in batches of at
+    most ``size``."""
+    groups: dict[tuple[str, str], list[TrialSpec]] = {}
+    for s in specs:
+        groups.setdefault((s.manipulator, s.object), []).append(s)
+    return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
+def _run_batch(specs: list[TrialSpec]) -> list[dict]:
+    return [_run_one(s) for s in specs]
+
+
 def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
-           record: bool = False) -> Iterator[dict]:
+           record: bool = False, family_dir: str | None = None) -> Iterator[dict]:
     if workers == 1:
-        _init_worker(noise, record)
+        _init_worker(noise, record, family_dir)
         for spec in specs:
             yield _run_one(spec)
         return
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_pool_worker, initargs=(noise, record)) as pool:
-        # group by scene so each worker reuses its compiled scenes
-        yield from pool.imap_unordered(_run_one, specs, chunksize=4)
+    with ctx.Pool(workers, initializer=_init_pool_worker,
+                  initargs=(noise, record, family_dir)) as pool:
+        # one task per scene (at most SCENE_BATCH trials): a worker compiles a scene once
+        # and runs its trials, instead of every worker compiling every scene
+        for rows in pool.imap_unordered(_run_batch, scene_batches(specs)):
+            yield from rows
 
 
 #: Trials per Ray task: what a lost actor costs at most (its in-flight batch).
@@ -170,7 +217,7 @@ RAY_NO_WORKER_SECONDS = float(os.environ.get("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS
 
 
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
-         record: bool = False) -> Iterator[dict]:
+         record: bool = False, family_dir: str | None = None) -> Iterator[dict]:
     """Trials as batches on ``workers`` Ray actors, surviving lost actors and nodes.
 
     A batch's rows are yielded only when the whole batch came back, so an actor that
@@ -206,8 +253,8 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
 
     @ray.remote(num_cpus=1, max_restarts=0)
     class Worker:
-        def __init__(self, noise, record):
-            _init_worker(noise, record)  # Ray handles its workers' signals
+        def __init__(self, noise, record, family_dir):
+            _init_worker(noise, record, family_dir)  # Ray handles its workers' signals
 
         def ready(self):
             return True
@@ -223,7 +270,7 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     last_alive = time.monotonic()
 
     def start_actor() -> None:
-        actor = Worker.remote(noise, record)
+        actor = Worker.remote(noise, record, family_dir)
         starting[actor.ready.remote()] = actor
 
     def kill(actor) -> None:
@@ -366,8 +413,12 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
     bar = Progress(len(specs), "collect", "trial", initial=len(done) - rerun, enabled=progress)
     execute = EXECUTORS[executor]
     n_workers = min(workers, max(1, len(todo)))
-    rows = (execute(todo, config.noise, n_workers, record=True) if record
-            else execute(todo, config.noise, n_workers))
+    from .family import active_folder
+
+    folder = active_folder()  # the run's tool family, for the workers
+    extra = {} if folder is None else {"family_dir": str(folder)}
+    rows = (execute(todo, config.noise, n_workers, record=True, **extra) if record
+            else execute(todo, config.noise, n_workers, **extra))
     stopped: int | None = None
     with _signals_raise():
         try:

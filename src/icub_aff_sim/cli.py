@@ -338,7 +338,7 @@ def _cmd_select(args: argparse.Namespace) -> int:
     if args.object is not None:
         object_kind(args.object)
     data, name, net = _query_network(args)
-    tools = manipulator_views(data.views, "tool")
+    tools = {**manipulator_views(data.views, "tool"), **manipulator_views(data.views, "family")}
     objects = object_views(data.views, "tool", only=args.object)
     if not tools:
         raise ConfigError(f"{args.run} has no tool views to select among")
@@ -350,9 +350,10 @@ def _cmd_select(args: argparse.Namespace) -> int:
     print(f"tools for {action}, network {name} ({net.training_rows} training rows), over every "
           f"(tool view x object view) of {', '.join(objects)}: the fraction of queries whose "
           "posterior promises the effect")
-    print(f"{'rank':<6}{'tool':<8}{'strict (2 vs 3)':>17}{'generous (2 vs 2)':>19}")
+    w = max(8, *(len(t) + 2 for t in ranked))
+    print(f"{'rank':<6}{'tool':<{w}}{'strict (2 vs 3)':>17}{'generous (2 vs 2)':>19}")
     for i, t in enumerate(ranked, start=1):
-        print(f"{i:<6}{t:<8}{strict[t]:>17.2f}{generous[t]:>19.2f}")
+        print(f"{i:<6}{t:<{w}}{strict[t]:>17.2f}{generous[t]:>19.2f}")
     return 0
 
 
@@ -458,7 +459,8 @@ def _add_learning_commands(sub) -> None:
         help="rank the tools for an action by their selection score",
         description="For each tool, the fraction of (tool view x object view) queries whose "
         "posterior meets the action's criterion (strict: two bins vs three; generous: two vs "
-        "two); tools ranked by the strict score. By default over every object's views.",
+        "two); tools ranked by the strict score. By default over every object's views. A run "
+        "with a tool family ranks its generated tools too.",
         epilog="example: icub-aff-sim select runs/real --action draw --object pear",
     )
     p.add_argument("run", type=Path, help="run directory")
@@ -640,6 +642,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--size", type=_size, default=(320, 240), help="image size WxH (default 320x240)")
     p.add_argument("--seed", type=int, default=0, help="seed of the viewpoint order (default 0)")
+    p.add_argument("--run", type=Path, default=None,
+                   help="a run whose generated tools (RUN/assets/tools, [tool_family]) may be named")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_imagine)
 
@@ -743,10 +747,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _use_run_family(args: argparse.Namespace) -> None:
+    """A command on a run (RUN, or imagine --run) knows the run's generated tools by name."""
+    run = getattr(args, "run", None)
+    if isinstance(run, Path) and (run / "assets" / "tools").is_dir():
+        from .family import use_run_family
+
+        use_run_family(run)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _use_run_family(args)
         return args.func(args)
     except Interrupted as exc:  # saved what it had: say so, and how to resume
         print(f"icub-aff-sim {args.command}: {exc}", file=sys.stderr)

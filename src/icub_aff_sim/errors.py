@@ -48,6 +48,10 @@ class ModelError(IcubAffSimError):
     """A saved network is tampered with, of the wrong version, or not trained."""
 
 
+class ToolGeometryError(ConfigError):
+    """A generated tool cannot be used: its head hits the hand, or it meets the table."""
+
+
 class Interrupted(IcubAffSimError):
     """The user stopped a command (Ctrl-C, SIGTERM) after it saved what it had.
 

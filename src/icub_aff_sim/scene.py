@@ -166,6 +166,7 @@ def build_scene(
     image_size: tuple[int, int] = (640, 480),
     overview_camera: bool = False,
     grasp_compliance: float = 0.0,
+    tool_model: str | os.PathLike | None = None,
 ) -> Scene:
     """Compose and compile a scene.
 
@@ -180,6 +181,9 @@ def build_scene(
         grasp_compliance: how a held tool gives under load [rad/(N m)]: 0 welds it to the
             hand; above 0 it turns in the fist about the vertical and the horizontal
             normal to the shaft, on springs of stiffness 1 / compliance (GRASP_DAMPING_RATIO).
+        tool_model: the held tool's MJCF file; default: assets/tools/<name>.xml for a
+            built-in tool, the run's RUN/assets/tools/<name>.xml for a family tool
+            (family.use_run_family).
     """
     man = manipulator(manipulator_name)
     if object_name is not None:
@@ -203,7 +207,11 @@ def build_scene(
         raise AssetError("the iCub model lacks the eye camera; run `python -m icub_aff_sim.build_model`")
     if man.is_tool:
         mount = robot.find("site", "tool_mount")
-        frame = mount.attach(_load(assets.tools_dir() / f"{man.name}.xml"))
+        if tool_model is None and man.family:
+            from .family import model_path
+
+            tool_model = model_path(man.name)
+        frame = mount.attach(_load(tool_model or assets.tools_dir() / f"{man.name}.xml"))
         if grasp_compliance > 0:
             k = 1.0 / grasp_compliance
             damping = 2.0 * GRASP_DAMPING_RATIO * np.sqrt(k * GRASP_INERTIA)
