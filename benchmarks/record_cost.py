@@ -19,19 +19,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pyarrow.compute as pc  # noqa: E402
 
+# the paper config at a reduced repetition count: the same scenes as campaign_throughput.py
+from campaign_throughput import config_with  # noqa: E402 (a sibling script of benchmarks/)
 from icub_aff_sim.campaign import run_campaign  # noqa: E402
-from icub_aff_sim.config import load_config  # noqa: E402
 from icub_aff_sim.dataset import read_trajectories, read_trials  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def config_with(repetitions: int):
-    text = (ROOT / "experiments" / "paper.toml").read_text()
-    text = text.replace("repetitions = 10", f"repetitions = {repetitions}")
-    path = Path(tempfile.mkdtemp()) / "bench.toml"
-    path.write_text(text.replace('name = "paper"', 'name = "bench"'))
-    return load_config(path)
 
 
 def observer_time(config, count: int = 12) -> tuple[float, float, int]:
