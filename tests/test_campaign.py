@@ -12,7 +12,7 @@ import pytest
 
 from icub_aff_sim.campaign import run_campaign, trial_seed, trial_specs
 from icub_aff_sim.cli import main
-from icub_aff_sim.config import load_config, parse_config
+from icub_aff_sim.config import config_from_table, load_config, parse_config
 from icub_aff_sim.dataset import read_trials
 
 TINY = """
@@ -178,3 +178,14 @@ def test_ray_campaign_survives_losing_a_node():
     done = subprocess.run([sys.executable, str(script), "--repetitions", "1"], capture_output=True,
                           text=True, timeout=1800)
     assert done.returncode == 0 and "PASS" in done.stdout, done.stdout[-3000:]
+
+
+@pytest.mark.parametrize("name", ["paper", "smoke", "tools", "soak"])
+def test_the_manifests_resolved_config_gives_the_same_experiment(name):
+    # a run keeps config.as_dict() in its manifest; replay falls back on it
+    config = load_config(Path(__file__).resolve().parents[1] / "experiments" / f"{name}.toml")
+    again = config_from_table(json.loads(json.dumps(config.as_dict())), "manifest.json")
+    assert again.digest() == config.digest()
+    assert (again.noise, again.learning, again.views, again.tool_family) == \
+        (config.noise, config.learning, config.views, config.tool_family)
+

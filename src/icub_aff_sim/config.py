@@ -224,6 +224,14 @@ def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{source} is not valid TOML: {exc}") from None
+    return config_from_table(raw, source)
+
+
+def config_from_table(raw: dict, source: str = "<config>") -> ExperimentConfig:
+    """Validate an experiment config already read into tables: a parsed TOML file, or
+    the resolved config a run's manifest keeps (:meth:`ExperimentConfig.as_dict`)."""
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{source} must be a table of sections")
     _keys(source, raw, _SECTIONS)
     exp = raw.get("experiment", {})
     _keys(f"{source} [experiment]", exp, {"name", "seed"})

@@ -26,7 +26,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .config import CampaignConfig, ExperimentConfig, NoiseConfig  # noqa: E402
+from .config import ExperimentConfig  # noqa: E402
 from .errors import ConfigError, DatasetError, DisplayError, RenderError  # noqa: E402
 from .scene import ROBOT, TABLE_Z, Scene  # noqa: E402
 from .trial import TrialRunner, TrialSpec  # noqa: E402
@@ -84,7 +84,7 @@ def resolve_camera(model: mujoco.MjModel, name: str | None):
 def run_config(run_dir: Path) -> ExperimentConfig:
     """The experiment a run was made with: RUN/config.toml (as run) when it is there, else
     the manifest's resolved config; either is checked against the manifest's config hash."""
-    from .config import parse_config
+    from .config import config_from_table, parse_config
     from .rundir import RunDir
 
     run = RunDir(Path(run_dir))
@@ -94,18 +94,10 @@ def run_config(run_dir: Path) -> ExperimentConfig:
         if run.config_path.is_file():
             config = parse_config(run.config_path.read_bytes().decode("utf-8"), str(run.config_path))
         else:
-            raw = manifest["config"]
-            c, n = raw["campaign"], raw["noise"]
-            config = ExperimentConfig(
-                name=raw["experiment"]["name"], seed=int(raw["experiment"]["seed"]),
-                campaign=CampaignConfig(tuple(c["manipulators"]), tuple(c["objects"]),
-                                        tuple(c["actions"]), int(c["repetitions"])),
-                noise=NoiseConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in n.items()}),
-                source=str(path),
-            )
+            config = config_from_table(manifest["config"], str(path))
     except FileNotFoundError:
         raise DatasetError(f"{run_dir} is not a run directory (no manifest.json)") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
         raise DatasetError(f"{path} does not hold a simulated run's config ({exc!r})") from None
     if config.digest() != manifest.get("config_hash"):
         raise DatasetError(
