@@ -83,14 +83,7 @@ def write_views(table: pa.Table, out_dir: Path) -> tuple[Path, Path]:
 
 def read_views(path: Path) -> pa.Table:
     """Read a views table (Parquet), checking its columns."""
-    try:
-        table = pq.read_table(path)
-    except (OSError, pa.ArrowInvalid) as exc:
-        raise DatasetError(f"cannot read views table {path}: {exc}") from None
-    missing = [c for c in VIEW_COLUMNS if c not in table.column_names]
-    if missing:
-        raise DatasetError(f"{path} is not a views table: it lacks columns {missing}")
-    return table
+    return _read_table(path, VIEW_COLUMNS, "views", unreadable="cannot read views table")
 
 
 # --- trials -------------------------------------------------------------------------
@@ -148,16 +141,17 @@ def read_trials(run_dir: Path) -> pa.Table:
     return RunDir(run_dir).trials()
 
 
-def _read_part(part: Path, columns: Sequence[str], what: str) -> pa.Table:
-    """One part file of a table; a corrupt one, or one without ``columns``, is refused
-    with its name."""
+def _read_table(path: Path, columns: Sequence[str], what: str, unreadable: str = "") -> pa.Table:
+    """A Parquet table (or one part file of one); a file that cannot be read
+    (``unreadable``, by default "corrupt <what> file"), or one without ``columns``, is
+    refused with its name."""
     try:
-        t = pq.read_table(part)
+        t = pq.read_table(path)
     except (OSError, pa.ArrowInvalid) as exc:
-        raise DatasetError(f"corrupt {what} file {part}: {exc}") from None
+        raise DatasetError(f"{unreadable or f'corrupt {what} file'} {path}: {exc}") from None
     missing = [c for c in columns if c not in t.column_names]
     if missing:
-        raise DatasetError(f"{part} is not a {what} table: it lacks columns {missing}")
+        raise DatasetError(f"{path} is not a {what} table: it lacks columns {missing}")
     return t
 
 
@@ -166,7 +160,7 @@ def read_trial_parts(parts: Sequence[Path], extra: Sequence[pa.Table] = ()) -> p
     one row per trial id. A corrupt or foreign part file is refused with its name."""
     tables = list(extra)
     for part in parts:
-        t = _read_part(part, TRIAL_COLUMNS, "trials")
+        t = _read_table(part, TRIAL_COLUMNS, "trials")
         tables.append(t.select(list(TRIAL_COLUMNS)).cast(TRIAL_SCHEMA))
     if not tables:
         return TRIAL_SCHEMA.empty_table()
@@ -385,7 +379,7 @@ def read_trajectories(run_dir: Path, trial_ids: Sequence[str] | None = None) -> 
     parts = sorted((Path(run_dir) / "trajectories").glob("part-*.parquet"))
     tables, seen = [], set()
     for part in parts:
-        t = _read_part(part, TRAJECTORY_COLUMNS, "trajectories")
+        t = _read_table(part, TRAJECTORY_COLUMNS, "trajectories")
         ids = np.asarray(t.column("trial_id").to_pylist(), dtype=object)
         new = set(ids.tolist()) - seen
         wanted = new if trial_ids is None else new & set(trial_ids)
