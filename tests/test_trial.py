@@ -90,3 +90,42 @@ def test_controller_reaches_a_table_target_and_reports_an_unreachable_one():
     ctl.reset()
     err = ctl.settle([-0.95, -0.20, TABLE_Z + 0.05])
     assert not err.reached and err.position > 0.2
+
+
+def test_a_carry_through_out_of_reach_is_shortened_not_refused():
+    """Issue 9: a tool's tap whose carry-through (tool_roll_extra) ends out of the arm's
+    reach runs with the carry-through cut to the furthest reachable point (said in the
+    reason); the effect is the tap's. Without the carry-through it is the same plan up
+    to the roll's end, which the IK reaches."""
+    from pathlib import Path
+
+    from icub_aff_sim.config import load_config
+    from icub_aff_sim.trial import draw_noise, trial_plan
+
+    noise = load_config(Path(__file__).parents[1] / "experiments" / "paper.toml").noise
+    # a placement of the paper campaign (hook-ylego-tapFromRight-009) that was unreachable
+    s = TrialSpec("hook-ylego-tapFromRight-009", "hook", "ylego", "tapFromRight", 9, 9102771093275420362)
+    runner = TrialRunner(noise)
+    drawn = draw_noise(s, noise)
+    scene, ctl, _ = runner._scene("hook", "ylego")
+    ctl.reset()
+    assert "IK cannot reach" in runner._check_reach(ctl, trial_plan(s, drawn))  # the full 6 cm
+    result = runner.run(s)
+    assert result.status == "ok", result.reason
+    assert result.reason.startswith("roll carry-through shortened to "), result.reason
+    kept = float(result.reason.split("shortened to ")[1].split(" of")[0])
+    assert 0.0 < kept < 6.0
+    assert result.touched and result.effect[1] < -0.025  # to the robot's left, as a tap from the right
+    assert result.row() == TrialRunner(noise).run(s).row()  # deterministic
+
+
+def test_an_unreachable_plan_without_the_carry_through_stays_unreachable():
+    """The carry-through is shortened, never the plan: a roll whose nominal end is out of
+    reach is not attempted, with that end's reason."""
+    from dataclasses import replace as dc_replace
+
+    base = NoiseConfig(tool_region=(-0.72, -0.71, -0.40, -0.39), offset_sd=0.0)
+    for noise in (base, dc_replace(base, tool_roll_extra=0.0)):
+        result = TrialRunner(noise).run(spec("stick", "pear", "tapFromLeft"))
+        assert result.status == "unreachable", result.reason
+        assert "IK cannot reach" in result.reason and result.sim_time == 0.0

@@ -15,7 +15,7 @@ NaN final position and effect (never a "no effect" of 0).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import mink
 import mujoco
@@ -40,6 +40,16 @@ OBJECT_REFERENCE_HEIGHT = 0.0
 MAX_OBJECT_SPEED = 3.0
 #: Farthest the object may move between two control periods [m] (a jump, at that speed).
 MAX_OBJECT_STEP = MAX_OBJECT_SPEED * CONTROL_DT
+
+
+#: How finely a tool's carry-through is shortened to the arm's reach [m]
+#: (TrialRunner._reachable_extension: bisection of tool_roll_extra, 0.06 m in 5 halvings).
+EXTENSION_RESOLUTION = 0.002
+
+
+def _unreachable_reason(point, err) -> str:
+    return (f"IK cannot reach {np.round(point, 3).tolist()}: error {err.position * 100:.1f} cm, "
+            f"{np.degrees(err.orientation):.0f} deg (tolerance 1 cm, 6 deg)")
 
 
 @dataclass(frozen=True)
@@ -363,6 +373,10 @@ class TrialRunner:
         ctl.reset()
         unreachable = self._check_reach(ctl, plan)
         ctl.reset()
+        shortened = ""
+        if unreachable and drawn.roll_extra > 0:
+            plan, unreachable, shortened = self._reachable_extension(ctl, spec, drawn, plan, unreachable)
+            ctl.reset()
         if unreachable:
             result.status, result.reason = "unreachable", unreachable
             result.init = (float(x), float(y))  # placed there; never acted: final stays NaN
@@ -441,6 +455,7 @@ class TrialRunner:
         result.final = (float(p1[0]), float(p1[1]))
         result.touched = touched[0]
         result.sim_time = float(d.time)
+        result.reason = shortened
         return result
 
     @staticmethod
@@ -455,9 +470,50 @@ class TrialRunner:
         for point in points:
             err = ctl.settle(point)
             if not err.reached:
-                return (f"IK cannot reach {np.round(point, 3).tolist()}: error {err.position * 100:.1f} cm, "
-                        f"{np.degrees(err.orientation):.0f} deg (tolerance 1 cm, 6 deg)")
+                return _unreachable_reason(point, err)
         return ""
+
+    def _reachable_extension(self, ctl: CartesianController, spec: TrialSpec, drawn: TrialNoise,
+                             plan: ActionPlan, unreachable: str) -> tuple[ActionPlan, str, str]:
+        """A tool's tap or push whose carry-through (``drawn.roll_extra``) takes the end of
+        the roll out of the arm's reach: the carry-through stops at the furthest point
+        along the roll the IK still reaches (bisection to EXTENSION_RESOLUTION, each end
+        settled from the approach configuration, as :meth:`_check_reach` settles it), the
+        way the arm's momentum ends where the arm does. Returns (plan, unreachable reason,
+        note): the nominal plan (no carry-through) unreachable gives that plan's reason
+        and the trial is not attempted; else the shortened plan, "" and a note for the
+        row's reason. A plan the carry-through does not change (a draw) keeps ``plan``
+        and ``unreachable``."""
+        nominal = trial_plan(spec, replace(drawn, roll_extra=0.0))
+        if nominal == plan:
+            return plan, unreachable, ""
+        points = [seg.target for seg in nominal.segments if seg.target is not None]
+        # the roll's end is the last waypoint, the carry-through moves nothing else
+        for point in points[:-1]:
+            err = ctl.settle(point)
+            if not err.reached:
+                return nominal, _unreachable_reason(point, err), ""
+        q = ctl.configuration.q.copy()
+
+        def roll_end(extra: float) -> tuple[ActionPlan, tuple, object]:
+            ctl.configuration.update(q)
+            p = nominal if extra == 0.0 else trial_plan(spec, replace(drawn, roll_extra=extra))
+            end = p.segments[-1].target
+            return p, end, ctl.settle(end)
+
+        best, end, err = roll_end(0.0)
+        if not err.reached:
+            return nominal, _unreachable_reason(end, err), ""
+        lo, hi = 0.0, drawn.roll_extra
+        while hi - lo > EXTENSION_RESOLUTION:
+            mid = 0.5 * (lo + hi)
+            p, _, err = roll_end(mid)
+            if err.reached:
+                lo, best = mid, p
+            else:
+                hi = mid
+        return best, "", (f"roll carry-through shortened to {lo * 100:.1f} of "
+                          f"{drawn.roll_extra * 100:.1f} cm (the end of the arm's reach)")
 
     @staticmethod
     def _instability(scene: Scene) -> str | None:
