@@ -1,11 +1,29 @@
 """Campaign throughput: trials/s and simulated seconds per wall second, side by side with
-bare ``mj_step`` of the same scenes for the same simulated time, and the 2-worker speedup.
+bare physics of the same trials, and the 2-worker speedup.
 
 Run: ``python benchmarks/campaign_throughput.py [--repetitions 2] [--interleaved N]
-[--physics-share N]``. Uses the paper's design (6 manipulators x 2 objects x 4 actions)
-with fewer repetitions. ``--physics-share`` times ``mj_step`` inside the trials
-themselves: a resting scene's steps are cheaper than a trial's (no motion, few
-contacts), so the bare-stepping ratio understates how much of a trial is physics.
+[--physics-share N] [--resting]``. Uses the paper's design (6 manipulators x 2 objects x
+4 actions) with fewer repetitions. The load average (``os.getloadavg``) is printed
+beside every figure: the machine's cores may be shared, and a busy machine makes the
+speedup over one worker meaningless.
+
+The yardstick, "bare physics of the same scenes" (issue 9): every trial of the campaign
+is run once more with ``mujoco.mj_step`` wrapped to record the physics state before its
+first step (``mjSTATE_INTEGRATION``: time, positions, velocities, actuator states,
+controls, warm start) and the control vector of every step; right after it (the model
+still holds that trial's friction, mass and grasp) the recorded controls are replayed
+open-loop from that state in a tight loop (copy the step's controls into ``d.ctrl``,
+``mj_step``) on the same model, contacts and all. The replay is checked to end in the
+very state the trial ended in (bit for bit), so it is the same motion through the same
+contacts, and its wall time is what the campaign would cost if the physics were all
+there was: no IK, no reach check, no per-period callbacks, no scene compilation, no
+process start or table writing. The campaign's ratio is that replay time over the
+campaign's whole wall time with one worker (scene builds included).
+
+``--resting`` also prints the earlier, easier yardstick: ``mj_step`` of the resting
+scene (arm at home, object placed) for each trial's simulated time. A resting scene's
+steps are cheaper than a trial's (no motion, few contacts), so that ratio understates
+the campaign. ``--physics-share`` times ``mj_step`` inside the trials themselves.
 """
 
 from __future__ import annotations
@@ -19,6 +37,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 from icub_aff_sim.campaign import run_campaign  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
@@ -52,6 +71,92 @@ def bare_stepping(rows: list[dict]) -> float:
             mujoco.mj_step(m, d)
         total += time.perf_counter() - t
     return total
+
+
+STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _state(m, d) -> np.ndarray:
+    out = np.empty(mujoco.mj_stateSize(m, STATE))
+    mujoco.mj_getState(m, d, out, STATE)
+    return out
+
+
+def recorded_trial(runner: TrialRunner, spec) -> tuple[dict, np.ndarray | None, np.ndarray, np.ndarray | None]:
+    """Run ``spec`` with mj_step wrapped: its row, the physics state before its first step,
+    the controls of every step (steps x nu) and the state after its last step (None and
+    no controls for a trial that never stepped: unsafe, unreachable)."""
+    scene, _, _ = runner._scene(spec.manipulator, spec.object)
+    real = mujoco.mj_step
+    start: list[np.ndarray] = []
+    ctrls: list[np.ndarray] = []
+
+    def recording(m, d):
+        if d is not scene.data:
+            raise AssertionError("a trial stepped another MjData than its scene's")
+        if not start:
+            start.append(_state(m, d))
+        ctrls.append(d.ctrl.copy())
+        real(m, d)
+
+    mujoco.mj_step = recording
+    try:
+        row = runner.run(spec).row()
+    finally:
+        mujoco.mj_step = real
+    if not start:
+        return row, None, np.zeros((0, scene.model.nu)), None
+    return row, start[0], np.array(ctrls), _state(scene.model, scene.data)
+
+
+def replay(scene, start: np.ndarray, ctrls: np.ndarray) -> tuple[float, np.ndarray]:
+    """Wall time of the open-loop replay of ``ctrls`` from ``start`` (a tight loop: the
+    step's controls into d.ctrl, mj_step), and the state it ends in."""
+    m, d = scene.model, scene.data
+    mujoco.mj_setState(m, d, start, STATE)
+    ctrl = d.ctrl
+    step = mujoco.mj_step
+    t = time.perf_counter()
+    for c in ctrls:
+        ctrl[:] = c
+        step(m, d)
+    return time.perf_counter() - t, _state(m, d)
+
+
+def bare_replay(config, rows_expected: list[dict]) -> tuple[float, int, int, int]:
+    """The yardstick: every trial of ``config`` recorded and replayed open-loop (module
+    docstring). Checks each recorded trial's row against the campaign's and each
+    replay's end state against the trial's. Returns (replay s, trials replayed, steps,
+    replays that did not end in the trial's state)."""
+    from icub_aff_sim.campaign import trial_specs
+
+    runner = TrialRunner(config.noise)
+    expected = {r["trial_id"]: r for r in rows_expected}
+    total = 0.0
+    n = steps = mismatched = 0
+    for spec in trial_specs(config):
+        row, start, ctrls, end = recorded_trial(runner, spec)
+        if not _same_row(row, expected[spec.trial_id]):
+            raise AssertionError(f"{spec.trial_id}: the recorded run differs from the campaign's")
+        if start is None:
+            continue
+        scene, _, _ = runner._scene(spec.manipulator, spec.object)
+        seconds, state = replay(scene, start, ctrls)
+        total += seconds
+        n += 1
+        steps += len(ctrls)
+        mismatched += int(not np.array_equal(state, end))
+    return total, n, steps, mismatched
+
+
+def _same_row(a: dict, b: dict) -> bool:
+    return all((x == y) or (isinstance(x, float) and isinstance(y, float) and np.isnan(x) and np.isnan(y))
+               for x, y in ((a[k], b[k]) for k in a))
+
+
+def load() -> str:
+    one, five, _ = os.getloadavg()
+    return f"[load average {one:.2f} (1 min), {five:.2f} (5 min)]"
 
 
 def interleaved(config, limit: int) -> tuple[float, float, float, int]:
@@ -119,39 +224,51 @@ def physics_share(config, limit: int) -> tuple[float, float, int, float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repetitions", type=int, default=4)
+    parser.add_argument("--repetitions", type=int, default=3)
     parser.add_argument("--interleaved", type=int, default=0, metavar="N",
                         help="also time N trials against bare stepping, alternated trial by trial")
     parser.add_argument("--physics-share", type=int, default=0, metavar="N",
                         help="also time mj_step inside N trials: the share of trial time that is physics")
+    parser.add_argument("--resting", action="store_true",
+                        help="also the resting-scene yardstick (mj_step of the scene at rest)")
     args = parser.parse_args()
     config = config_with(args.repetitions)
+    print(f"machine: {os.cpu_count()} CPUs {load()}")
     if args.physics_share:
         total, inside, n, per_step, per_bare = physics_share(config, args.physics_share)
         print(f"physics share, {n} trials: {inside:.2f} s of {total:.2f} s in mj_step = {inside / total:.2f} "
-              f"of trial execution (aim >= 0.6); a trial step costs {per_step:.0f} us, a resting "
-              f"scene's step {per_bare:.0f} us")
+              f"of trial execution; a trial step costs {per_step:.0f} us, a resting "
+              f"scene's step {per_bare:.0f} us {load()}")
     if args.interleaved:
         trial_s, bare_s, build, n = interleaved(config, args.interleaved)
-        print(f"interleaved, {n} ok trials: bare mj_step / trial execution = {bare_s / trial_s:.2f} "
-              f"(scenes built beforehand in {build:.1f} s, not counted)")
+        print(f"interleaved, {n} ok trials: resting-scene mj_step / trial execution = {bare_s / trial_s:.2f} "
+              f"(scenes built beforehand in {build:.1f} s, not counted) {load()}")
     one = Path(tempfile.mkdtemp())
     s1 = run_campaign(config, one, workers=1, progress=False)
+    after_one = load()
     two = Path(tempfile.mkdtemp())
     s2 = run_campaign(config, two, workers=2, progress=False)
+    after_two = load()
     table = read_trials(one)
     assert table.equals(read_trials(two)), "1 and 2 workers disagree"
-    rows = [r for r in table.to_pylist() if r["status"] == "ok"]
+    all_rows = table.to_pylist()
+    rows = [r for r in all_rows if r["status"] == "ok"]
     sim = sum(r["sim_time"] for r in rows)
-    bare = bare_stepping(rows)
-    print(f"machine: {os.cpu_count()} CPUs; {len(rows)} ok trials of {s1.ran} "
-          f"({sim:.0f} s simulated, {sim / max(1, len(rows)):.1f} s per trial)")
-    print(f"campaign, 1 worker:   {s1.ran / s1.seconds:6.2f} trials/s, "
-          f"{sim / s1.seconds:5.2f} simulated s per wall s (includes scene builds)")
-    print(f"bare mj_step, same scenes and simulated time: {sim / bare:5.2f} simulated s per wall s")
-    print(f"ratio campaign / bare stepping: {bare / s1.seconds:.2f} (aim >= 0.5)")
-    print(f"campaign, 2 workers:  {s2.ran / s2.seconds:6.2f} trials/s; speedup over 1 worker "
-          f"{s1.seconds / s2.seconds:.2f} (aim >= 1.8)")
+    bare, replayed, steps, mismatched = bare_replay(config, all_rows)
+    print(f"{len(rows)} ok trials of {s1.ran} ({sim:.0f} s simulated, {sim / max(1, len(rows)):.1f} s "
+          f"per ok trial)")
+    print(f"campaign, 1 worker:   {s1.seconds:6.1f} s, {s1.ran / s1.seconds:6.2f} trials/s (scene builds "
+          f"included) {after_one}")
+    print(f"bare physics of the same trials (their controls replayed open-loop, {replayed} trials, "
+          f"{steps} steps, {1e6 * bare / max(1, steps):.0f} us per step): {bare:6.1f} s; replays "
+          f"ending in the trial's own state: {replayed - mismatched} of {replayed} {load()}")
+    print(f"ratio bare physics / campaign: {bare / s1.seconds:.2f} (aim >= 0.6)")
+    print(f"campaign, 2 workers:  {s2.seconds:6.1f} s, {s2.ran / s2.seconds:6.2f} trials/s; speedup over "
+          f"1 worker {s1.seconds / s2.seconds:.2f} (aim >= 1.8) {after_two}")
+    if args.resting:
+        resting = bare_stepping(rows)
+        print(f"resting-scene mj_step for the ok trials' simulated time: {resting:6.1f} s; ratio "
+              f"{resting / s1.seconds:.2f} {load()}")
 
 
 if __name__ == "__main__":

@@ -94,6 +94,8 @@ def test_rejected_candidates_are_listed_with_their_reason():
     ("heads", '["hook", "spoon"]', "unknown head"),
     ("prefix", '"Gen-"', "prefix"),
     ("count", "0", "at least 1"),
+    ("head_weights", "[1, 2]", "head_weights must be 4 weights"),
+    ("head_weights", "[0, 0, 0, 0]", "not all 0"),
     ("colour", '"red"', "unknown key"),
 ])
 def test_invalid_family_settings_are_one_line_errors(key, value, message, tmp_path, capsys):
@@ -188,3 +190,20 @@ def test_select_ranks_the_family_too(tiny_run, capsys):
     assert main(["select", str(out), "--action", "draw"]) == 0
     printed = capsys.readouterr().out
     assert "rake" in printed and "gen-000" in printed and "gen-001" in printed
+
+
+def test_head_weights_steer_the_mix_and_leave_unweighted_families_as_they_were():
+    """[tool_family] head_weights (issue 9: enough tools that cannot draw): weights of 0
+    never draw that head; equal weights and no weights are both uniform, but no weights
+    keeps the original draw (the families of configs written before the key)."""
+    sticks = _fresh(ToolFamilyConfig(count=6, seed=3, head_weights=(1.0, 0.0, 0.0, 0.0)))
+    assert {t.spec.head for t in sticks.tools} == {"none"}
+    heavy = _fresh(ToolFamilyConfig(count=24, seed=3, head_weights=(0.55, 0.1, 0.15, 0.2)))
+    plain = _fresh(ToolFamilyConfig(count=24, seed=3))
+    n_sticks = sum(t.spec.head == "none" for t in heavy.tools)
+    assert n_sticks > sum(t.spec.head == "none" for t in plain.tools) and n_sticks >= 9
+    assert fam.family_table(heavy) == fam.family_table(
+        _fresh(ToolFamilyConfig(count=24, seed=3, head_weights=(0.55, 0.1, 0.15, 0.2))))
+    cfg = parse_config(BASE + "\n[tool_family]\nhead_weights = [2, 1, 1, 1]\n")
+    assert cfg.tool_family.head_weights == (2.0, 1.0, 1.0, 1.0)
+    assert "head_weights" not in parse_config(BASE + "\n[tool_family]\n").as_dict()["tool_family"]

@@ -130,11 +130,15 @@ class ToolFamilyConfig:
     seed: int = 0
     prefix: str = "gen"
     heads: tuple[str, ...] = HEAD_KINDS
-    shaft_length: tuple[float, float] = (0.14, 0.30)  # [m] grip centre to the working point
+    #: [m] grip centre to the working point; from 0.19: a shorter tool puts the hand beyond
+    #: the arm's reach at the far end of the tool region (NoiseConfig.tool_region)
+    shaft_length: tuple[float, float] = (0.19, 0.30)
     head_length: tuple[float, float] = (0.03, 0.12)  # [m] hook tip, rake bar width, angled tip
     head_angle: tuple[float, float] = (30.0, 150.0)  # [deg] angled head, from the shaft's line
     blade_drop: tuple[float, float] = (0.005, 0.04)  # [m] rake blade below the shaft axis
     radius: tuple[float, float] = (0.006, 0.014)  # [m] shaft and tip radius
+    #: how often each of ``heads`` is drawn (relative weights, one per head); None: alike
+    head_weights: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -163,6 +167,8 @@ class ExperimentConfig:
         }
         if self.tool_family is not None:
             payload["tool_family"] = asdict(self.tool_family)
+            if payload["tool_family"]["head_weights"] is None:  # hashes as before the key
+                del payload["tool_family"]["head_weights"]
         text = json.dumps(payload, sort_keys=True, default=list)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -178,7 +184,7 @@ class ExperimentConfig:
         }
         if self.tool_family is not None:
             out["tool_family"] = {k: list(v) if isinstance(v, tuple) else v
-                                  for k, v in asdict(self.tool_family).items()}
+                                  for k, v in asdict(self.tool_family).items() if v is not None}
         return out
 
 
@@ -357,6 +363,14 @@ def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig
             raise ConfigError(f"{where} heads: unknown head kind(s) {', '.join(bad)}; known: "
                               f"{', '.join(HEAD_KINDS)}")
         kwargs["heads"] = tuple(heads)
+    if "head_weights" in table:
+        weights = _range(f"{where} head_weights", table["head_weights"])
+        n = len(kwargs.get("heads", HEAD_KINDS))
+        if (len(weights) != n or not all(math.isfinite(w) and w >= 0 for w in weights)
+                or sum(weights) <= 0):
+            raise ConfigError(f"{where} head_weights must be {n} weights >= 0 (one per head "
+                              f"kind of heads), not all 0, got {table['head_weights']!r}")
+        kwargs["head_weights"] = weights
     for key, (lo, hi) in FAMILY_LIMITS.items():
         if key not in table:
             continue

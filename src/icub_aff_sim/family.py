@@ -253,7 +253,11 @@ def _mass(spec: ToolSpec) -> float:
 def _draw(rng: np.random.Generator, cfg: ToolFamilyConfig, candidate: int) -> ToolSpec:
     """One candidate's spec; every parameter is drawn, whatever the head, so the draws
     of one candidate never depend on another's head."""
-    head = cfg.heads[int(rng.integers(len(cfg.heads)))]
+    if cfg.head_weights is None:
+        head = cfg.heads[int(rng.integers(len(cfg.heads)))]
+    else:  # one uniform draw, as many as the unweighted pick takes
+        cum = np.cumsum(cfg.head_weights) / sum(cfg.head_weights)
+        head = cfg.heads[min(int(np.searchsorted(cum, rng.random(), side="right")), len(cfg.heads) - 1)]
     shaft = round(float(rng.uniform(*cfg.shaft_length)), 4)
     head_length = round(float(rng.uniform(*cfg.head_length)), 4)
     angle = round(float(rng.uniform(*cfg.head_angle)), 1)
