@@ -147,8 +147,11 @@ class CartesianController:
         n = max(1, round(duration / m.opt.timestep))
         act = self._act_index
         step = mujoco.mj_step
-        for k in range(1, n + 1):
-            ctrl[act] = start + delta * (k / n)
+        # the period's targets at once: start + delta * (k / n), k = 1 .. n (the same
+        # correctly rounded division and products as one step at a time)
+        ramp = start + delta * (np.arange(1, n + 1) / n)[:, None]
+        for row in ramp:
+            ctrl[act] = row
             step(m, d)
 
     def _track(self, targets, rotation: np.ndarray | None, on_step) -> None:

@@ -405,10 +405,17 @@ class TrialRunner:
         glitch: list[str] = []
         last = [p0]
         vadr = scene.object_dof_adr()
+        padr = scene.object_qpos_adr()  # object_position() without the lookup by name
+        qpos = d.qpos
+        # geom -> is the object's / is a toucher's, for the contact scan
+        is_obj = np.zeros(m.ngeom, dtype=bool)
+        is_obj[list(obj_geoms)] = True
+        is_toucher = np.zeros(m.ngeom, dtype=bool)
+        is_toucher[list(hand_geoms)] = True
 
         def watch_glitch():
             """Record the first impossible motion of the object (checked once per control period)."""
-            p = scene.object_position()
+            p = qpos[padr : padr + 3].copy()
             speed = float(np.linalg.norm(d.qvel[vadr : vadr + 3]))
             jump = float(np.linalg.norm(p - last[0]))
             last[0] = p
@@ -423,13 +430,12 @@ class TrialRunner:
 
         def watch_contacts():
             watch_glitch()
-            for i in range(d.ncon):
-                c = d.contact[i]
-                if (c.geom1 in obj_geoms and c.geom2 in hand_geoms) or (
-                    c.geom2 in obj_geoms and c.geom1 in hand_geoms
-                ):
-                    touched[0] = True
-                    return
+            if touched[0] or not d.ncon:
+                return
+            g = d.contact.geom  # (ncon, 2)
+            a, b = g[:, 0], g[:, 1]
+            if np.any((is_obj[a] & is_toucher[b]) | (is_obj[b] & is_toucher[a])):
+                touched[0] = True
 
         for seg in plan.segments:
             on_step = observed(segment_phase(seg), watch_contacts)
