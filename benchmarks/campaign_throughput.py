@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import tempfile
 import time
 from pathlib import Path
@@ -250,8 +251,12 @@ def main() -> None:
     s2 = run_campaign(config, two, workers=2, progress=False)
     after_two = load()
     table = read_trials(one)
-    assert table.equals(read_trials(two)), "1 and 2 workers disagree"
     all_rows = table.to_pylist()
+    others = read_trials(two).to_pylist()  # NaN (a trial not attempted) equals NaN here
+    assert len(all_rows) == len(others) and all(
+        _same_row(a, b) for a, b in zip(all_rows, others, strict=True)), "1 and 2 workers disagree"
+    print(f"campaign, 1 worker: {s1.seconds:.1f} s {after_one}; 2 workers: {s2.seconds:.1f} s "
+          f"{after_two}", flush=True)
     rows = [r for r in all_rows if r["status"] == "ok"]
     sim = sum(r["sim_time"] for r in rows)
     bare, replayed, steps, mismatched = bare_replay(config, all_rows)
@@ -269,6 +274,8 @@ def main() -> None:
         resting = bare_stepping(rows)
         print(f"resting-scene mj_step for the ok trials' simulated time: {resting:6.1f} s; ratio "
               f"{resting / s1.seconds:.2f} {load()}")
+    for folder in (one, two):
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 if __name__ == "__main__":
