@@ -64,9 +64,16 @@ def test_reproduce_writes_every_stage(run):
     assert "equal to the stored one in 2 of 2" in summary.stages["clips"]
 
 
-def test_reproduce_again_reuses_everything(run):
+def test_reproduce_again_reuses_everything(run, monkeypatch):
+    import icub_aff_sim.rundir as rundir
+
+    reads = []
+    real_read = rundir.read_trial_parts
+    monkeypatch.setattr(rundir, "read_trial_parts", lambda *a, **k: reads.append(1) or real_read(*a, **k))
     out, _ = run
     again = reproduce(ROOT / "experiments" / "smoke.toml", out, workers=1, progress=False)
+    # every stage (campaign, clips, learning, export, report) shares one reading of the trials
+    assert len(reads) == 1
     assert again.stages["imagination"].startswith("reused")
     assert "0 trials run" in again.stages["campaign"]
     assert "2 reused" in again.stages["clips"]

@@ -130,3 +130,56 @@ def test_outputs_that_are_files_are_refused_before_any_work(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert "\n" not in err and message in err, (argv, err)
     assert afile.read_text() == "x"
+
+
+def _literal_joins(path: Path) -> list[int]:
+    """Lines of ``path`` that join a literal name onto a path (``x / "name"``, ``x / f"..."``)."""
+    import ast
+
+    out = []
+    for n in ast.walk(ast.parse(path.read_text())):
+        if isinstance(n, ast.BinOp) and isinstance(n.op, ast.Div) and (
+                isinstance(n.right, ast.JoinedStr)
+                or (isinstance(n.right, ast.Constant) and isinstance(n.right.value, str))):
+            out.append(n.lineno)
+    return out
+
+
+def test_only_rundir_builds_paths_inside_a_run():
+    """The run's layout has one owner: no other module joins a file name onto a path, but
+    those that build the repository's assets/ and read the installed icub-models."""
+    src = Path(__file__).parents[1] / "src" / "icub_aff_sim"
+    joining = {p.name for p in src.glob("*.py") if _literal_joins(p)}
+    assert joining == {"rundir.py", "assets.py", "build_model.py", "scene.py"}, joining
+    scene = (src / "scene.py").read_text().splitlines()
+    assert all("assets." in scene[i - 1] for i in _literal_joins(src / "scene.py"))
+
+
+def test_the_layout_and_its_views_and_tools_folders(tmp_path):
+    from icub_aff_sim.rundir import ViewsDir, as_run
+
+    run = RunDir(tmp_path / "r")
+    assert as_run(run) is run and as_run(str(run)).root == run.root
+    assert run.views.table == tmp_path / "r" / "views" / "views.parquet"
+    assert run.views.png("pear", 3) == tmp_path / "r" / "views" / "pear" / "003.png"
+    assert run.tools.model("gen-001") == tmp_path / "r" / "assets" / "tools" / "gen-001.xml"
+    assert run.transfer_report(RunDir(tmp_path / "real")).name == "transfer-real.json"
+    assert run.clip("rake-pear-draw-000").parent == run.clips_dir == run.report_dir / "clips"
+    # a folder imagine wrote, or a run holding one
+    assert ViewsDir.of(run.root) == ViewsDir(run.root)  # no views yet: the folder itself
+    run.views.root.mkdir(parents=True)
+    run.views.table.write_bytes(b"")
+    assert ViewsDir.of(run.root) == run.views
+    assert Path(run) == run.root and str(run) == str(run.root)  # path-like in messages
+
+
+def test_one_selector_of_ok_trials():
+    import pyarrow as pa
+
+    from icub_aff_sim.dataset import NOT_ATTEMPTED, TrialStatus, ok_trials
+
+    t = pa.table({"status": ["ok", "unsafe", "unstable", "ok", "unreachable", "error"],
+                  "trial_id": list("abcdef")})
+    assert ok_trials(t).column("trial_id").to_pylist() == ["a", "d"]
+    assert [s.value for s in NOT_ATTEMPTED] == ["unsafe", "unreachable"]
+    assert {s.value for s in TrialStatus} == {"ok", "unsafe", "unreachable", "unstable", "error"}

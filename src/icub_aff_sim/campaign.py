@@ -37,6 +37,7 @@ from pathlib import Path
 
 from .config import ExperimentConfig, NoiseConfig
 from .dataset import (
+    NOT_ATTEMPTED,
     recorded_trial_ids,
     trajectories_table,
     trials_table,
@@ -122,15 +123,13 @@ def _unrecorded(run: RunDir, done: set[str]) -> set[str]:
     attempted = {t for t, s in zip(table.column("trial_id").to_pylist(),
                                    table.column("status").to_pylist(), strict=True)
                  if s not in NOT_ATTEMPTED}
-    return attempted - recorded_trial_ids(run.root)
+    return attempted - recorded_trial_ids(run)
 
 
 # --- executors ----------------------------------------------------------------------
 
 _RUNNER: TrialRunner | None = None
 _RECORD = False
-#: Trial statuses with no steps to record: the trial was not attempted.
-NOT_ATTEMPTED = ("unsafe", "unreachable")
 
 
 def _init_worker(noise: NoiseConfig, record: bool = False, family_dir: str | None = None) -> None:
@@ -397,7 +396,7 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
         if trajectories:  # first: a trial row in RUN always has its trajectory
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
             write_trajectories_part(trajectories_table(trajectories),
-                                    run.trajectories_dir / f"part-{stamp}.parquet")
+                                    run.trajectories_part(stamp))
             trajectories.clear()
             if not buffer:
                 part_no[0] += 1

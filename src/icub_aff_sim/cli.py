@@ -41,6 +41,18 @@ def _views(text: str) -> int | str:
 
 
 def _cmd_imagine(args: argparse.Namespace) -> int:
+    """Render silhouettes of hand postures, tools or objects from many viewpoints.
+
+    Render the viewpoints of each shape offscreen (EGL) from the robot's left eye (iKin's
+    eye chain, the iCub camera's intrinsics) and describe each silhouette. Hands: the
+    published arm perturbations of the 2017 imagination, head at the logged joints (neck
+    pitch -30, yaw +30); tools: held over the table as in the trials; objects: on the
+    table at the trials' positions; the head looks at tools and objects. Writes
+    DIR/<shape>/NNN.png, DIR/views.parquet, DIR/views.csv and DIR/contact_sheet.png.
+
+    example: icub-aff-sim imagine straight arched bent stick rake hook pear ylego lemon
+    wball --out runs/imagination
+    """
     from .imagination import imagine, write_imagination
     from .rundir import check_output_dir
 
@@ -63,6 +75,16 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
 
 
 def _cmd_describe(args: argparse.Namespace) -> int:
+    """Print the 13 shape descriptors of segmented images as CSV.
+
+    Describe real segmented images (PNG or JPEG) the way simulated silhouettes are
+    described: pixels brighter than --threshold are foreground, the mask is cleaned by a
+    median filter of --smooth px (compression and segmentation noise along the edges
+    inflates the perimeter), then the largest external contour is described. One CSV row
+    per image on stdout.
+
+    example: icub-aff-sim describe runs/imagination/pear/*.png --smooth 0
+    """
     import csv
 
     from .features import describe_image
@@ -91,6 +113,16 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    """Run the whole experiment into a run directory and write a report.
+
+    Regenerate the 2017 experiment into OUT: the imagination of every shape (OUT/views),
+    the campaign of trials (OUT/trials), the affordance table, the networks
+    (OUT/models), the evaluation (OUT/report/metrics.json), the published plain-text
+    export (OUT/published) and OUT/report/report.md with its figures. Every stage reuses
+    what OUT already holds, so an interrupted run is finished by the same command.
+
+    example: icub-aff-sim reproduce --config experiments/paper.toml --out runs/paper
+    """
     from .config import load_config
     from .rundir import RunDir, check_output_dir
 
@@ -112,6 +144,17 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_collect(args: argparse.Namespace) -> int:
+    """Run a campaign of trials headless, in parallel, resumably.
+
+    Run every trial of an experiment config (manipulators x objects x actions x
+    repetitions): the iCub acts through mink IK on the simulated table, the object
+    displacement is measured. Trials have stable ids and seeds, so any number of workers
+    gives the same table; killing the command (even kill -9) and running it again
+    finishes the campaign. Writes OUT/trials/part-*.parquet and OUT/manifest.json;
+    refuses an OUT that holds another experiment.
+
+    example: icub-aff-sim collect --config experiments/paper.toml --out runs/paper --workers 2
+    """
     from .config import load_config
     from .rundir import RunDir, check_output_dir
 
@@ -145,8 +188,15 @@ def _trials(run: Path):
 
 
 def _cmd_plot_effects(args: argparse.Namespace) -> int:
-    import pyarrow.compute as pc
+    """Draw the effects of a run, one panel per manipulator (the paper's Figure 3).
 
+    Scatter of every ok trial's effect (dx, dy) [m], one panel per manipulator, coloured
+    by action, seen from above with the robot at the bottom.
+
+    example: icub-aff-sim plot-effects runs/paper
+    """
+
+    from .dataset import ok_trials
     from .report import effects_figure
     from .rundir import check_output_file
 
@@ -154,14 +204,14 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
     out = args.out or run.effects_figure
     check_output_file(out)
     trials = run.trials()
-    ok = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
+    ok = ok_trials(trials).to_pylist()
     if not ok:
         raise ConfigError(f"{args.run} has no ok trial to plot")
     paths = None
     if args.paths:
         from .dataset import read_trajectories
 
-        table = read_trajectories(args.run, [r["trial_id"] for r in ok])
+        table = read_trajectories(run, [r["trial_id"] for r in ok])
         if table.num_rows == 0:
             raise ConfigError(f"{args.run} has no trajectories; collect with --record first")
         import numpy as np
@@ -177,6 +227,16 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
 
 
 def _cmd_fidelity(args: argparse.Namespace) -> int:
+    """Simulated effects per cell beside the real iCub's, with an agreement count.
+
+    Per manipulator x object x action: the simulated mean and sd of (dx, dy) beside the
+    real iCub's (2017 datasets). A cell agrees when the mean along the action's main
+    axis (y for taps, x for push and draw) has the real sign and class (moving: |mean|
+    >= 2.5 cm). Beside them, each cell's spread ratio (sim sd / real sd, dx and dy; the
+    real sds are population sds) and the median ratio for hands and for tools.
+
+    example: icub-aff-sim fidelity runs/paper --views runs/paper
+    """
     from .fidelity import fidelity, format_fidelity
 
     if args.run is None and args.views is None:
@@ -195,10 +255,9 @@ def _view_fidelity_text(path: Path) -> str:
     """The descriptor table of the views in PATH (a run, or a folder imagine wrote)."""
     from .dataset import read_views
     from .fidelity import format_view_fidelity, view_fidelity
+    from .rundir import ViewsDir
 
-    path = Path(path)
-    table = path / "views" / "views.parquet" if (path / "views" / "views.parquet").exists() \
-        else path / "views.parquet"
+    table = ViewsDir.of(Path(path)).table
     if not table.exists():
         raise ConfigError(f"{path} holds no views.parquet (nor views/views.parquet); run "
                           "`icub-aff-sim imagine ... --out DIR` first")
@@ -211,6 +270,17 @@ def _view_fidelity_text(path: Path) -> str:
 # --- learning: published data, evaluation, queries, regression (issue 4) --------------
 
 def _cmd_import_published(args: argparse.Namespace) -> int:
+    """Import the published real-iCub dataset folder into a run directory.
+
+    Read the published hand-posture dataset (cont_desc_noheader.txt,
+    cont_eff_noheader.txt and, when present, tool_cont_desc_noheader.txt,
+    tool_cont_eff_noheader.txt) into RUN: trials/part-published.parquet,
+    views/views.parquet and manifest.json, so evaluate, predict, select and regress work
+    on the real robot's data. A malformed line is refused with file:line; an OUT that
+    holds another run is refused.
+
+    example: icub-aff-sim import-published ~/hand-posture-affordances --out runs/real
+    """
     from .published import import_published
 
     s = import_published(args.dir, args.out)
@@ -223,6 +293,15 @@ def _cmd_import_published(args: argparse.Namespace) -> int:
 
 
 def _cmd_export_published(args: argparse.Namespace) -> int:
+    """Write a run in the published plain-text format (for the original MATLAB code).
+
+    Write the run's ok trials and views as cont_desc_noheader.txt,
+    cont_eff_noheader.txt, tool_cont_desc_noheader.txt and tool_cont_eff_noheader.txt
+    (ids of the published dataset; u, v pixel columns written as 0, since runs do not
+    record them; shapes without a published id left out and listed).
+
+    example: icub-aff-sim export-published runs/paper --out runs/paper/published
+    """
     from .published import export_published
 
     run = _run(args.run)
@@ -246,6 +325,43 @@ def _noise(text: str) -> float:
     return value
 
 
+def _overrides(args: argparse.Namespace) -> dict:
+    """The learning settings the data options (_add_data_options) override (None: not)."""
+    return {"hand_effect_noise": args.hand_noise, "tool_effect_noise": args.tool_noise,
+            "seed": args.seed}
+
+
+def _print_result(args: argparse.Namespace, result: dict, text, path: Path) -> int:
+    """Print a command's result (as JSON with --json, else as ``text(result)``) and where
+    it was written."""
+    import json
+
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(text(result))
+        print(f"\nwrote {path} ({result['seconds']:.2f} s)")
+    return 0
+
+
+def _command(sub, name: str, func, run: bool = False, more: str = "") -> argparse.ArgumentParser:
+    """Register subcommand ``name`` run by ``func``, documented by the docstring of
+    ``func``: its first paragraph is the one-line help, its last (``example: ...``) the
+    epilog, the paragraphs between them the description. ``run``: the command's first
+    argument is a run directory; ``more``: a last sentence of the description."""
+    import inspect
+
+    paragraphs = [" ".join(p.split()) for p in inspect.cleandoc(func.__doc__).split("\n\n")]
+    help_line = paragraphs[0].rstrip(".")
+    p = sub.add_parser(name, help=help_line[0].lower() + help_line[1:],
+                       description=" ".join([*paragraphs[1:-1], more]).strip() or None,
+                       epilog=paragraphs[-1])
+    if run:
+        p.add_argument("run", type=Path, help="run directory")
+    p.set_defaults(func=func)
+    return p
+
+
 def _add_data_options(p: argparse.ArgumentParser) -> None:
     # defaults: the run's config.toml [learning] (the paper's values where it has none);
     # a flag given overrides it and metrics.json records the override
@@ -261,29 +377,33 @@ def _add_data_options(p: argparse.ArgumentParser) -> None:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    import json
+    """Train the affordance networks and measure accuracy and tool selection.
+
+    The three experiments of the 2017 paper on RUN: 80% hand / 20% hand, 80% tool / 20%
+    tool (seeded random splits of the expanded rows) and 100% hand / 100% tool; accuracy
+    per axis (the paper's measure) and both axes at once; tool selection by the
+    hand-trained (HT) and tool-trained (TT) networks, strict and generous criteria;
+    printed beside the paper's numbers. Writes RUN/report/metrics.json,
+    RUN/affordances.parquet and RUN/models/*.json (reused while their inputs are
+    unchanged). Experiments the run lacks data for are reported as not available.
+
+    example: icub-aff-sim evaluate runs/real --json
+    """
 
     from .learning import evaluate_run
     from .report import metrics_text, write_metrics
 
     run = _run(args.run)
     with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
-        metrics = evaluate_run(args.run, args.hand_noise, args.seed, args.train_fraction,
-                               tool_effect_noise=args.tool_noise)
+        metrics = evaluate_run(run, train_fraction=args.train_fraction, **_overrides(args))
         path = write_metrics(run, metrics)
-    if args.json:
-        print(json.dumps(metrics, indent=2))
-    else:
-        print(metrics_text(metrics))
-        print(f"\nwrote {path} ({metrics['seconds']:.2f} s)")
-    return 0
+    return _print_result(args, metrics, metrics_text, path)
 
 
 def _query_network(args: argparse.Namespace):
     from .learning import choose_training, learning_settings, run_learning_data, trained_network
 
-    cfg, _ = learning_settings(args.run, hand_effect_noise=args.hand_noise,
-                               tool_effect_noise=args.tool_noise, seed=args.seed)
+    cfg, _ = learning_settings(args.run, **_overrides(args))
     data = run_learning_data(args.run, cfg)
     kind = choose_training(data, args.train)
     name = f"{kind}_100"
@@ -291,6 +411,13 @@ def _query_network(args: argparse.Namespace):
 
 
 def _cmd_predict(args: argparse.Namespace) -> int:
+    """Print the 5x5 effect posterior of a manipulator, object and action.
+
+    p(EffectX, EffectY | manipulator, object, action), averaged over every (manipulator
+    view x object view) pair of the run, with the effect bin edges [m].
+
+    example: icub-aff-sim predict runs/real --manipulator rake --object pear --action draw
+    """
     import json
 
     import numpy as np
@@ -330,6 +457,15 @@ def _cmd_predict(args: argparse.Namespace) -> int:
 
 
 def _cmd_select(args: argparse.Namespace) -> int:
+    """Rank the tools for an action by their selection score.
+
+    For each tool, the fraction of (tool view x object view) queries whose posterior
+    meets the action's criterion (strict: two bins vs three; generous: two vs two);
+    tools ranked by the strict score. By default over every object's views. A run with a
+    tool family ranks its generated tools too.
+
+    example: icub-aff-sim select runs/real --action draw --object pear
+    """
     from .evaluation import selection_scores
     from .learning import manipulator_views, object_views
     from .vocabulary import Action, object_kind
@@ -358,6 +494,16 @@ def _cmd_select(args: argparse.Namespace) -> int:
 
 
 def _cmd_regress(args: argparse.Namespace) -> int:
+    """Compare predicted effect bins and posteriors with a golden file.
+
+    Predict the effect bins and view-averaged posteriors of every manipulator x object
+    of the run's trials x every action, with the networks trained on all hand rows and
+    on all tool rows, and compare them with FILE: every changed prediction is listed and
+    the exit status is 1 if any changed beyond the tolerance. --update rewrites FILE
+    instead.
+
+    example: icub-aff-sim regress runs/smoke --golden tests/data/smoke_golden.json
+    """
     from .regression import compare_golden, read_golden, regression_predictions, write_golden
     from .rundir import check_output_file
 
@@ -365,8 +511,7 @@ def _cmd_regress(args: argparse.Namespace) -> int:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
     if args.update:
         check_output_file(args.golden, "--golden")
-    current = regression_predictions(args.run, args.hand_noise, args.seed,
-                                     tool_effect_noise=args.tool_noise)
+    current = regression_predictions(args.run, **_overrides(args))
     n = len(current["predictions"])
     if args.update:
         write_golden(args.golden, current)
@@ -385,151 +530,79 @@ def _cmd_regress(args: argparse.Namespace) -> int:
 def _add_learning_commands(sub) -> None:
     from .vocabulary import ACTION_NAMES
 
-    p = sub.add_parser(
-        "import-published",
-        help="import the published real-iCub dataset folder into a run directory",
-        description="Read the published hand-posture dataset (cont_desc_noheader.txt, "
-        "cont_eff_noheader.txt and, when present, tool_cont_desc_noheader.txt, "
-        "tool_cont_eff_noheader.txt) into RUN: trials/part-published.parquet, "
-        "views/views.parquet and manifest.json, so evaluate, predict, select and regress work "
-        "on the real robot's data. A malformed line is refused with file:line; an OUT that "
-        "holds another run is refused.",
-        epilog="example: icub-aff-sim import-published ~/hand-posture-affordances --out runs/real",
-    )
+    p = _command(sub, "import-published", _cmd_import_published)
     p.add_argument("dir", type=Path, metavar="DIR", help="the published dataset folder")
     p.add_argument("--out", type=Path, required=True, help="run directory to write")
-    p.set_defaults(func=_cmd_import_published)
 
-    p = sub.add_parser(
-        "export-published",
-        help="write a run in the published plain-text format (for the original MATLAB code)",
-        description="Write the run's ok trials and views as cont_desc_noheader.txt, "
-        "cont_eff_noheader.txt, tool_cont_desc_noheader.txt and tool_cont_eff_noheader.txt "
-        "(ids of the published dataset; u, v pixel columns written as 0, since runs do not "
-        "record them; shapes without a published id left out and listed).",
-        epilog="example: icub-aff-sim export-published runs/paper --out runs/paper/published",
-    )
-    p.add_argument("run", type=Path, help="run directory")
+    p = _command(sub, "export-published", _cmd_export_published, run=True)
     p.add_argument("--out", type=Path, default=None, help="folder (default RUN/published)")
     p.add_argument("--force", action="store_true", help="overwrite published files in --out")
-    p.set_defaults(func=_cmd_export_published)
 
-    p = sub.add_parser(
-        "evaluate",
-        help="train the affordance networks and measure accuracy and tool selection",
-        description="The three experiments of the 2017 paper on RUN: 80% hand / 20% hand, "
-        "80% tool / 20% tool (seeded random splits of the expanded rows) and 100% hand / "
-        "100% tool; accuracy per axis (the paper's measure) and both axes at once; tool "
-        "selection by the hand-trained (HT) and tool-trained (TT) networks, strict and "
-        "generous criteria; printed beside the paper's numbers. Writes "
-        "RUN/report/metrics.json, RUN/affordances.parquet and RUN/models/*.json (reused "
-        "while their inputs are unchanged). Experiments the run lacks data for are reported "
-        "as not available.",
-        epilog="example: icub-aff-sim evaluate runs/real --json",
-    )
-    p.add_argument("run", type=Path, help="run directory")
+    p = _command(sub, "evaluate", _cmd_evaluate, run=True)
     p.add_argument("--json", action="store_true", help="print the metrics as JSON")
     p.add_argument("--train-fraction", type=float, default=None,
                    help="training share of the 80/20 experiments (default: the run's "
                    "[learning] train_fraction, else 0.8)")
     _add_data_options(p)
-    p.set_defaults(func=_cmd_evaluate)
 
     train_help = ("rows the network is trained on: hand, tool, or auto = hand if the run "
                   "has hand trials, else tool (default auto)")
-    p = sub.add_parser(
-        "predict",
-        help="print the 5x5 effect posterior of a manipulator, object and action",
-        description="p(EffectX, EffectY | manipulator, object, action), averaged over every "
-        "(manipulator view x object view) pair of the run, with the effect bin edges [m].",
-        epilog="example: icub-aff-sim predict runs/real --manipulator rake --object pear "
-        "--action draw",
-    )
-    p.add_argument("run", type=Path, help="run directory")
+    p = _command(sub, "predict", _cmd_predict, run=True)
     p.add_argument("--manipulator", required=True, help=f"one of {', '.join(MANIPULATORS)}")
     p.add_argument("--object", required=True, help=f"one of {', '.join(OBJECTS)}")
     p.add_argument("--action", required=True, help=f"one of {', '.join(ACTION_NAMES)}")
     p.add_argument("--train", default="auto", choices=("auto", "hand", "tool"), help=train_help)
     p.add_argument("--json", action="store_true", help="print the answer as JSON")
     _add_data_options(p)
-    p.set_defaults(func=_cmd_predict)
 
-    p = sub.add_parser(
-        "select",
-        help="rank the tools for an action by their selection score",
-        description="For each tool, the fraction of (tool view x object view) queries whose "
-        "posterior meets the action's criterion (strict: two bins vs three; generous: two vs "
-        "two); tools ranked by the strict score. By default over every object's views. A run "
-        "with a tool family ranks its generated tools too.",
-        epilog="example: icub-aff-sim select runs/real --action draw --object pear",
-    )
-    p.add_argument("run", type=Path, help="run directory")
+    p = _command(sub, "select", _cmd_select, run=True)
     p.add_argument("--action", required=True, help=f"one of {', '.join(ACTION_NAMES)}")
     p.add_argument("--object", default=None, help="only this object's views (default: all)")
     p.add_argument("--train", default="auto", choices=("auto", "hand", "tool"), help=train_help)
     _add_data_options(p)
-    p.set_defaults(func=_cmd_select)
 
-    p = sub.add_parser(
-        "regress",
-        help="compare predicted effect bins and posteriors with a golden file",
-        description="Predict the effect bins and view-averaged posteriors of every "
-        "manipulator x object of the run's trials x every action, with the networks trained "
-        "on all hand rows and on all tool rows, and compare them with FILE: every changed "
-        "prediction is listed and the exit status is 1 if any changed beyond the tolerance. "
-        "--update rewrites FILE instead.",
-        epilog="example: icub-aff-sim regress runs/smoke --golden tests/data/smoke_golden.json",
-    )
-    p.add_argument("run", type=Path, help="run directory")
+    p = _command(sub, "regress", _cmd_regress, run=True)
     p.add_argument("--golden", type=Path, required=True, metavar="FILE", help="golden JSON file")
     p.add_argument("--update", action="store_true", help="rewrite the golden file")
     p.add_argument("--tolerance", type=float, default=1e-6,
                    help="largest accepted change of a posterior probability (default 1e-6)")
     _add_data_options(p)
-    p.set_defaults(func=_cmd_regress)
 
 
 # --- transfer: from one run to another, simulation to the real robot (issue 8) --------
 
 def _cmd_transfer(args: argparse.Namespace) -> int:
-    import json
+    """Train on one run, test on another (a simulated run on the real robot's data).
+
+    Train the affordance networks on RUN_A's hand rows (and tool rows when it has them)
+    and test them on RUN_B's hand and tool rows, each run with its own views: per pair
+    (hand->hand, hand->tool, tool->hand, tool->tool) the accuracy per axis and both
+    axes, the action-only baseline trained on the same rows, and B's own figure (trained
+    on B) for comparison; every action's tool selection of A's hand-trained network on
+    B's tool and object views beside B's measured success. Writes
+    RUN_A/report/transfer-<name of B>.json and caches the networks in RUN_A/models;
+    RUN_B is only read.
+
+    example: icub-aff-sim transfer --train runs/paper --test runs/real --json
+    """
 
     from .dataset import atomic_write_json
     from .learning import transfer_path, transfer_runs
     from .report import transfer_text
 
-    result = transfer_runs(args.train, args.test, args.hand_noise, args.seed,
-                           tool_effect_noise=args.tool_noise)
+    result = transfer_runs(args.train, args.test, **_overrides(args))
     path = transfer_path(args.train, args.test)
     atomic_write_json(path, result)
-    if args.json:
-        print(json.dumps(result, indent=2))
-    else:
-        print(transfer_text(result))
-        print(f"\nwrote {path} ({result['seconds']:.2f} s)")
-    return 0
+    return _print_result(args, result, transfer_text, path)
 
 
 def _add_transfer_command(sub) -> None:
-    p = sub.add_parser(
-        "transfer",
-        help="train on one run, test on another (a simulated run on the real robot's data)",
-        description="Train the affordance networks on RUN_A's hand rows (and tool rows when "
-        "it has them) and test them on RUN_B's hand and tool rows, each run with its own "
-        "views: per pair (hand->hand, hand->tool, tool->hand, tool->tool) the accuracy per "
-        "axis and both axes, the action-only baseline trained on the same rows, and B's own "
-        "figure (trained on B) for comparison; every action's tool selection of A's "
-        "hand-trained network on B's tool and object views beside B's measured success. "
-        "Writes RUN_A/report/transfer-<name of B>.json and caches the networks in "
-        "RUN_A/models; RUN_B is only read.",
-        epilog="example: icub-aff-sim transfer --train runs/paper --test runs/real --json",
-    )
+    p = _command(sub, "transfer", _cmd_transfer)
     p.add_argument("--train", type=Path, required=True, metavar="RUN_A", help="run to train on")
     p.add_argument("--test", type=Path, required=True, metavar="RUN_B", help="run to test on "
                    "(an imported published dataset, say: icub-aff-sim import-published)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     _add_data_options(p)
-    p.set_defaults(func=_cmd_transfer)
 
 
 # --- looking at a trial: replay and the viewer (issue 11) ------------------------------
@@ -545,6 +618,17 @@ def _fps(text: str) -> float:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    """Re-simulate one trial of a run and write it as a video.
+
+    Run trial TRIAL_ID of RUN again from the run's config and the trial's seed (a trial
+    depends on nothing else), render it offscreen (EGL) and write an MP4 or GIF. The
+    replayed final object position is compared with the stored one (exactly: float64)
+    and the verdict printed; exit status 1 on a mismatch (both positions are shown).
+    Cameras: side (default, from the robot's left front), eye (the robot's eye), or any
+    camera of the scene.
+
+    example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4
+    """
     from .replay import check_video_path, replay_trial
 
     out = check_video_path(args.out or Path(f"{args.trial_id}.mp4"))
@@ -558,6 +642,14 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
+    """Open the interactive MuJoCo viewer on a scene at the home pose.
+
+    mujoco.viewer on the scene of a manipulator (and an object on the table), the arm at
+    its home pose, the physics running in real time. Needs a display; on a headless
+    machine use `replay`.
+
+    example: icub-aff-sim view --manipulator rake --object pear
+    """
     from .replay import view
 
     def opened():
@@ -574,18 +666,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _add_replay_commands(sub) -> None:
-    p = sub.add_parser(
-        "replay",
-        help="re-simulate one trial of a run and write it as a video",
-        description="Run trial TRIAL_ID of RUN again from the run's config and the trial's "
-        "seed (a trial depends on nothing else), render it offscreen (EGL) and write an MP4 "
-        "or GIF. The replayed final object position is compared with the stored one "
-        "(exactly: float64) and the verdict printed; exit status 1 on a mismatch (both "
-        "positions are shown). Cameras: side (default, from the robot's left front), eye "
-        "(the robot's eye), or any camera of the scene.",
-        epilog="example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4",
-    )
-    p.add_argument("run", type=Path, help="run directory")
+    p = _command(sub, "replay", _cmd_replay, run=True)
     p.add_argument("trial_id", metavar="TRIAL_ID", help="e.g. rake-pear-draw-000")
     p.add_argument("--out", type=Path, default=None,
                    help="FILE.mp4 or FILE.gif (default ./TRIAL_ID.mp4)")
@@ -595,21 +676,12 @@ def _add_replay_commands(sub) -> None:
                    help="frames per simulated second, at most 25 (default 25: real time)")
     p.add_argument("--no-overlay", action="store_true",
                    help="no text (trial, phase, time) and no object path")
-    p.set_defaults(func=_cmd_replay)
 
-    p = sub.add_parser(
-        "view",
-        help="open the interactive MuJoCo viewer on a scene at the home pose",
-        description="mujoco.viewer on the scene of a manipulator (and an object on the "
-        "table), the arm at its home pose, the physics running in real time. Needs a "
-        "display; on a headless machine use `replay`.",
-        epilog="example: icub-aff-sim view --manipulator rake --object pear",
-    )
+    p = _command(sub, "view", _cmd_view)
     p.add_argument("--manipulator", required=True, help=f"one of {', '.join(MANIPULATORS)}")
     p.add_argument("--object", default=None, help=f"one of {', '.join(OBJECTS)} (default none)")
     p.add_argument("--seconds", type=float, default=None,
                    help="close the viewer after this long (default: when its window closes)")
-    p.set_defaults(func=_cmd_view)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -622,19 +694,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser(
-        "imagine",
-        help="render silhouettes of hand postures, tools or objects from many viewpoints",
-        description="Render the viewpoints of each shape offscreen (EGL) from the robot's left eye "
-        "(iKin's eye chain, the iCub camera's intrinsics) and describe each silhouette. "
-        "Hands: the published arm perturbations of the 2017 imagination, head at the logged "
-        "joints (neck pitch -30, yaw +30); tools: held over the table as in the trials; objects: "
-        "on the table at the trials' positions; the head looks at tools and objects. Writes "
-        "DIR/<shape>/NNN.png, DIR/views.parquet, DIR/views.csv and DIR/contact_sheet.png. "
-        f"Shapes: {', '.join(SHAPES)}.",
-        epilog="example: icub-aff-sim imagine straight arched bent stick rake hook pear ylego "
-        "lemon wball --out runs/imagination",
-    )
+    p = _command(sub, "imagine", _cmd_imagine, more=f"Shapes: {', '.join(SHAPES)}.")
     p.add_argument("shapes", nargs="+", metavar="SHAPE", help="manipulator or object names")
     p.add_argument("--views", type=_views, default="published",
                    help="viewpoints per shape, or 'published' (default): the published arm "
@@ -645,35 +705,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--run", type=Path, default=None,
                    help="a run whose generated tools (RUN/assets/tools, [tool_family]) may be named")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_imagine)
 
-    p = sub.add_parser(
-        "describe",
-        help="print the 13 shape descriptors of segmented images as CSV",
-        description="Describe real segmented images (PNG or JPEG) the way simulated "
-        "silhouettes are described: pixels brighter than --threshold are foreground, the "
-        "mask is cleaned by a median filter of --smooth px (compression and segmentation "
-        "noise along the edges inflates the perimeter), then the largest external contour "
-        "is described. One CSV row per image on stdout.",
-        epilog="example: icub-aff-sim describe runs/imagination/pear/*.png --smooth 0",
-    )
+    p = _command(sub, "describe", _cmd_describe)
     p.add_argument("images", nargs="+", type=Path, metavar="IMAGE")
     p.add_argument("--threshold", type=int, default=20, help="foreground if brighter (default 20)")
     p.add_argument("--smooth", type=int, default=5, help="median filter size in px, 0 = off (default 5)")
-    p.set_defaults(func=_cmd_describe)
 
-    p = sub.add_parser(
-        "collect",
-        help="run a campaign of trials headless, in parallel, resumably",
-        description="Run every trial of an experiment config (manipulators x objects x "
-        "actions x repetitions): the iCub acts through mink IK on the simulated table, the "
-        "object displacement is measured. Trials have stable ids and seeds, so any number of "
-        "workers gives the same table; killing the command (even kill -9) and running it "
-        "again finishes the campaign. Writes OUT/trials/part-*.parquet and OUT/manifest.json; "
-        "refuses an OUT that holds another experiment.",
-        epilog="example: icub-aff-sim collect --config experiments/paper.toml --out runs/paper "
-        "--workers 2",
-    )
+    p = _command(sub, "collect", _cmd_collect)
     p.add_argument("--config", type=Path, required=True, help="experiment config (TOML)")
     p.add_argument("--out", type=Path, required=True, help="run directory")
     p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
@@ -686,49 +724,21 @@ def build_parser() -> argparse.ArgumentParser:
                    "joints, effector and object poses, contact) to OUT/trajectories/; trials "
                    "already in OUT without one are simulated again for it")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_collect)
 
-    p = sub.add_parser(
-        "plot-effects",
-        help="draw the effects of a run, one panel per manipulator (the paper's Figure 3)",
-        description="Scatter of every ok trial's effect (dx, dy) [m], one panel per "
-        "manipulator, coloured by action, seen from above with the robot at the bottom.",
-        epilog="example: icub-aff-sim plot-effects runs/paper",
-    )
-    p.add_argument("run", type=Path, help="run directory")
+    p = _command(sub, "plot-effects", _cmd_plot_effects, run=True)
     p.add_argument("--out", type=Path, default=None, help="PNG path (default RUN/report/effects.png)")
     p.add_argument("--paths", action="store_true",
                    help="draw each trial's object path from RUN/trajectories (collect --record)")
-    p.set_defaults(func=_cmd_plot_effects)
 
-    p = sub.add_parser(
-        "fidelity",
-        help="simulated effects per cell beside the real iCub's, with an agreement count",
-        description="Per manipulator x object x action: the simulated mean and sd of (dx, dy) "
-        "beside the real iCub's (2017 datasets). A cell agrees when the mean along the "
-        "action's main axis (y for taps, x for push and draw) has the real sign and class "
-        "(moving: |mean| >= 2.5 cm). Beside them, each cell's spread ratio (sim sd / real sd, "
-        "dx and dy; the real sds are population sds) and the median ratio for hands and for tools.",
-        epilog="example: icub-aff-sim fidelity runs/paper --views runs/paper",
-    )
+    p = _command(sub, "fidelity", _cmd_fidelity)
     p.add_argument("run", type=Path, nargs="?", default=None, help="run directory")
     p.add_argument("--all", action="store_true", help="also list real cells the run has no trial for")
     p.add_argument("--views", type=Path, default=None, metavar="RUN_OR_VIEWS_DIR",
                    help="also (or only) compare the views' descriptor means with the published "
                    "means and spreads: distance in published sd; within tolerance: hands within "
                    "0.05, tools and objects within 1 sd")
-    p.set_defaults(func=_cmd_fidelity)
 
-    p = sub.add_parser(
-        "reproduce",
-        help="run the whole experiment into a run directory and write a report",
-        description="Regenerate the 2017 experiment into OUT: the imagination of every shape "
-        "(OUT/views), the campaign of trials (OUT/trials), the affordance table, the networks "
-        "(OUT/models), the evaluation (OUT/report/metrics.json), the published plain-text "
-        "export (OUT/published) and OUT/report/report.md with its figures. Every stage reuses "
-        "what OUT already holds, so an interrupted run is finished by the same command.",
-        epilog="example: icub-aff-sim reproduce --config experiments/paper.toml --out runs/paper",
-    )
+    p = _command(sub, "reproduce", _cmd_reproduce)
     p.add_argument("--config", type=Path, default=Path("experiments/paper.toml"),
                    help="experiment config (default experiments/paper.toml)")
     p.add_argument("--out", type=Path, required=True, help="run directory")
@@ -739,7 +749,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the real robot's data (a published-format folder, imported into "
                    "OUT/real, or an imported run): adds the transfer from this simulated run to "
                    "it, section 'From simulation to the real robot' of report.md")
-    p.set_defaults(func=_cmd_reproduce)
 
     _add_learning_commands(sub)
     _add_transfer_command(sub)
@@ -749,8 +758,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _use_run_family(args: argparse.Namespace) -> None:
     """A command on a run (RUN, or imagine --run) knows the run's generated tools by name."""
+    from .rundir import RunDir
+
     run = getattr(args, "run", None)
-    if isinstance(run, Path) and (run / "assets" / "tools").is_dir():
+    if isinstance(run, Path) and RunDir(run).tools_dir.is_dir():
         from .family import use_run_family
 
         use_run_family(run)

@@ -194,11 +194,24 @@ def _keys(where: str, table: dict, allowed: set[str]) -> None:
         raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
 
 
-def _int(where: str, value, minimum: int) -> int:
+def _section(source: str, name: str, table, settings: type) -> str:
+    """Check that config section [name] is a table whose keys are fields of the dataclass
+    ``settings``; returns how messages name it."""
+    where = f"{source} [{name}]"
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} must be a table")
+    _keys(where, table, {f.name for f in fields(settings)})
+    return where
+
+
+def _int(where: str, value, minimum: int, maximum: int | None = None, why: str = "") -> int:
+    """An integer within [minimum, maximum]; ``why`` says what bounds the maximum."""
     if isinstance(value, bool) or not isinstance(value, int):
         raise ConfigError(f"{where} must be an integer, got {value!r}")
     if value < minimum:
         raise ConfigError(f"{where} must be at least {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ConfigError(f"{where} must be at most {maximum} ({why}), got {value}")
     return value
 
 
@@ -328,16 +341,10 @@ def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig
     """Validate a ``[tool_family]`` table; missing keys take the defaults."""
     import re
 
-    where = f"{source} [tool_family]"
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table")
-    _keys(where, table, {f.name for f in fields(ToolFamilyConfig)})
+    where = _section(source, "tool_family", table, ToolFamilyConfig)
     kwargs: dict = {}
     if "count" in table:
-        kwargs["count"] = _int(f"{where} count", table["count"], 1)
-        if kwargs["count"] > 999:
-            raise ConfigError(f"{where} count must be at most 999 (names are <prefix>-NNN), "
-                              f"got {kwargs['count']}")
+        kwargs["count"] = _int(f"{where} count", table["count"], 1, 999, "names are <prefix>-NNN")
     if "seed" in table:
         kwargs["seed"] = _int(f"{where} seed", table["seed"], 0)
     if "prefix" in table:
@@ -382,10 +389,7 @@ def _number(where: str, value, lo: float, hi: float, closed_hi: bool = False) ->
 
 def parse_learning(table: dict, source: str = "<config>") -> LearningConfig:
     """Validate a ``[learning]`` table; missing keys take the paper's values."""
-    where = f"{source} [learning]"
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table")
-    _keys(where, table, {f.name for f in fields(LearningConfig)})
+    where = _section(source, "learning", table, LearningConfig)
     kwargs: dict = {}
     for key in ("hand_effect_noise", "tool_effect_noise"):
         if key in table:
@@ -398,10 +402,8 @@ def parse_learning(table: dict, source: str = "<config>") -> LearningConfig:
             raise ConfigError(f"{where} train_fraction must be within (0, 1), got 0")
         kwargs["train_fraction"] = value
     if "components" in table:
-        kwargs["components"] = _int(f"{where} components", table["components"], 1)
-        if kwargs["components"] > 12:
-            raise ConfigError(f"{where} components must be at most 12 (the descriptors per "
-                              f"block), got {kwargs['components']}")
+        kwargs["components"] = _int(f"{where} components", table["components"], 1, 12,
+                                    "the descriptors per block")
     if "bins" in table:
         kwargs["bins"] = _int(f"{where} bins", table["bins"], 2)
     if "effect_edges" in table:

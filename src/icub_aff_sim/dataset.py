@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections.abc import Sequence
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -72,10 +73,13 @@ def views_table(rows: Sequence[dict]) -> pa.Table:
     return pa.table(columns)
 
 
-def write_views(table: pa.Table, out_dir: Path) -> tuple[Path, Path]:
-    """Write ``views.parquet`` and ``views.csv`` into ``out_dir``."""
-    out_dir = Path(out_dir)
-    parquet, csv = out_dir / "views.parquet", out_dir / "views.csv"
+def write_views(table: pa.Table, out_dir) -> tuple[Path, Path]:
+    """Write ``views.parquet`` and ``views.csv`` into ``out_dir`` (a folder or a
+    rundir.ViewsDir)."""
+    from .rundir import ViewsDir
+
+    views = out_dir if isinstance(out_dir, ViewsDir) else ViewsDir(Path(out_dir))
+    parquet, csv = views.table, views.csv
     _atomic(parquet, lambda tmp: pq.write_table(table, tmp))
     _atomic(csv, lambda tmp: pacsv.write_csv(table, tmp))
     return parquet, csv
@@ -87,6 +91,31 @@ def read_views(path: Path) -> pa.Table:
 
 
 # --- trials -------------------------------------------------------------------------
+
+class TrialStatus(StrEnum):
+    """How a trial ended (the trials table's ``status``; its ``reason`` says why)."""
+
+    OK = "ok"                    # acted; its effect is the object's displacement
+    UNSAFE = "unsafe"            # its plan left the safety box: not run
+    UNREACHABLE = "unreachable"  # the arm cannot reach its plan: not run
+    UNSTABLE = "unstable"        # the physics misbehaved (a warning, a glitch, off the table)
+    ERROR = "error"              # anything else that went wrong (a bug: please report it)
+
+
+#: Statuses of trials that never acted (no effect, no trajectory).
+NOT_ATTEMPTED: tuple[TrialStatus, ...] = (TrialStatus.UNSAFE, TrialStatus.UNREACHABLE)
+
+
+def ok_mask(trials: pa.Table) -> np.ndarray:
+    """Which rows of a trials table are ok trials (a boolean array)."""
+    return np.asarray(trials.column("status").to_pylist(), dtype=object) == TrialStatus.OK.value
+
+
+def ok_trials(trials: pa.Table) -> pa.Table:
+    """The ok trials of a trials table: the only selection of the trials that learning,
+    fidelity, figures and exports use."""
+    return trials.filter(pa.array(ok_mask(trials)))
+
 
 #: Columns of the trials table, one row per trial (RUN/trials/part-*.parquet).
 #: Positions and effects in the iCub root frame [m]; yaw [rad]; duration [s] simulated.
@@ -100,12 +129,7 @@ TRIAL_SCHEMA = pa.schema(
         ("seed", pa.int64()),
         ("status", pa.string()),  # ok, unsafe, unreachable, unstable, error
         ("reason", pa.string()),  # why, when status != ok ("" otherwise)
-        ("init_x", pa.float64()),
-        ("init_y", pa.float64()),
-        ("final_x", pa.float64()),
-        ("final_y", pa.float64()),
-        ("dx", pa.float64()),
-        ("dy", pa.float64()),
+        *((c, pa.float64()) for c in ("init_x", "init_y", "final_x", "final_y", "dx", "dy")),
         ("touched", pa.bool_()),
         ("object_yaw", pa.float64()),
         ("friction", pa.float64()),
@@ -136,9 +160,9 @@ def read_trials(run_dir: Path) -> pa.Table:
     A corrupt or foreign part file is refused with its name. Prefer
     ``RunDir(run).trials()``, which owns the layout and reads the table once.
     """
-    from .rundir import RunDir
+    from .rundir import as_run
 
-    return RunDir(run_dir).trials()
+    return as_run(run_dir).trials()
 
 
 def _read_table(path: Path, columns: Sequence[str], what: str, unreadable: str = "") -> pa.Table:
@@ -151,7 +175,8 @@ def _read_table(path: Path, columns: Sequence[str], what: str, unreadable: str =
         raise DatasetError(f"{unreadable or f'corrupt {what} file'} {path}: {exc}") from None
     missing = [c for c in columns if c not in t.column_names]
     if missing:
-        raise DatasetError(f"{path} is not a {what} table: it lacks columns {missing}")
+        article = "an" if what[0] in "aeiou" else "a"
+        raise DatasetError(f"{path} is not {article} {what} table: it lacks columns {missing}")
     return t
 
 
@@ -193,16 +218,9 @@ AFFORDANCE_O_COLUMNS: tuple[str, ...] = tuple(f"O_{d}" for d in NETWORK_DESCRIPT
 #: plus where each row came from. Effects [m], with the optional uniform noise added.
 AFFORDANCE_SCHEMA = pa.schema(
     [(c, pa.float64()) for c in (*AFFORDANCE_H_COLUMNS, *AFFORDANCE_O_COLUMNS)]
-    + [
-        ("manipulator", pa.string()),
-        ("object", pa.string()),
-        ("action", pa.string()),
-        ("trial_id", pa.string()),
-        ("manipulator_view", pa.int32()),
-        ("object_view", pa.int32()),
-        ("dx", pa.float64()),
-        ("dy", pa.float64()),
-    ]
+    + [(c, pa.string()) for c in ("manipulator", "object", "action", "trial_id")]
+    + [(c, pa.int32()) for c in ("manipulator_view", "object_view")]
+    + [(c, pa.float64()) for c in ("dx", "dy")]
 )
 AFFORDANCE_COLUMNS: tuple[str, ...] = tuple(AFFORDANCE_SCHEMA.names)
 AFFORDANCES_FILE = "affordances.parquet"  # RunDir.affordances; kept for evaluation.py
@@ -241,8 +259,7 @@ def expand_affordances(
     """
     if not (effect_noise >= 0.0 and np.isfinite(effect_noise)):
         raise DatasetError(f"effect noise must be a finite number >= 0 [m], got {effect_noise}")
-    status = np.asarray(trials.column("status").to_pylist(), dtype=object)
-    ok = trials.filter(pa.array(status == "ok"))
+    ok = ok_trials(trials)
     cache: dict[tuple[str, str | None], tuple[np.ndarray, np.ndarray]] = {}
 
     def views_of(shape: str, view_set: str | None):
@@ -299,9 +316,9 @@ def expand_affordances(
 def write_affordances(table: pa.Table, run_dir: Path, metadata: dict[str, str] | None = None) -> Path:
     """Write RUN/affordances.parquet atomically; ``metadata`` goes into the Parquet schema
     (how the table was made: noise, seed, a fingerprint of the trials and views)."""
-    from .rundir import RunDir
+    from .rundir import as_run
 
-    path = RunDir(run_dir).affordances
+    path = as_run(run_dir).affordances
     if metadata:
         table = table.replace_schema_metadata({k: str(v) for k, v in metadata.items()})
     _atomic(path, lambda tmp: pq.write_table(table, tmp))
@@ -310,16 +327,10 @@ def write_affordances(table: pa.Table, run_dir: Path, metadata: dict[str, str] |
 
 def read_affordances(run_dir: Path) -> tuple[pa.Table, dict[str, str]]:
     """RUN/affordances.parquet and its metadata; a foreign or corrupt file is refused."""
-    from .rundir import RunDir
+    from .rundir import as_run
 
-    path = RunDir(run_dir).affordances
-    try:
-        table = pq.read_table(path)
-    except (OSError, pa.ArrowInvalid) as exc:
-        raise DatasetError(f"cannot read affordance table {path}: {exc}") from None
-    missing = [c for c in AFFORDANCE_COLUMNS if c not in table.column_names]
-    if missing:
-        raise DatasetError(f"{path} is not an affordance table: it lacks columns {missing}")
+    path = as_run(run_dir).affordances
+    table = _read_table(path, AFFORDANCE_COLUMNS, "affordance", "cannot read affordance table")
     meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()
             if not k.startswith(b"ARROW:")}
     return table.select(list(AFFORDANCE_COLUMNS)).cast(AFFORDANCE_SCHEMA), meta
@@ -376,7 +387,9 @@ def read_trajectories(run_dir: Path, trial_ids: Sequence[str] | None = None) -> 
     trial row is finished by running the trial again: the samples are equal) keeps the
     samples of the first part file. ``trial_ids`` keeps only those trials.
     """
-    parts = sorted((Path(run_dir) / "trajectories").glob("part-*.parquet"))
+    from .rundir import as_run
+
+    parts = as_run(run_dir).trajectory_parts()
     tables, seen = [], set()
     for part in parts:
         t = _read_table(part, TRAJECTORY_COLUMNS, "trajectories")
@@ -395,8 +408,10 @@ def read_trajectories(run_dir: Path, trial_ids: Sequence[str] | None = None) -> 
 
 def recorded_trial_ids(run_dir: Path) -> set[str]:
     """Trial ids with a trajectory in RUN (only the trial_id column is read)."""
+    from .rundir import as_run
+
     ids: set[str] = set()
-    for part in sorted((Path(run_dir) / "trajectories").glob("part-*.parquet")):
+    for part in as_run(run_dir).trajectory_parts():
         try:
             ids |= set(pq.read_table(part, columns=["trial_id"]).column("trial_id").to_pylist())
         except (OSError, pa.ArrowInvalid) as exc:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from .dataset import AFFORDANCE_H_COLUMNS, AFFORDANCE_O_COLUMNS
+from .dataset import AFFORDANCE_H_COLUMNS, AFFORDANCE_O_COLUMNS, ok_trials
 from .errors import ConfigError, DatasetError, ModelError
 from .network import EFFECT_EDGES, AffordanceNetwork
 from .vocabulary import ACTION_NAMES, MANIPULATORS, Action
@@ -248,8 +248,7 @@ def measured_success_counts(trials: pa.Table, edges: tuple[float, ...] = EFFECT_
     dy >= +0.025). Actions and manipulators in vocabulary order (others after them)."""
     if len(edges) != 4:
         raise ConfigError(f"measured success needs the 5 effect bins of 4 edges, got {len(edges)} edges")
-    status = np.asarray(trials.column("status").to_pylist(), dtype=object)
-    ok = trials.filter(pa.array(status == "ok"))
+    ok = ok_trials(trials)
     actions = np.asarray(ok.column("action").to_pylist(), dtype=object)
     manipulators = np.asarray(ok.column("manipulator").to_pylist(), dtype=object)
     bins = effect_bins(np.column_stack([ok.column("dx").to_numpy(zero_copy_only=False),

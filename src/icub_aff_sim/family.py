@@ -35,9 +35,11 @@ import numpy as np
 from .config import ToolFamilyConfig
 from .errors import ConfigError, DatasetError, ToolGeometryError
 from .props import ToolSpec, angled_tip, tool_xml
+from .rundir import ToolsDir, as_run
 from .vocabulary import use_family
 
-FAMILY_FILE = "family.csv"
+#: The table of a family's candidates, in its folder (rundir.ToolsDir.table).
+FAMILY_FILE = ToolsDir(Path()).table.name
 #: Candidates drawn at most, per tool wanted, before the generator gives up.
 MAX_CANDIDATES_PER_TOOL = 20
 #: Clearance between a head and the hand's boxes [m].
@@ -62,11 +64,6 @@ COLUMNS = ("candidate", "name", "status", "reason", "head", "shaft_length", "hea
            "head_angle", "blade_drop", "radius", "mass", "z_shift", "draw_clearance")
 #: The parameters of a tool (family.csv columns, in metres and degrees).
 PARAMETERS = ("head", "shaft_length", "head_length", "head_angle", "blade_drop", "radius", "mass")
-
-
-def tools_dir(run_dir: Path) -> Path:
-    """Where a run keeps its generated tools: RUN/assets/tools."""
-    return Path(run_dir) / "assets" / "tools"
 
 
 @dataclass(frozen=True)
@@ -313,17 +310,17 @@ def write_family(family: ToolFamily, run_dir: Path) -> Path:
     """RUN/assets/tools/<name>.xml for every tool, and family.csv; returns the folder."""
     from .dataset import atomic_write_bytes
 
-    folder = tools_dir(run_dir)
-    folder.mkdir(parents=True, exist_ok=True)
+    tools = as_run(run_dir).tools
+    tools.root.mkdir(parents=True, exist_ok=True)
     for t in family.tools:
-        atomic_write_bytes(folder / f"{t.name}.xml", family.xml(t).encode())
-    atomic_write_bytes(folder / FAMILY_FILE, family_table(family))
-    return folder
+        atomic_write_bytes(tools.model(t.name), family.xml(t).encode())
+    atomic_write_bytes(tools.table, family_table(family))
+    return tools.root
 
 
-def read_family(folder: Path) -> list[dict]:
+def read_family(folder: Path | ToolsDir) -> list[dict]:
     """The rows of a family.csv (values as written: strings)."""
-    path = Path(folder) / FAMILY_FILE
+    path = _tools(folder).table
     try:
         with path.open(newline="") as f:
             rows = list(csv.DictReader(f))
@@ -332,6 +329,10 @@ def read_family(folder: Path) -> list[dict]:
     if rows and set(COLUMNS) - set(rows[0]):
         raise DatasetError(f"{path} lacks columns {sorted(set(COLUMNS) - set(rows[0]))}")
     return rows
+
+
+def _tools(folder: Path | ToolsDir) -> ToolsDir:
+    return folder if isinstance(folder, ToolsDir) else ToolsDir(Path(folder))
 
 
 # --- the family this process knows -----------------------------------------------------
@@ -344,14 +345,14 @@ def use_tools_dir(folder: Path | None) -> tuple[str, ...]:
     vocabulary, its models and plan offsets are used. None, or a folder without a
     family.csv: only the built-in tools."""
     _ACTIVE.clear()
-    if folder is None or not (Path(folder) / FAMILY_FILE).is_file():
+    if folder is None or not _tools(folder).table.is_file():
         use_family(())
         return ()
-    folder = Path(folder)
-    for row in read_family(folder):
+    tools = _tools(folder)
+    for row in read_family(tools):
         if row["status"] != "accepted":
             continue
-        _ACTIVE[row["name"]] = {"model": folder / f"{row['name']}.xml",
+        _ACTIVE[row["name"]] = {"model": tools.model(row["name"]),
                                 "z_shift": float(row["z_shift"]),
                                 "draw_clearance": float(row["draw_clearance"]),
                                 "parameters": {k: row[k] if k == "head" else float(row[k])
@@ -362,7 +363,7 @@ def use_tools_dir(folder: Path | None) -> tuple[str, ...]:
 
 def use_run_family(run_dir: Path | None) -> tuple[str, ...]:
     """use_tools_dir of the run's RUN/assets/tools (no family: only the built-in tools)."""
-    return use_tools_dir(None if run_dir is None else tools_dir(run_dir))
+    return use_tools_dir(None if run_dir is None else as_run(run_dir).tools)
 
 
 def prepare_family(cfg: ToolFamilyConfig | None, run_dir: Path) -> tuple[str, ...]:
@@ -371,12 +372,12 @@ def prepare_family(cfg: ToolFamilyConfig | None, run_dir: Path) -> tuple[str, ..
     if cfg is None:
         return use_run_family(None)
     family = generate_family(cfg)
-    folder = tools_dir(run_dir)
+    tools = as_run(run_dir).tools
     table = family_table(family)
-    same = (folder / FAMILY_FILE).is_file() and (folder / FAMILY_FILE).read_bytes() == table
-    if not same or not all((folder / f"{n}.xml").is_file() for n in family.names):
+    same = tools.table.is_file() and tools.table.read_bytes() == table
+    if not same or not all(tools.model(n).is_file() for n in family.names):
         write_family(family, run_dir)
-    return use_tools_dir(folder)
+    return use_tools_dir(tools)
 
 
 def active_folder() -> Path | None:
@@ -407,4 +408,4 @@ def parameters(name: str) -> dict:
 
 
 __all__ = ["ToolFamily", "FamilyTool", "generate_family", "check_tool", "write_family",
-           "prepare_family", "use_run_family", "use_tools_dir", "tools_dir", "FAMILY_FILE"]
+           "prepare_family", "use_run_family", "use_tools_dir", "FAMILY_FILE"]

@@ -15,6 +15,8 @@ from importlib import resources
 import numpy as np
 import pyarrow as pa
 
+from .dataset import ok_trials
+
 MOVING = 0.025  # [m]
 
 
@@ -45,7 +47,7 @@ def main_axis(action: str) -> str:
 
 def simulated_effects(trials: pa.Table) -> dict[tuple[str, str, str], CellEffect]:
     """Mean and sd of (dx, dy) per cell over the ``ok`` trials [m]."""
-    ok = trials.filter(pa.compute.equal(trials["status"], "ok")).to_pylist()
+    ok = ok_trials(trials).to_pylist()
     cells: dict[tuple, list] = {}
     for r in ok:
         cells.setdefault((r["manipulator"], r["object"], r["action"]), []).append((r["dx"], r["dy"]))

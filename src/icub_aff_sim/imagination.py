@@ -547,22 +547,24 @@ def write_imagination(result: Imagination, out_dir) -> None:
 
     from .dataset import atomic_write_bytes, views_table, write_views
     from .report import contact_sheet
+    from .rundir import ViewsDir
 
-    out = Path(out_dir)
+    out = out_dir if isinstance(out_dir, ViewsDir) else ViewsDir(Path(out_dir))
     sheet: dict[str, list] = {}
     for rv in result.views:
-        (out / rv.shape).mkdir(parents=True, exist_ok=True)
+        png_path = out.png(rv.shape, rv.view)
+        png_path.parent.mkdir(parents=True, exist_ok=True)
         _, png = cv2.imencode(".png", rv.mask.astype(np.uint8) * 255)
-        atomic_write_bytes(out / rv.shape / f"{rv.view:03d}.png", png.tobytes())
+        atomic_write_bytes(png_path, png.tobytes())
         sheet.setdefault(rv.shape, []).append(None if rv.error else rv.mask)
     write_views(views_table(result.rows), out)
-    errors_csv = out / "view_errors.csv"
+    errors_csv = out.errors
     if result.failures:
         text = "shape,view,reason\n" + "".join(f"{s},{v},{r}\n" for s, v, r in result.failures)
         atomic_write_bytes(errors_csv, text.encode())
     else:
         errors_csv.unlink(missing_ok=True)
-    contact_sheet(sheet, out / "contact_sheet.png", crop=True)
+    contact_sheet(sheet, out.contact_sheet, crop=True)
 
 
 __all__ = [

@@ -21,10 +21,9 @@ import pyarrow as pa
 from . import __version__
 from .config import LearningConfig, load_config, parse_learning
 from .dataset import (
-    AFFORDANCES_FILE,
     expand_affordances,
+    ok_trials,
     read_affordances,
-    read_trials,
     read_views,
     shape_views,
     write_affordances,
@@ -46,8 +45,9 @@ from .evaluation import (
     selection_scores,
     split,
 )
-from .family import FAMILY_FILE, tools_dir, use_run_family
+from .family import use_run_family
 from .network import AffordanceNetwork, training_fingerprint
+from .rundir import RunDir, as_run
 from .vocabulary import FAMILY_TOOLS, MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
 
 #: The paper's effect noise for hand data [m] (REFERENCE section 5); tool data had none.
@@ -92,15 +92,16 @@ def _inputs_digest(trials: pa.Table, views: pa.Table) -> str:
     return h.hexdigest()
 
 
-def load_views(run_dir: Path) -> pa.Table:
-    path = Path(run_dir) / "views" / "views.parquet"
+def load_views(run_dir: Path | RunDir) -> pa.Table:
+    run = as_run(run_dir)
+    path = run.views_table
     if not path.exists():
-        raise DatasetError(f"{run_dir} has no views table ({path}): render the shapes with "
-                           f"`icub-aff-sim imagine ... --out {Path(run_dir) / 'views'}`")
+        raise DatasetError(f"{run.root} has no views table ({path}): render the shapes with "
+                           f"`icub-aff-sim imagine ... --out {run.views_dir}`")
     return read_views(path)
 
 
-def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
+def learning_data(run_dir: Path | RunDir, hand_effect_noise: float = HAND_EFFECT_NOISE,
                   seed: int = 0, write_cache: bool = True,
                   tool_effect_noise: float = 0.0) -> LearningData:
     """The run's affordance rows, split by kind. Reuses RUN/affordances.parquet when it
@@ -108,13 +109,13 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
     (hand rows with uniform effect noise of half-width ``hand_effect_noise`` [m], tool
     rows with ``tool_effect_noise``, none in the paper) and writes it (unless ``write_cache`` is off: a run
     only read, such as the test run of a transfer, is left as it is)."""
-    run_dir = Path(run_dir)
+    run = as_run(run_dir)
+    run_dir = run.root
     if not run_dir.is_dir():
         raise DatasetError(f"run directory {run_dir} does not exist")
-    trials = read_trials(run_dir)
-    views = load_views(run_dir)
-    status = np.asarray(trials.column("status").to_pylist(), dtype=object)
-    ok = trials.filter(pa.array(status == "ok"))
+    trials = run.trials()
+    views = load_views(run)
+    ok = ok_trials(trials)
     if ok.num_rows == 0:
         raise DatasetError(f"{run_dir} has no ok trials (RUN/trials/part-*.parquet)")
     meta_wanted = {
@@ -125,15 +126,15 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
         "inputs": _inputs_digest(trials, views),
     }
     table = None
-    if (run_dir / AFFORDANCES_FILE).exists():
+    if run.affordances.exists():
         try:
-            cached, meta = read_affordances(run_dir)
+            cached, meta = read_affordances(run)
             if all(meta.get(k) == v for k, v in meta_wanted.items()):
                 table = cached
         except DatasetError:
             table = None  # unreadable cache: rebuilt below
-    if (tools_dir(run_dir) / FAMILY_FILE).is_file():
-        use_run_family(run_dir)  # the run's generated tools are names of its vocabulary
+    if run.tools.table.is_file():
+        use_run_family(run)  # the run's generated tools are names of its vocabulary
     # a tool family's trials are graded (tool_benchmark), not learned from
     fam = np.asarray([m in FAMILY_TOOLS for m in ok.column("manipulator").to_pylist()], bool)
     if fam.any():
@@ -154,7 +155,7 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
                                   tool_effect_noise, seed)
         table = pa.concat_tables([hand, tool])
         if write_cache:
-            write_affordances(table, run_dir, meta_wanted)
+            write_affordances(table, run, meta_wanted)
     kinds = np.asarray([MANIPULATORS[m].kind for m in table.column("manipulator").to_pylist()],
                        dtype=object)
     rows = AffordanceRows.from_table(table)
@@ -173,16 +174,16 @@ def learning_data(run_dir: Path, hand_effect_noise: float = HAND_EFFECT_NOISE,
     )
 
 
-def run_learning_config(run_dir: Path) -> tuple[LearningConfig, str]:
+def run_learning_config(run_dir: Path | RunDir) -> tuple[LearningConfig, str]:
     """The ``[learning]`` settings of a run's experiment config (RUN/config.toml), or the
     paper's values for a run without one (an imported dataset); and where they came from."""
-    path = Path(run_dir) / "config.toml"
+    path = as_run(run_dir).config_path
     if path.is_file():
         return load_config(path).learning, f"{path} [learning]"
     return LearningConfig(), "the paper's values (the run has no config.toml)"
 
 
-def learning_settings(run_dir: Path, settings: LearningConfig | None = None,
+def learning_settings(run_dir: Path | RunDir, settings: LearningConfig | None = None,
                       **overrides) -> tuple[LearningConfig, dict]:
     """The learning settings to use on a run: ``settings`` if given, else the run's own
     (run_learning_config), with every override that is not None applied and validated
@@ -206,7 +207,7 @@ def _settings_record(cfg: LearningConfig, origin: dict, hyper: dict, **more) -> 
             "overridden": origin["overridden"]}
 
 
-def run_learning_data(run_dir: Path, cfg: LearningConfig, write_cache: bool = True) -> LearningData:
+def run_learning_data(run_dir: Path | RunDir, cfg: LearningConfig, write_cache: bool = True) -> LearningData:
     """learning_data() with the noise and seed of ``cfg``."""
     return learning_data(run_dir, cfg.hand_effect_noise, cfg.seed, write_cache,
                          cfg.tool_effect_noise)
@@ -232,11 +233,11 @@ def object_views(views: pa.Table, kind: str, only: str | None = None) -> dict[st
     return out
 
 
-def model_path(run_dir: Path, name: str) -> Path:
-    return Path(run_dir) / "models" / f"{name}.json"
+def model_path(run_dir: Path | RunDir, name: str) -> Path:
+    return as_run(run_dir).model(name)
 
 
-def trained_network(run_dir: Path, name: str, rows: AffordanceRows,
+def trained_network(run_dir: Path | RunDir, name: str, rows: AffordanceRows,
                     network_args: dict | None = None,
                     elsewhere: Path | None = None) -> AffordanceNetwork:
     """The network trained on ``rows``, from RUN/models/<name>.json when that file was
@@ -282,28 +283,30 @@ def _pct(fraction: float) -> str:
     return f"{round(fraction * 100):d}"
 
 
-def evaluate_run(
-    run_dir: Path,
-    hand_effect_noise: float | None = None,
-    seed: int | None = None,
-    train_fraction: float | None = None,
-    network_args: dict | None = None,
-    settings: LearningConfig | None = None,
-    tool_effect_noise: float | None = None,
-) -> dict:
-    """Run the three experiments and the selection tables on a run; returns the metrics
-    (the caller writes them, report.write_metrics). The learning settings are the run's
-    own ``[learning]`` (or ``settings``); the arguments that are not None override them,
-    and metrics.json records which. An experiment whose data the run lacks is None,
-    with the reason under ``not_available``."""
-    start = time.perf_counter()
-    cfg, origin = learning_settings(run_dir, settings, hand_effect_noise=hand_effect_noise,
-                                    tool_effect_noise=tool_effect_noise, seed=seed,
-                                    train_fraction=train_fraction)
+def _learning_and_network(run_dir: Path | RunDir, settings: LearningConfig | None,
+                          network_args: dict | None, overrides: dict
+                          ) -> tuple[LearningConfig, dict, dict]:
+    """learning_settings() with ``overrides`` (keys of LearningConfig; None: not
+    overridden), and the network's arguments: ``network_args`` when given (recorded as
+    overridden), else the settings' own."""
+    cfg, origin = learning_settings(run_dir, settings, **overrides)
     if network_args is not None:
         origin["overridden"]["network"] = dict(network_args)
     else:
         network_args = cfg.network_args()
+    return cfg, origin, network_args
+
+
+def evaluate_run(run_dir: Path | RunDir, *, settings: LearningConfig | None = None,
+                 network_args: dict | None = None, **overrides) -> dict:
+    """Run the three experiments and the selection tables on a run; returns the metrics
+    (the caller writes them, report.write_metrics). The learning settings are the run's
+    own ``[learning]`` (or ``settings``); ``overrides`` (hand_effect_noise, seed,
+    train_fraction, tool_effect_noise, ...: keys of LearningConfig) that are not None
+    override them, and metrics.json records which. An experiment whose data the run
+    lacks is None, with the reason under ``not_available``."""
+    start = time.perf_counter()
+    cfg, origin, network_args = _learning_and_network(run_dir, settings, network_args, overrides)
     seed, train_fraction = cfg.seed, cfg.train_fraction
     data = run_learning_data(run_dir, cfg)
     hyper = AffordanceNetwork(**network_args).hyperparameters
@@ -382,14 +385,14 @@ PAIRS: tuple[str, ...] = ("hand_hand", "hand_tool", "tool_hand", "tool_tool")
 TRANSFER_FORMAT_VERSION = 1
 
 
-def run_name(run_dir: Path) -> str:
+def run_name(run_dir: Path | RunDir) -> str:
     """A run's name: its folder's name."""
-    return Path(run_dir).resolve().name
+    return as_run(run_dir).name
 
 
-def transfer_path(train_run: Path, test_run: Path) -> Path:
+def transfer_path(train_run: Path | RunDir, test_run: Path | RunDir) -> Path:
     """RUN_A/report/transfer-<name of B>.json."""
-    return Path(train_run) / "report" / f"transfer-{run_name(test_run)}.json"
+    return as_run(train_run).transfer_report(as_run(test_run))
 
 
 def _bin_shares(p: np.ndarray) -> np.ndarray:
@@ -442,8 +445,7 @@ def _effect_cells(a: LearningData, b: LearningData, edges: tuple[float, ...]) ->
     """Per manipulator both runs have and action: the share of each run's ok trials in
     each effect bin of dx and of dy, and their overlap per axis."""
     def shares(trials: pa.Table) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
-        status = np.asarray(trials.column("status").to_pylist(), dtype=object)
-        ok = trials.filter(pa.array(status == "ok"))
+        ok = ok_trials(trials)
         m = np.asarray(ok.column("manipulator").to_pylist(), dtype=object)
         act = np.asarray(ok.column("action").to_pylist(), dtype=object)
         bins = effect_bins(np.column_stack([ok.column("dx").to_numpy(zero_copy_only=False),
@@ -473,21 +475,15 @@ def _refuse_published_folder(path: Path) -> None:
     from .published import PUBLISHED_FILES
 
     path = Path(path)
-    if path.is_dir() and not (path / "trials").exists() and any(
+    if path.is_dir() and not RunDir(path).trials_dir.exists() and any(
             (path / f).exists() for f in PUBLISHED_FILES):
         raise DatasetError(f"{path} is a published-format folder, not a run: import it first "
                            f"(icub-aff-sim import-published {path} --out RUN)")
 
 
-def transfer_runs(
-    train_run: Path,
-    test_run: Path,
-    hand_effect_noise: float | None = None,
-    seed: int | None = None,
-    network_args: dict | None = None,
-    settings: LearningConfig | None = None,
-    tool_effect_noise: float | None = None,
-) -> dict:
+def transfer_runs(train_run: Path | RunDir, test_run: Path | RunDir, *,
+                  settings: LearningConfig | None = None, network_args: dict | None = None,
+                  **overrides) -> dict:
     """Train on ``train_run``'s rows (A), test on ``test_run``'s (B), each run with its own
     views: for each pair of kinds (hand_hand, hand_tool, tool_hand, tool_tool) both runs
     have, the network's accuracy, the action-only baseline trained on the same rows, and
@@ -500,17 +496,13 @@ def transfer_runs(
     network puts each manipulator of both runs (``manipulator_cells``, ``looks_like``)
     and how the runs' effect bins compare cell by cell (``effect_cells``). Returns the
     result; the caller writes it (transfer_path). The learning settings are A's (its
-    ``[learning]``, or ``settings``, with the arguments that are not None overriding
-    them), for both runs' rows."""
+    ``[learning]``, or ``settings``, with the ``overrides`` that are not None overriding
+    them: keys of LearningConfig), for both runs' rows."""
     start = time.perf_counter()
     for run in (train_run, test_run):
         _refuse_published_folder(run)
-    cfg, origin = learning_settings(train_run, settings, hand_effect_noise=hand_effect_noise,
-                                    tool_effect_noise=tool_effect_noise, seed=seed)
-    if network_args is not None:
-        origin["overridden"]["network"] = dict(network_args)
-    else:
-        network_args = cfg.network_args()
+    cfg, origin, network_args = _learning_and_network(train_run, settings, network_args,
+                                                      overrides)
     a = run_learning_data(train_run, cfg)
     b = run_learning_data(test_run, cfg, write_cache=False)
     name_b = run_name(test_run)
@@ -651,7 +643,7 @@ def query_views(data: LearningData, manipulator: str, obj: str) -> tuple[np.ndar
 # --- the tool benchmark: tools the robot never saw ----------------------------------------
 
 
-def tool_benchmark(run_dir: Path, settings: LearningConfig | None = None
+def tool_benchmark(run_dir: Path | RunDir, settings: LearningConfig | None = None
                    ) -> tuple[dict, dict] | None:
     """For a run with a tool family: per action, every family tool's selection score by
     the network trained on every hand trial (strict criterion, over every view of the

@@ -33,6 +33,7 @@ import pyarrow as pa
 from .dataset import (
     VIEW_SET_COLUMN,
     atomic_write_bytes,
+    ok_trials,
     read_views,
     trials_table,
     write_views,
@@ -98,6 +99,18 @@ def _shape_id(token: str) -> int:
     return int(value)
 
 
+def _records(path: Path, fields: int, expected: str):
+    """(where, tokens, line number) per non-blank line of ``path``, each line checked to have ``fields``
+    whitespace-separated fields (else refused with file:line and ``expected``)."""
+    for number, line in _lines(path):
+        tokens = line.split()
+        where = f"{path.name}:{number}"
+        if len(tokens) != fields:
+            raise DatasetError(f"{where}: expected {expected}, got {len(tokens)} fields: "
+                               f"{line.strip()[:80]!r}")
+        yield where, tokens, number
+
+
 def _lines(path: Path):
     try:
         text = path.read_text(encoding="utf-8")
@@ -118,12 +131,7 @@ def parse_descriptors(path: Path) -> list[tuple[str, list[float]]]:
     """(shape, 12 descriptors) per view line of a ``*cont_desc_noheader.txt`` file, in
     file order. A malformed line is refused with file:line and what was expected."""
     rows = []
-    for number, line in _lines(path):
-        tokens = line.split()
-        where = f"{path.name}:{number}"
-        if len(tokens) != 13:
-            raise DatasetError(f"{where}: expected {_DESC_FORMAT}, got {len(tokens)} fields: "
-                               f"{line.strip()[:80]!r}")
+    for where, tokens, _ in _records(path, 13, _DESC_FORMAT):
         try:
             shape_id = _shape_id(tokens[0])
         except ValueError:
@@ -158,12 +166,7 @@ def parse_effects(path: Path) -> list[PublishedTrial]:
     """One PublishedTrial per line of a ``*cont_eff_noheader.txt`` file, in file order.
     u, v pixel columns are read (checked) but not kept."""
     trials = []
-    for number, line in _lines(path):
-        tokens = line.split()
-        where = f"{path.name}:{number}"
-        if len(tokens) != 11:
-            raise DatasetError(f"{where}: expected {_EFF_FORMAT}, got {len(tokens)} fields: "
-                               f"{line.strip()[:80]!r}")
+    for where, tokens, number in _records(path, 11, _EFF_FORMAT):
         ids = []
         for label, token in (("manipulatorID", tokens[0]), ("objectID", tokens[1])):
             try:
@@ -383,7 +386,7 @@ def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> E
     if unknown:
         summary.notes.append(f"views of {', '.join(unknown)} left out: no published id")
 
-    ok_rows = [r for r in trials.to_pylist() if r["status"] == "ok"]
+    ok_rows = ok_trials(trials).to_pylist()
     skipped = [r for r in ok_rows if r["manipulator"] not in SHAPE_TO_ID
                or r["object"] not in SHAPE_TO_ID]
     ok_rows = [r for r in ok_rows if r["manipulator"] in SHAPE_TO_ID and r["object"] in SHAPE_TO_ID]
@@ -443,7 +446,7 @@ __all__ = [
 def check_real_path(path: Path) -> None:
     """``reproduce --real PATH``: a run directory or a published-format folder, else one line."""
     path = Path(path)
-    if not ((path / "trials").is_dir() or (path.is_dir() and any(
+    if not (RunDir(path).trials_dir.is_dir() or (path.is_dir() and any(
             (path / f).exists() for f in PUBLISHED_FILES))):
         raise DatasetError(f"--real {path} is neither a run directory (trials/, "
                            "views/views.parquet) nor a published-format folder")

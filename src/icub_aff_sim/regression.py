@@ -24,10 +24,8 @@ from .vocabulary import ACTION_NAMES
 GOLDEN_FORMAT_VERSION = 1
 
 
-def regression_predictions(run_dir: Path, hand_effect_noise: float | None = None,
-                           seed: int | None = None, network_args: dict | None = None,
-                           settings: LearningConfig | None = None,
-                           tool_effect_noise: float | None = None) -> dict:
+def regression_predictions(run_dir: Path, *, settings: LearningConfig | None = None,
+                           network_args: dict | None = None, **overrides) -> dict:
     """Predicted effect bins and view-averaged posteriors for the fixed query set:
     every manipulator x object of the run's ok trials x every action, asked of the
     network trained on all hand rows and of the one trained on all tool rows (those the
@@ -35,8 +33,7 @@ def regression_predictions(run_dir: Path, hand_effect_noise: float | None = None
     in learning.evaluate_run (the run's ``[learning]``, overridden by the arguments that
     are not None); a tool effect noise is recorded only when it is not 0, so golden files
     written before it was a setting stay valid."""
-    cfg, _ = learning_settings(run_dir, settings, hand_effect_noise=hand_effect_noise,
-                               tool_effect_noise=tool_effect_noise, seed=seed)
+    cfg, _ = learning_settings(run_dir, settings, **overrides)
     network_args = cfg.network_args() if network_args is None else network_args
     data = run_learning_data(run_dir, cfg)
     predictions = {}

@@ -27,6 +27,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .config import ExperimentConfig  # noqa: E402
+from .dataset import ok_trials  # noqa: E402
 from .errors import ConfigError, DatasetError, DisplayError, RenderError  # noqa: E402
 from .scene import ROBOT, TABLE_Z, Scene  # noqa: E402
 from .trial import TrialRunner, TrialSpec  # noqa: E402
@@ -85,9 +86,9 @@ def run_config(run_dir: Path) -> ExperimentConfig:
     """The experiment a run was made with: RUN/config.toml (as run) when it is there, else
     the manifest's resolved config; either is checked against the manifest's config hash."""
     from .config import config_from_table, parse_config
-    from .rundir import RunDir
+    from .rundir import as_run
 
-    run = RunDir(Path(run_dir))
+    run = as_run(run_dir)
     path = run.manifest_path
     try:
         manifest = json.loads(path.read_text())
@@ -111,9 +112,9 @@ def stored_trial(run_dir: Path, trial_id: str) -> dict:
     """The row of ``trial_id`` in RUN's trials table."""
     import pyarrow.compute as pc
 
-    from .dataset import read_trials
+    from .rundir import as_run
 
-    table = read_trials(run_dir)
+    table = as_run(run_dir).trials()
     rows = table.filter(pc.equal(table["trial_id"], trial_id)).to_pylist()
     if not rows:
         import difflib
@@ -469,7 +470,6 @@ def view(manipulator_name: str, object_name: str | None = None,
 CLIP_SIZE = (160, 120)
 CLIP_FPS = 10.0
 CLIP_ACTION, CLIP_OBJECT = "draw", "pear"
-CLIPS_INDEX = "clips.json"
 
 
 def clip_trials(config: ExperimentConfig, trials) -> list[dict]:
@@ -478,8 +478,8 @@ def clip_trials(config: ExperimentConfig, trials) -> list[dict]:
     c = config.campaign
     action = CLIP_ACTION if CLIP_ACTION in c.actions else c.actions[0]
     obj = CLIP_OBJECT if CLIP_OBJECT in c.objects else c.objects[0]
-    rows = sorted((r for r in trials.to_pylist() if r["status"] == "ok"
-                   and r["action"] == action and r["object"] == obj), key=lambda r: r["trial_id"])
+    rows = sorted((r for r in ok_trials(trials).to_pylist()
+                   if r["action"] == action and r["object"] == obj), key=lambda r: r["trial_id"])
     out = []
     for man in c.manipulators:
         mine = [r for r in rows if r["manipulator"] == man]
@@ -488,30 +488,33 @@ def clip_trials(config: ExperimentConfig, trials) -> list[dict]:
     return out
 
 
-def report_clips(run_dir: Path, clips_dir: Path, progress: bool = True) -> list[dict]:
-    """Render the report's clips into ``clips_dir`` (reusing those already there) and
-    write ``clips_dir/clips.json``: per clip its trial, file and replay verdict."""
-    from .dataset import atomic_write_json, read_trials
+def report_clips(run_dir, progress: bool = True) -> list[dict]:
+    """Render the report's clips into RUN/report/clips (reusing those already there) and
+    write its ``clips.json``: per clip its trial, file and replay verdict. ``run_dir``: a
+    RunDir (whose trials table is then not read again) or its path."""
+    from .dataset import atomic_write_json
     from .progress import Progress
+    from .rundir import as_run
 
-    run_dir, clips_dir = Path(run_dir), Path(clips_dir)
-    config = run_config(run_dir)
-    index_path = clips_dir / CLIPS_INDEX
+    run = as_run(run_dir)
+    run_dir = run.root
+    config = run_config(run)
+    index_path = run.clips_index
     try:
         old = {c["trial_id"]: c for c in json.loads(index_path.read_text())["clips"]}
     except (OSError, json.JSONDecodeError, KeyError, TypeError):
         old = {}
-    wanted = clip_trials(config, read_trials(run_dir))
+    wanted = clip_trials(config, run.trials())
     runner = TrialRunner(config.noise)
     clips = []
     with Progress(len(wanted), "clips", "clip", enabled=progress) as bar:
         for row in wanted:
             tid = row["trial_id"]
-            path = clips_dir / f"{tid}.gif"
+            path = run.clip(tid)
             if path.exists() and tid in old and old[tid].get("size") == list(CLIP_SIZE):
                 clips.append({**old[tid], "reused": True})
             else:
-                s = replay_trial(run_dir, tid, path, size=CLIP_SIZE, fps=CLIP_FPS, runner=runner)
+                s = replay_trial(run, tid, path, size=CLIP_SIZE, fps=CLIP_FPS, runner=runner)
                 clips.append({"trial_id": tid, "manipulator": row["manipulator"],
                               "file": path.name, "frames": s.frames, "size": list(s.size),
                               "fps": CLIP_FPS, "matches": s.matches, "verdict": s.verdict(),

@@ -121,15 +121,7 @@ def effects_figure(rows: Sequence[dict], path: Path, title: str = "",
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-    return path
+    return _save_figure(fig, path, dpi=110)
 
 
 # --- learning metrics ------------------------------------------------------------------
@@ -262,22 +254,28 @@ _PAIR_LABELS = {"hand_hand": "hand -> hand", "hand_tool": "hand -> tool",
                 "tool_hand": "tool -> hand", "tool_tool": "tool -> tool"}
 
 
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
+    """A Markdown table of ``rows`` (cells formatted with str) under ``header``."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
 def transfer_table(result: dict, train_label: str = "A", test_label: str = "B") -> str:
     """Accuracies of a transfer (train_label's networks on test_label's rows) beside the
     action-only baselines and test_label's own networks, as a Markdown table."""
-    lines = [f"| train -> test | {train_label} network | {train_label} action-only | gain | "
-             f"{test_label} network | {test_label} action-only | test rows |",
-             "|---|---|---|---|---|---|---|"]
+    rows = []
     for pair, label in _PAIR_LABELS.items():
         p, r = result["pairs"].get(pair) or {}, result["references"].get(pair) or {}
         if not p and not r:
             continue
         acc, base = p.get("accuracy"), p.get("baseline_action_only")
-        lines.append(f"| {label} | {_pct(acc)} | {'' if base is None else _pct(base)} | "
-                     f"{_points(acc, base)} | {_pct(r.get('accuracy'))} | "
-                     f"{_pct(r.get('baseline_action_only'))} | "
-                     f"{p.get('test_rows', r.get('test_rows'))} |")
-    return "\n".join(lines)
+        rows.append((label, _pct(acc), "" if base is None else _pct(base), _points(acc, base),
+                     _pct(r.get("accuracy")), _pct(r.get("baseline_action_only")),
+                     p.get("test_rows", r.get("test_rows"))))
+    return markdown_table(("train -> test", f"{train_label} network", f"{train_label} action-only",
+                           "gain", f"{test_label} network", f"{test_label} action-only",
+                           "test rows"), rows)
 
 
 def transfer_selection_table(result: dict, train_label: str = "A", test_label: str = "B") -> str:
@@ -287,20 +285,16 @@ def transfer_selection_table(result: dict, train_label: str = "A", test_label: s
     ours = (result.get("selection") or {}).get("hand_tool")
     theirs = (result.get("reference_selection") or {}).get("hand_tool")
     counts = result.get("measured_success_counts", {})
-    lines = [f"| action | tool | {train_label} hand-trained | {test_label} hand-trained | "
-             f"{test_label} measured success |", "|---|---|---|---|---|"]
-    actions = list(dict.fromkeys([*(ours or {}), *(theirs or {}), *counts]))
-    for action in actions:
-        tools = list(dict.fromkeys([*((ours or {}).get(action) or {}),
-                                    *(counts.get(action) or {})]))
+    rows = []
+    for action in dict.fromkeys([*(ours or {}), *(theirs or {}), *counts]):
+        tools = dict.fromkeys([*((ours or {}).get(action) or {}), *(counts.get(action) or {})])
         for tool in tools:
             c = (counts.get(action) or {}).get(tool)
-            measured = "no trials" if c is None else f"{c[0] / c[1]:.2f} ({c[0]}/{c[1]})"
-            lines.append(f"| {action} | {tool} | "
-                         f"{_frac(None if ours is None else ours[action].get(tool))} | "
-                         f"{_frac(None if theirs is None else theirs[action].get(tool))} | "
-                         f"{measured} |")
-    return "\n".join(lines)
+            rows.append((action, tool, _frac(None if ours is None else ours[action].get(tool)),
+                         _frac(None if theirs is None else theirs[action].get(tool)),
+                         "no trials" if c is None else f"{c[0] / c[1]:.2f} ({c[0]}/{c[1]})"))
+    return markdown_table(("action", "tool", f"{train_label} hand-trained",
+                           f"{test_label} hand-trained", f"{test_label} measured success"), rows)
 
 
 def transfer_limits_tables(result: dict, train_label: str = "A", test_label: str = "B") -> str:
@@ -445,7 +439,8 @@ def transfer_section(result: dict, figure: str | None = None) -> list[str]:
 # --- the tool benchmark: tools the robot never saw ---------------------------------------
 
 
-def _save_figure(fig, path: Path) -> Path:
+def _save_figure(fig, path: Path, dpi: int = 100) -> Path:
+    """Write a matplotlib figure as a PNG atomically (its folder made) and close it."""
     import io
 
     import matplotlib.pyplot as plt
@@ -453,7 +448,7 @@ def _save_figure(fig, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
+    fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
     atomic_write_bytes(path, buf.getvalue())
     return path
@@ -478,6 +473,12 @@ def misjudged_tools(entry: dict) -> dict[str, str]:
     return out
 
 
+def _views(views_dir):
+    from .rundir import ViewsDir
+
+    return views_dir if isinstance(views_dir, ViewsDir) else ViewsDir(Path(views_dir))
+
+
 def family_sheet(bench: dict, views_dir: Path, path: Path, action: str = "draw",
                  view: int = 0, columns: int = 6) -> Path:
     """A contact sheet of the family: one silhouette per tool (its view ``view``), each
@@ -498,7 +499,7 @@ def family_sheet(bench: dict, views_dir: Path, path: Path, action: str = "draw",
         ax.axis("off")
     for ax, name in zip(axes.flat, names, strict=False):
         t = entry["tools"][name]
-        png = Path(views_dir) / name / f"{view:03d}.png"
+        png = _views(views_dir).png(name, view)
         img = cv2.imread(str(png), cv2.IMREAD_GRAYSCALE) if png.exists() else None
         if img is not None and img.any():
             ys, xs = np.nonzero(img)  # crop to the silhouette, a square with a margin

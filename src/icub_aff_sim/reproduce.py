@@ -15,12 +15,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pyarrow.compute as pc
-
 from . import __version__
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
-from .dataset import atomic_write_bytes, atomic_write_json
+from .dataset import atomic_write_bytes, atomic_write_json, ok_trials
 from .errors import DatasetError
 from .fidelity import fidelity, format_fidelity, spread_summary
 from .published import check_real_path
@@ -63,10 +61,10 @@ def _imagination(config: ExperimentConfig, run: RunDir, progress: bool) -> str:
     return f"rendered {len(shapes)} shapes x {config.views} views in {summary.seconds:.1f} s{failed}"
 
 
-def _clips(out: Path, progress: bool) -> str:
+def _clips(run: RunDir, progress: bool) -> str:
     from .replay import CLIP_FPS, CLIP_SIZE, report_clips
 
-    clips = report_clips(out, out / "report" / "clips", progress=progress)
+    clips = report_clips(run, progress=progress)
     if not clips:
         return "no ok trial to show"
     reused = sum(c["reused"] for c in clips)
@@ -76,10 +74,10 @@ def _clips(out: Path, progress: bool) -> str:
             f"{matched} of {len(clips)}")
 
 
-def _clips_section(report: Path) -> list[str]:
+def _clips_section(run: RunDir) -> list[str]:
     """The report's clips beside the effects figure: one GIF per manipulator."""
     try:
-        clips = json.loads((report / "clips" / "clips.json").read_text())["clips"]
+        clips = json.loads(run.clips_index.read_text())["clips"]
     except (OSError, json.JSONDecodeError, KeyError):
         return []
     if not clips:
@@ -88,7 +86,8 @@ def _clips_section(report: Path) -> list[str]:
              "TRIAL_ID` makes a larger video of any trial):", "",
              "| " + " | ".join(c["manipulator"] for c in clips) + " |",
              "|" + "---|" * len(clips),
-             "| " + " | ".join(f"![{c['trial_id']}](clips/{c['file']})" for c in clips) + " |",
+             "| " + " | ".join(f"![{c['trial_id']}]({_relative(run, run.clip(c['trial_id']))})"
+                              for c in clips) + " |",
              "| " + " | ".join(f"`{c['trial_id']}`" + ("" if c["matches"] else " (replay MISMATCH)")
                               for c in clips) + " |"]
     return lines
@@ -118,12 +117,17 @@ def _draw_table(success: dict, metrics: dict) -> str:
     return "\n".join(lines)
 
 
-def _view_fidelity_section(out: Path) -> list[str]:
+def _relative(run: RunDir, path: Path) -> str:
+    """``path`` as report.md links it (relative to RUN/report)."""
+    return path.relative_to(run.report_dir).as_posix()
+
+
+def _view_fidelity_section(run: RunDir) -> list[str]:
     """report.md lines: the views' descriptor means beside the published (none without views)."""
     from .dataset import read_views
     from .fidelity import HAND_TOLERANCE, SD_TOLERANCE, format_view_fidelity, view_fidelity
 
-    table = RunDir(out).views_table
+    table = run.views_table
     if not table.exists():
         return []
     rows = view_fidelity(read_views(table))
@@ -163,11 +167,11 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
     counts = {}
     for s in trials.column("status").to_pylist():
         counts[s] = counts.get(s, 0) + 1
-    ok_rows = trials.filter(pc.equal(trials["status"], "ok")).to_pylist()
+    ok_rows = ok_trials(trials).to_pylist()
     effects_figure(ok_rows, run.effects_figure, title=f"{config.name}: {len(ok_rows)} ok trials")
     sheet = run.contact_sheet
     if sheet.exists():
-        shutil.copyfile(sheet, report / sheet.name)
+        shutil.copyfile(sheet, run.figure(sheet.name))
     success = draw_success(trials)
     fid = fidelity(trials)
     have = [r for r in fid if r.agree is not None]
@@ -190,7 +194,7 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
         "## Effects (the paper's Figure 3)",
         "",
         "![effects](effects.png)",
-        *_clips_section(report),
+        *_clips_section(run),
         "",
         "## The simulator against the real iCub",
         "",
@@ -203,7 +207,7 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
         format_fidelity(fid),
         "```",
         "",
-        *_view_fidelity_section(run.root),
+        *_view_fidelity_section(run),
         "## Effect prediction",
         "",
         accuracy_table(metrics),
@@ -232,42 +236,43 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
     return path
 
 
-def real_run(path: Path, out: Path) -> tuple[Path, str]:
+def real_run(path: Path, out: RunDir) -> tuple[RunDir, str]:
     """The real robot's run for ``reproduce --real PATH``: PATH itself when it is a run
     directory (an imported one), else the published-format folder PATH imported into
     OUT/real (reused when it holds that same import)."""
     from .published import HAND_DESC, PUBLISHED_FILES, import_published
 
     path = Path(path)
-    if (path / "trials").is_dir() and (path / "views" / "views.parquet").exists():
-        return path, f"real robot's run {path}"
+    given = RunDir(path)
+    if given.trials_dir.is_dir() and given.views_table.exists():
+        return given, f"real robot's run {path}"
     if path.is_dir() and any((path / f).exists() for f in PUBLISHED_FILES):
-        target = Path(out) / "real"
-        s = import_published(path, target)
+        target = RunDir(out.imported_real)
+        s = import_published(path, target.root)
         return target, (f"published dataset {path} imported into {target} ({s.hand_trials} hand, "
                         f"{s.tool_trials} tool trials)")
     raise DatasetError(f"--real {path} is neither a run directory (trials/, views/views.parquet) "
                        f"nor a published-format folder ({HAND_DESC}, ...)")
 
 
-def _transfer_to_real(out: Path, real: Path, stages: dict[str, str]) -> list[str]:
-    from .learning import run_name, transfer_path, transfer_runs
+def _transfer_to_real(out: RunDir, real: Path, stages: dict[str, str]) -> list[str]:
+    from .learning import transfer_runs
     from .report import transfer_figure, transfer_section
 
     run, what = real_run(real, out)
     result = transfer_runs(out, run)
-    atomic_write_json(transfer_path(out, run), result)
-    figure = f"transfer-{run_name(run)}.png"
-    transfer_figure(result, out / "report" / figure)
+    atomic_write_json(out.transfer_report(run), result)
+    figure = out.transfer_report(run).with_suffix(".png")
+    transfer_figure(result, figure)
     stages["transfer"] = (f"{what}; trained here, tested there in {result['seconds']:.1f} s "
-                          f"({transfer_path(out, run)})")
-    return transfer_section(result, figure)
+                          f"({out.transfer_report(run)})")
+    return transfer_section(result, _relative(out, figure))
 
 
-def _tool_benchmark(out: Path, metrics: dict, stages: dict[str, str]) -> list[str] | None:
+def _tool_benchmark(out: RunDir, metrics: dict, stages: dict[str, str]) -> list[str] | None:
     """The benchmark of a run's tool family into ``metrics`` ("tool_benchmark") and its
     figures into RUN/report; the report section's lines, or None without a family."""
-    from .family import read_family, tools_dir
+    from .family import read_family
     from .learning import tool_benchmark
     from .report import benchmark_scatter, family_sheet, tool_benchmark_section
 
@@ -279,12 +284,12 @@ def _tool_benchmark(out: Path, metrics: dict, stages: dict[str, str]) -> list[st
     metrics["tool_benchmark_settings"] = meta
     figures = {}
     if "draw" in bench:
-        family_sheet(bench, out / "views", out / "report" / "family.png")
+        family_sheet(bench, out.views, out.figure("family.png"))
         figures["sheet"] = "family.png"
     if bench:
-        benchmark_scatter(bench, out / "report" / "tool_benchmark.png")
+        benchmark_scatter(bench, out.figure("tool_benchmark.png"))
         figures["scatter"] = "tool_benchmark.png"
-    rejected = [r for r in read_family(tools_dir(out)) if r["status"] != "accepted"]
+    rejected = [r for r in read_family(out.tools) if r["status"] != "accepted"]
     def auc(x: float | None) -> str:
         return "n/a" if x is None else f"{x:.2f}"
 
@@ -324,17 +329,17 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
     counts = ", ".join(f"{k} {v}" for k, v in sorted(camp.counts.items())) or "all reused"
     stages["campaign"] = (f"{camp.ran} trials run in {camp.seconds:.1f} s, {camp.skipped} reused "
                           f"({counts})")
-    stages["clips"] = _clips(out, progress)
+    stages["clips"] = _clips(run, progress)
     t = time.perf_counter()
-    metrics = evaluate_run(out)  # evaluation.py takes a path until it is split (issue 10)
+    metrics = evaluate_run(run)
     stages["learning"] = (f"affordance rows: {metrics['rows']['hand']} hand, {metrics['rows']['tool']} "
                           f"tool; networks trained or reused and evaluated in {time.perf_counter() - t:.1f} s")
-    bench = _tool_benchmark(out, metrics, stages)
+    bench = _tool_benchmark(run, metrics, stages)
     write_metrics(run, metrics)
     exported = export_published(run, run.published_dir, overwrite=True)
     stages["export"] = (f"published plain-text format in {run.published_dir} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
-    sections = _transfer_to_real(out, real, stages) if real is not None else None
+    sections = _transfer_to_real(run, real, stages) if real is not None else None
     if bench is not None:
         sections = (sections or []) + [""] + bench
     summary.report = write_report(run, config, metrics, stages, sections)

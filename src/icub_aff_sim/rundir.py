@@ -190,6 +190,56 @@ def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
 
 # --- the run directory ---------------------------------------------------------------------
 
+class _At:
+    """One path of a folder's layout: ``root / parts`` of the instance it is read from
+    (a class attribute; reads like a property)."""
+
+    def __init__(self, *parts: str, wrap: type | None = None):
+        self.parts, self.wrap = parts, wrap
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        path = Path(obj.root, *self.parts)
+        return path if self.wrap is None else self.wrap(path)
+
+
+@dataclass(frozen=True)
+class ViewsDir:
+    """A folder of views, as ``imagine --out`` writes it and a run keeps it (RUN/views):
+    ``views.parquet`` (+ ``.csv``), one PNG per view under a folder per shape, the
+    imagination's stamp, the contact sheet and the views that could not be rendered."""
+
+    root: Path
+    table = _At("views.parquet")
+    csv = _At("views.csv")
+    stamp = _At("imagination.json")
+    contact_sheet = _At("contact_sheet.png")
+    errors = _At("view_errors.csv")
+
+    @classmethod
+    def of(cls, path: Path) -> ViewsDir:
+        """The views of PATH: a run's (PATH/views) when PATH is a run holding them, else
+        PATH itself as a views folder."""
+        inner = RunDir(Path(path)).views
+        return inner if inner.table.exists() else cls(Path(path))
+
+    def png(self, shape: str, view: int) -> Path:
+        return self.root / shape / f"{view:03d}.png"
+
+
+@dataclass(frozen=True)
+class ToolsDir:
+    """A run's generated tool family (RUN/assets/tools): one MJCF per tool and the table
+    of every candidate's parameters (accepted or rejected, with the reason)."""
+
+    root: Path
+    table = _At("family.csv")
+
+    def model(self, name: str) -> Path:
+        return self.root / f"{name}.xml"
+
+
 @dataclass
 class RunDir:
     """One run directory: the layout, the manifest, the lock and the trials table."""
@@ -199,86 +249,79 @@ class RunDir:
     _manifest: Manifest | None = field(default=None, repr=False)
     _manifest_raw: dict | None = field(default=None, repr=False)  # as on disk
 
+    # layout
+    manifest_path = _At("manifest.json")
+    lock_path = _At(".lock")
+    config_path = _At("config.toml")
+    trials_dir = _At("trials")
+    views = _At("views", wrap=ViewsDir)
+    views_dir = _At("views")
+    affordances = _At(AFFORDANCES_FILE)
+    models_dir = _At("models")
+    report_dir = _At("report")
+    report = _At("report", "report.md")
+    metrics = _At("report", "metrics.json")
+    effects_figure = _At("report", "effects.png")
+    clips_dir = _At("report", "clips")
+    clips_index = _At("report", "clips", "clips.json")
+    published_dir = _At("published")
+    trajectories_dir = _At("trajectories")
+    tools = _At("assets", "tools", wrap=ToolsDir)  # the run's generated tool family
+    tools_dir = _At("assets", "tools")
+    #: where ``reproduce --real`` imports a published-format folder
+    imported_real = _At("real")
+
     def __post_init__(self) -> None:
         self.root = Path(self.root)
 
-    # layout
-    @property
-    def manifest_path(self) -> Path:
-        return self.root / "manifest.json"
+    def __fspath__(self) -> str:  # a RunDir is path-like: messages and Path(run) show its root
+        return os.fspath(self.root)
 
-    @property
-    def lock_path(self) -> Path:
-        return self.root / ".lock"
-
-    @property
-    def config_path(self) -> Path:
-        return self.root / "config.toml"
-
-    @property
-    def trials_dir(self) -> Path:
-        return self.root / "trials"
-
-    @property
-    def views_dir(self) -> Path:
-        return self.root / "views"
+    def __str__(self) -> str:
+        return str(self.root)
 
     @property
     def views_table(self) -> Path:
-        return self.views_dir / "views.parquet"
+        return self.views.table
 
     @property
     def imagination_stamp(self) -> Path:
-        return self.views_dir / "imagination.json"
+        return self.views.stamp
 
     @property
     def contact_sheet(self) -> Path:
-        return self.views_dir / "contact_sheet.png"
-
-    @property
-    def affordances(self) -> Path:
-        return self.root / AFFORDANCES_FILE
-
-    @property
-    def models_dir(self) -> Path:
-        return self.root / "models"
+        return self.views.contact_sheet
 
     def model(self, name: str) -> Path:
         return self.models_dir / f"{name}.json"
 
-    @property
-    def report_dir(self) -> Path:
-        return self.root / "report"
+    def figure(self, name: str) -> Path:
+        """RUN/report/<name> (a figure or a file of the report)."""
+        return self.report_dir / name
+
+    def transfer_report(self, test: RunDir) -> Path:
+        """RUN/report/transfer-<name of the test run>.json."""
+        return self.report_dir / f"transfer-{test.name}.json"
+
+    def clip(self, trial_id: str) -> Path:
+        return self.clips_dir / f"{trial_id}.gif"
 
     @property
-    def report(self) -> Path:
-        return self.report_dir / "report.md"
-
-    @property
-    def metrics(self) -> Path:
-        return self.report_dir / "metrics.json"
-
-    @property
-    def effects_figure(self) -> Path:
-        return self.report_dir / "effects.png"
-
-    @property
-    def published_dir(self) -> Path:
-        return self.root / "published"
-
-    @property
-    def trajectories_dir(self) -> Path:
-        return self.root / "trajectories"
-
-    @property
-    def tools_dir(self) -> Path:
-        return self.root / "assets" / "tools"
+    def name(self) -> str:
+        """The run's name: its folder's name."""
+        return self.root.resolve().name
 
     def trial_parts(self) -> list[Path]:
         return sorted(self.trials_dir.glob("part-*.parquet"))
 
     def trials_part(self, stamp: str) -> Path:
         return self.trials_dir / f"part-{stamp}.parquet"
+
+    def trajectory_parts(self) -> list[Path]:
+        return sorted(self.trajectories_dir.glob("part-*.parquet"))
+
+    def trajectories_part(self, stamp: str) -> Path:
+        return self.trajectories_dir / f"part-{stamp}.parquet"
 
     # checks
     def check_writable(self, flag: str = "--out") -> None:
@@ -383,6 +426,11 @@ class RunDir:
         return path
 
 
+def as_run(run: RunDir | Path | str) -> RunDir:
+    """``run`` as a RunDir (a RunDir is returned as it is, keeping what it has read)."""
+    return run if isinstance(run, RunDir) else RunDir(Path(run))
+
+
 def check_output_dir(path: Path, flag: str = "--out") -> None:
     """Refuse, in one line and before any work, an output folder that is a file or that
     cannot be created or written (probed with a temporary file, which root's permission
@@ -413,5 +461,6 @@ def check_output_file(path: Path, flag: str = "--out") -> None:
     check_output_dir(path.parent, flag=f"{flag} {path}: its folder")
 
 
-__all__ = ["FORMAT_VERSION", "Manifest", "RunDir", "RunLockedError", "check_output_dir",
+__all__ = ["FORMAT_VERSION", "Manifest", "RunDir", "RunLockedError", "ToolsDir", "ViewsDir", "as_run",
+           "check_output_dir",
            "check_output_file", "writer_lock"]

@@ -24,6 +24,7 @@ import numpy as np
 from .actions import ActionPlan, plan_action, with_waypoint_errors
 from .config import NoiseConfig
 from .control import CONTROL_DT, HAND_ROTATION, CartesianController, tool_rotation
+from .dataset import TrialStatus
 from .errors import IcubAffSimError, UnsafeActionError
 from .postures import ARM_HOME_DEG, FINGER_JOINTS, FINGER_LIMITS_DEG, hand_posture
 from .scene import TABLE_X, TABLE_Y, TABLE_Z, Scene, build_scene
@@ -55,7 +56,7 @@ class TrialSpec:
 @dataclass
 class TrialResult:
     spec: TrialSpec
-    status: str
+    status: TrialStatus
     reason: str = ""
     init: tuple[float, float] = (float("nan"), float("nan"))
     final: tuple[float, float] = (float("nan"), float("nan"))
@@ -74,7 +75,7 @@ class TrialResult:
         dx, dy = self.effect
         return {
             **asdict(self.spec),
-            "status": self.status,
+            "status": str(self.status),
             "reason": self.reason,
             "init_x": self.init[0], "init_y": self.init[1],
             "final_x": self.final[0], "final_y": self.final[1],
@@ -311,17 +312,17 @@ class TrialRunner:
         try:
             result = self._run(spec, observer)
         except IcubAffSimError as exc:
-            result = TrialResult(spec, "error", str(exc))
+            result = TrialResult(spec, TrialStatus.ERROR, str(exc))
         except mink.MinkError as exc:
-            result = TrialResult(spec, "unreachable", f"IK failed: {exc}")
+            result = TrialResult(spec, TrialStatus.UNREACHABLE, f"IK failed: {exc}")
         except (mujoco.FatalError, ValueError, FloatingPointError) as exc:
-            result = TrialResult(spec, "error", f"{type(exc).__name__}: {exc}")
+            result = TrialResult(spec, TrialStatus.ERROR, f"{type(exc).__name__}: {exc}")
         finally:
             mujoco.set_mju_user_warning(previous)
         if warnings:
             said = "MuJoCo: " + " | ".join(dict.fromkeys(w.strip() for w in warnings))
-            if result.status == "ok":
-                result.status, result.reason = "unstable", said
+            if result.status == TrialStatus.OK:
+                result.status, result.reason = TrialStatus.UNSTABLE, said
                 result.final = (float("nan"), float("nan"))
             else:
                 result.reason = f"{result.reason}; {said}" if result.reason else said
@@ -350,13 +351,13 @@ class TrialRunner:
             scene.set_joint_targets(_fingers(scene, drawn.finger_offsets_deg))
             mujoco.mj_forward(m, d)
         scene.place_object(x, y, yaw)
-        result = TrialResult(spec, "ok", object_yaw=float(yaw), friction=float(m.geom_friction[scene.object_geoms[0], 0]),
+        result = TrialResult(spec, TrialStatus.OK, object_yaw=float(yaw), friction=float(m.geom_friction[scene.object_geoms[0], 0]),
                              mass=float(m.body_mass[nominal["body"]]))
 
         try:
             plan = trial_plan(spec, drawn)
         except UnsafeActionError as exc:
-            result.status, result.reason = "unsafe", str(exc)
+            result.status, result.reason = TrialStatus.UNSAFE, str(exc)
             result.init = (float(x), float(y))  # placed there; never acted: final stays NaN
             return result
 
@@ -364,7 +365,7 @@ class TrialRunner:
         unreachable = self._check_reach(ctl, plan)
         ctl.reset()
         if unreachable:
-            result.status, result.reason = "unreachable", unreachable
+            result.status, result.reason = TrialStatus.UNREACHABLE, unreachable
             result.init = (float(x), float(y))  # placed there; never acted: final stays NaN
             return result
 
@@ -381,7 +382,7 @@ class TrialRunner:
 
         ctl.hold(SETTLE_TIME, on_step=observed("settle"))
         if (bad := self._instability(scene)) is not None:
-            result.status, result.reason = "unstable", f"before acting: {bad}"
+            result.status, result.reason = TrialStatus.UNSTABLE, f"before acting: {bad}"
             return result
         p0 = scene.object_position()
         result.init = (float(p0[0]), float(p0[1]))
@@ -427,7 +428,7 @@ class TrialRunner:
             else:
                 ctl.hold(seg.duration, on_step=on_step)
             if (bad := self._instability(scene) or (glitch[0] if glitch else None)) is not None:
-                result.status, result.reason = "unstable", bad
+                result.status, result.reason = TrialStatus.UNSTABLE, bad
                 return result
         # lift off, go home, settle
         lift = ctl.effector_pose()[0] + np.array([0.0, 0.0, 0.06])
@@ -435,7 +436,7 @@ class TrialRunner:
         ctl.move_to(ctl.home_position, 0.8, on_step=observed("return", watch_glitch))
         ctl.hold(SETTLE_TIME, on_step=observed("settle", watch_glitch))
         if (bad := self._instability(scene) or (glitch[0] if glitch else None)) is not None:
-            result.status, result.reason = "unstable", bad
+            result.status, result.reason = TrialStatus.UNSTABLE, bad
             return result
         p1 = scene.object_position()
         result.final = (float(p1[0]), float(p1[1]))
