@@ -161,10 +161,10 @@ def load() -> str:
 
 
 def interleaved(config, limit: int) -> tuple[float, float, float, int]:
-    """Trial execution against bare mj_step of the same scene and simulated time,
-    alternated trial by trial in one process, so a load that comes and goes weighs on
-    both alike. Scenes are built first (not timed). Returns (trial s, bare s, scene build
-    s, trials)."""
+    """Trial execution against the bare physics of the same trial (its controls replayed
+    open-loop, module docstring), alternated trial by trial in one process, so a load
+    that comes and goes weighs on both alike. Scenes are built first (not timed).
+    Returns (trial s, replay s, scene build s, trials replayed)."""
     from icub_aff_sim.campaign import trial_specs
 
     runner = TrialRunner(config.noise)
@@ -177,12 +177,18 @@ def interleaved(config, limit: int) -> tuple[float, float, float, int]:
     n = 0
     for s in specs:
         t = time.perf_counter()
-        r = runner.run(s)
-        trial_s += time.perf_counter() - t
-        if r.status != "ok":
+        row = runner.run(s).row()
+        seconds = time.perf_counter() - t
+        again, start, ctrls, end = recorded_trial(runner, s)
+        if start is None:
             continue
+        scene, _, _ = runner._scene(s.manipulator, s.object)
+        bare, state = replay(scene, start, ctrls)
+        if not (_same_row(row, again) and np.array_equal(state, end)):
+            raise AssertionError(f"{s.trial_id}: the replay is not the trial's motion")
+        trial_s += seconds
+        bare_s += bare
         n += 1
-        bare_s += bare_stepping([r.row()])
     return trial_s, bare_s, build, n
 
 
@@ -227,7 +233,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repetitions", type=int, default=3)
     parser.add_argument("--interleaved", type=int, default=0, metavar="N",
-                        help="also time N trials against bare stepping, alternated trial by trial")
+                        help="also time N trials against their replayed controls, alternated trial by trial")
     parser.add_argument("--physics-share", type=int, default=0, metavar="N",
                         help="also time mj_step inside N trials: the share of trial time that is physics")
     parser.add_argument("--resting", action="store_true",
@@ -242,8 +248,8 @@ def main() -> None:
               f"scene's step {per_bare:.0f} us {load()}")
     if args.interleaved:
         trial_s, bare_s, build, n = interleaved(config, args.interleaved)
-        print(f"interleaved, {n} ok trials: resting-scene mj_step / trial execution = {bare_s / trial_s:.2f} "
-              f"(scenes built beforehand in {build:.1f} s, not counted) {load()}")
+        print(f"interleaved, {n} trials: bare physics (controls replayed) / trial execution = "
+              f"{bare_s / trial_s:.2f} (scenes built beforehand in {build:.1f} s, not counted) {load()}")
     one = Path(tempfile.mkdtemp())
     s1 = run_campaign(config, one, workers=1, progress=False)
     after_one = load()
