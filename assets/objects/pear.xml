@@ -11,6 +11,7 @@
   <worldbody>
     <body name="object" childclass="object">
       <geom name="shape" type="mesh" mesh="pear" mass="0.06" />
+      <geom name="stalk" type="capsule" size="0.0025 0.01" pos="0.002 0 0.083" euler="0 10 0" mass="0.001" rgba="0.45 0.3 0.15 1" />
     </body>
   </worldbody>
 </mujoco>

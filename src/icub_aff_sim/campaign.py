@@ -142,7 +142,6 @@ def _init_worker(noise: NoiseConfig, record: bool = False, family_dir: str | Non
     global _RUNNER, _RECORD
     from threadpoolctl import threadpool_limits
 
-    os.environ.setdefault("MUJOCO_GL", "egl")
     threadpool_limits(1)
     if family_dir is not None:  # the run's tool family (RUN/assets/tools), in this process too
         from .family import use_tools_dir

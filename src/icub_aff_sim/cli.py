@@ -11,11 +11,9 @@ import os
 import sys
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from . import __version__  # noqa: E402
-from .errors import ConfigError, IcubAffSimError, Interrupted  # noqa: E402
-from .vocabulary import DESCRIPTORS, MANIPULATORS, OBJECTS, SHAPES  # noqa: E402
+from . import __version__
+from .errors import ConfigError, IcubAffSimError, Interrupted
+from .vocabulary import DESCRIPTORS, MANIPULATORS, OBJECTS, SHAPES
 
 EXIT_ERROR = 2
 EXIT_PARTIAL = 3

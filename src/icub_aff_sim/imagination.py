@@ -26,21 +26,18 @@ sheet.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import cv2
+import mujoco
+import numpy as np
 
-import cv2  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from . import eye, features  # noqa: E402
-from .errors import ConfigError, FeatureError, RenderError  # noqa: E402
-from .postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS  # noqa: E402
-from .scene import EYE_CAMERA, ROBOT, TABLE_Z, Scene, build_scene  # noqa: E402
-from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, check_shape  # noqa: E402
+from . import eye, features
+from .errors import ConfigError, FeatureError, RenderError
+from .postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS
+from .scene import EYE_CAMERA, ROBOT, TABLE_Z, Scene, build_scene
+from .vocabulary import MANIPULATORS, OBJECTS, POSTURES, check_shape
 
 #: The published views of the hand imagination (REFERENCE section 2; the joints logged
 #: in the dataset's hands_2017-03-27 file): per posture, (joint = value [deg]) changes

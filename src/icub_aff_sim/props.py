@@ -65,11 +65,18 @@ class ObjectSpec:
     mass: float
     friction: float
     rgba: str
+    #: length of the pear's stalk [m] (a capsule on its top; 0: none)
+    stalk: float = 0.0
 
 
 OBJECT_SPECS: dict[str, ObjectSpec] = {
     # A plastic toy pear: 7.5 cm tall, 6.2 cm across at its widest.
-    "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1"),
+    # Its stalk matters: a pear the tool knocks onto its side during the approach and then
+    # taps rolls about its axis; the stalk (2 cm, as on the toy) stops that roll at the next
+    # turn, as on a real table. Without it, 2 of the paper's 120 tool trials on the pear
+    # rolled it 40 cm and off the table; with it none did, and the cells' spreads stayed
+    # (benchmarks' soak; assets/objects/README.md).
+    "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1", stalk=0.02),
     # A Lego-like block: 6.4 x 3.2 x 3.2 cm body (half sizes below).
     "ylego": ObjectSpec("ylego", "box", (0.032, 0.016, 0.016), 0.04, 0.5, "0.95 0.85 0.1 1"),
     # A plastic lemon lying on its side: 7 cm long, 5 cm across.
@@ -172,6 +179,10 @@ def object_xml(spec: ObjectSpec) -> str:
         ET.SubElement(asset, "mesh", name=spec.name, vertex=_f(verts.reshape(-1)))
         root.insert(1, asset)
         ET.SubElement(body, "geom", name="shape", type="mesh", mesh=spec.name, mass=_f(spec.mass))
+        if spec.stalk > 0:  # slightly bent, rooted 2 mm into the top
+            ET.SubElement(body, "geom", name="stalk", type="capsule", size=_f([0.0025, spec.stalk / 2]),
+                          pos=_f([0.002, 0, s[1] + spec.stalk / 2 - 0.002]), euler="0 10 0",
+                          mass="0.001", rgba="0.45 0.3 0.15 1")
     elif spec.shape == "box":
         ET.SubElement(body, "geom", name="shape", type="box", size=_f(s), pos=_f([0, 0, s[2]]),
                       mass=_f(spec.mass * 0.92))

@@ -21,16 +21,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .config import ExperimentConfig  # noqa: E402
-from .dataset import ok_trials  # noqa: E402
-from .errors import ConfigError, DatasetError, DisplayError, RenderError  # noqa: E402
-from .scene import ROBOT, TABLE_Z, Scene  # noqa: E402
-from .trial import TrialRunner, TrialSpec  # noqa: E402
+from .config import ExperimentConfig
+from .dataset import ok_trials
+from .errors import ConfigError, DatasetError, DisplayError, RenderError
+from .scene import ROBOT, TABLE_Z, Scene
+from .trial import TrialRunner, TrialSpec
 
 #: The control rate at which a trial's observer is called [Hz]: the highest frame rate.
 CONTROL_RATE = 25.0

@@ -12,15 +12,13 @@ import os
 from dataclasses import dataclass, field
 from functools import cache
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
+from dm_control import mjcf
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from dm_control import mjcf  # noqa: E402
-
-from . import assets  # noqa: E402
-from .errors import AssetError, ConfigError  # noqa: E402
-from .postures import (  # noqa: E402
+from . import assets
+from .errors import AssetError, ConfigError
+from .postures import (
     ARM_HOME_DEG,
     ARM_JOINTS,
     FINGER_JOINTS,
@@ -29,7 +27,7 @@ from .postures import (  # noqa: E402
     TORSO_JOINTS,
     hand_posture,
 )
-from .vocabulary import OBJECTS, manipulator, object_kind  # noqa: E402
+from .vocabulary import OBJECTS, manipulator, object_kind
 
 #: Height of the table top in the root frame [m]. Not published; REFERENCE section 1
 #: puts it 0.15-0.18 m below the waist (the safety floor z >= -0.13 m sits 3 cm above it).
@@ -145,6 +143,12 @@ class Scene:
         d.qpos[adr + 3 : adr + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
         d.qvel[:] = 0.0
         mujoco.mj_forward(self.model, d)
+
+    def object_centre_of_mass(self) -> np.ndarray:
+        """The object's centre of mass (x, y, z) in the root frame [m], as of the last
+        kinematics (mj_forward or the last step)."""
+        body = self.model.jnt_bodyid[self.model.joint(f"{self.object}/").id]
+        return self.data.subtree_com[body].copy()
 
     def object_dof_adr(self) -> int:
         """Index of the object's free joint in qvel: linear velocity [m/s] first, then angular."""

@@ -41,6 +41,14 @@ OBJECT_REFERENCE_HEIGHT = 0.0
 MAX_OBJECT_SPEED = 3.0
 #: Farthest the object may move between two control periods [m] (a jump, at that speed).
 MAX_OBJECT_STEP = MAX_OBJECT_SPEED * CONTROL_DT
+#: The roll's speed factor (``speed_sd``) stays within this factor of the nominal speed
+#: either way: the robot ran its actions with fixed trajectory times, and its speed varied
+#: around them, not by the log-normal's tail. Unbounded, a 2-sd draw of the tools' 0.6
+#: rolls 3.3x faster (the tool's tip over 3.7 m/s, far past what the iCub's arm does) and
+#: taps the pear off the table: 3 of the paper's 480 trials, at factors 2.2, 2.8 and 4.6
+#: (measured). The draws keep their stream; only the tail beyond the limit is cut.
+SPEED_FACTOR_LIMIT = 2.0
+_LOG_SPEED_LIMIT = float(np.log(SPEED_FACTOR_LIMIT))
 
 
 @dataclass(frozen=True)
@@ -181,7 +189,8 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
         fingers = tuple((j, float(v)) for j, v in zip(NOISY_FINGER_JOINTS, f, strict=True))
     speed = 1.0
     if noise.speed_sd[kind] > 0:
-        speed = float(np.exp(stream("speed").normal(0.0, noise.speed_sd[kind])))
+        log_speed = stream("speed").normal(0.0, noise.speed_sd[kind])
+        speed = float(np.exp(np.clip(log_speed, -_LOG_SPEED_LIMIT, _LOG_SPEED_LIMIT)))
     grasp = Grasp()
     if is_tool:
         g = stream("grasp").normal(0.0, 1.0, 4)
@@ -468,7 +477,9 @@ class TrialRunner:
         warned = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number > 0]
         if warned:
             return "MuJoCo warning " + ", ".join(warned)
-        x, y, z = scene.object_position()
+        # off the table: its centre of mass is no longer over the table top (a pear lying
+        # at the edge with its base over it is still on the table), or it fell
+        x, y, z = scene.object_centre_of_mass()
         if not (TABLE_X[0] < x < TABLE_X[1] and TABLE_Y[0] < y < TABLE_Y[1]) or z < TABLE_Z - 0.05:
-            return f"the object left the table (at {x:.2f}, {y:.2f}, {z:.2f})"
+            return f"the object left the table (its centre at {x:.2f}, {y:.2f}, {z:.2f})"
         return None
