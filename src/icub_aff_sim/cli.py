@@ -584,7 +584,7 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
     example: icub-aff-sim transfer --train runs/paper --test runs/real --json
     """
 
-    from .dataset import atomic_write_json
+    from .atomic import atomic_write_json
     from .learning import transfer_path, transfer_runs
     from .report import transfer_text
 

@@ -8,8 +8,6 @@ renamed, so a killed run never leaves half a file.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from enum import StrEnum
 from pathlib import Path
@@ -19,44 +17,12 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
+from .atomic import atomic_write as _atomic
+from .atomic import atomic_write_bytes, atomic_write_json  # noqa: F401 (their old home)
 from .errors import DatasetError
 from .vocabulary import DESCRIPTORS, MANIPULATORS, NETWORK_DESCRIPTORS, lookup
 
 VIEW_COLUMNS: tuple[str, ...] = ("shape", "view", *DESCRIPTORS)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_MODE = 0o666 & ~_umask()  # what open() would give: mkstemp's files are 0600
-
-
-def _atomic(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, _MODE)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
-    _atomic(Path(path), lambda tmp: Path(tmp).write_bytes(data))
-
-
-def atomic_write_json(path: Path, obj) -> None:
-    """Write ``obj`` as indented JSON (with a final newline), atomically."""
-    import json
-
-    atomic_write_bytes(path, (json.dumps(obj, indent=2) + "\n").encode())
 
 
 def views_table(rows: Sequence[dict]) -> pa.Table:

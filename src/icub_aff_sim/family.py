@@ -308,7 +308,7 @@ def family_table(family: ToolFamily) -> bytes:
 
 def write_family(family: ToolFamily, run_dir: Path) -> Path:
     """RUN/assets/tools/<name>.xml for every tool, and family.csv; returns the folder."""
-    from .dataset import atomic_write_bytes
+    from .atomic import atomic_write_bytes
 
     tools = as_run(run_dir).tools
     tools.root.mkdir(parents=True, exist_ok=True)

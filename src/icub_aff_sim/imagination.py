@@ -542,7 +542,8 @@ def write_imagination(result: Imagination, out_dir) -> None:
     """
     from pathlib import Path
 
-    from .dataset import atomic_write_bytes, views_table, write_views
+    from .atomic import atomic_write_bytes
+    from .dataset import views_table, write_views
     from .report import contact_sheet
     from .rundir import ViewsDir
 

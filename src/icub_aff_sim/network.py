@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import __version__
-from .dataset import atomic_write_bytes
+from .atomic import atomic_write_bytes
 from .errors import ModelError
 
 FORMAT = "icub-aff-sim/affordance-network"

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write_bytes
 from .config import LearningConfig
-from .dataset import atomic_write_bytes
 from .errors import DatasetError
 from .evaluation import average_posterior
 from .learning import learning_settings, query_views, run_learning_data, trained_network

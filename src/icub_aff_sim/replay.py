@@ -490,7 +490,7 @@ def report_clips(run_dir, progress: bool = True) -> list[dict]:
     """Render the report's clips into RUN/report/clips (reusing those already there) and
     write its ``clips.json``: per clip its trial, file and replay verdict. ``run_dir``: a
     RunDir (whose trials table is then not read again) or its path."""
-    from .dataset import atomic_write_json
+    from .atomic import atomic_write_json
     from .progress import Progress
     from .rundir import as_run
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .dataset import atomic_write_bytes, atomic_write_json
+from .atomic import atomic_write_bytes, atomic_write_json
 
 THUMB = (128, 96)  # (width, height) [px]
 LABEL_W = 110  # [px]

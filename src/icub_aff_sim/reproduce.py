@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import __version__
+from .atomic import atomic_write_bytes, atomic_write_json
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
-from .dataset import atomic_write_bytes, atomic_write_json, ok_trials
+from .dataset import ok_trials
 from .errors import DatasetError
 from .fidelity import fidelity, format_fidelity, spread_summary
 from .published import check_real_path

@@ -36,13 +36,8 @@ from pathlib import Path
 import pyarrow as pa
 
 from . import __version__
-from .dataset import (
-    AFFORDANCES_FILE,
-    atomic_write_bytes,
-    atomic_write_json,
-    read_trial_parts,
-    write_trials_part,
-)
+from .atomic import atomic_write_bytes, atomic_write_json
+from .dataset import AFFORDANCES_FILE, read_trial_parts, write_trials_part
 from .errors import ConfigError, DatasetError
 
 #: Version of the manifest schema (and of the run layout it describes).
