@@ -32,8 +32,11 @@ from .vocabulary import OBJECTS, manipulator, object_kind
 #: Height of the table top in the root frame [m]. Not published; REFERENCE section 1
 #: puts it 0.15-0.18 m below the waist (the safety floor z >= -0.13 m sits 3 cm above it).
 TABLE_Z = -0.16
-#: Table top extent in the root frame [m]: from just in front of the robot to 1 m out.
-TABLE_X = (-1.05, -0.15)
+#: Table top extent in the root frame [m]: 1 m out from the robot, whose waist it meets
+#: (the iCub stands at the table; its torso, 5 cm from the root to its front, is not a
+#: collision body here). With the near edge 15 cm out, pears that a hand knocked onto
+#: their side and then drew rolled off it in the wide-noise soak (8 of 653 trials).
+TABLE_X = (-1.05, -0.05)
 TABLE_Y = (-0.60, 0.40)
 TABLE_THICKNESS = 0.04
 
@@ -147,8 +150,13 @@ class Scene:
     def object_centre_of_mass(self) -> np.ndarray:
         """The object's centre of mass (x, y, z) in the root frame [m], as of the last
         kinematics (mj_forward or the last step)."""
-        body = self.model.jnt_bodyid[self.model.joint(f"{self.object}/").id]
-        return self.data.subtree_com[body].copy()
+        # weighted by today's body masses: MuJoCo's subtree_com divides by the subtree
+        # mass of the compiled model, which a trial's mass scaling does not update
+        m = self.model
+        root = m.jnt_bodyid[m.joint(f"{self.object}/").id]
+        bodies = [b for b in range(m.nbody) if b == root or m.body_parentid[b] == root]
+        mass = m.body_mass[bodies]
+        return (mass @ self.data.xipos[bodies]) / mass.sum()
 
     def object_dof_adr(self) -> int:
         """Index of the object's free joint in qvel: linear velocity [m/s] first, then angular."""
