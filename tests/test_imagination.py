@@ -289,9 +289,10 @@ def test_config_views_published_or_a_count():
 
 def test_the_hand_silhouette_starts_past_the_wrist(monkeypatch):
     """The wrist cut leaves out exactly the pixels whose surface lies within
-    HAND_WRIST_CUT_M of the wrist, and nothing else (before the closing)."""
+    HAND_WRIST_CUT_M of the wrist, and nothing else (before the closing and opening)."""
     view = view_plan("bent", "published", 0)[0]
     monkeypatch.setattr(imagination, "HAND_CLOSING_PX", 0)
+    monkeypatch.setattr(imagination, "HAND_OPENING_PX", 0)
     imaginer = Imaginer("bent")
     try:
         cut = imaginer.render(view)

@@ -14,8 +14,8 @@ on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) s
 Each view is a binary segmentation mask of the manipulator (palm and fingers, or the
 tool where the robot's body does not hide it) or the object, every other geom hidden.
 Hands are rendered with an imagination-only thumb (:data:`IMAGINATION_FINGERS_DEG`),
-from :data:`HAND_WRIST_CUT_M` past the wrist, and with a morphological closing
-(:data:`HAND_CLOSING_PX`): the mk3 hand's separated, serrated fingers stand in for the
+from :data:`HAND_WRIST_CUT_M` past the wrist, and with a morphological closing and
+opening (:data:`HAND_CLOSING_PX`, :data:`HAND_OPENING_PX`): the mk3 hand's separated, serrated fingers stand in for the
 classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md). The acting
 hand, and the objects and tools of the trials, are not touched.
 
@@ -118,18 +118,30 @@ IMAGINATION_FINGERS_DEG: dict[str, float] = {
 HAND_WRIST_CUT_M = 0.025
 #: Diameters of the elliptic closing, then opening, applied to hand masks at 240 px
 #: image height [px] (scaled with the height): the closing merges the mk3 fingers' gaps
-#: and serrations into the smooth outline of the classic hand's CAD fingers; an
-#: opening would trim the slivers it leaves (off by default, see below). With the
-#: thumb at 25 and the wrist cut, 21 px puts all 15 hand means within 0.05.
-HAND_CLOSING_PX = 21
-HAND_OPENING_PX = 0  # 7 after a 13 px closing (opposition 30, no wrist cut): 12 of 15 hand
-# means, but the hand-trained network then selected the hook for draw at 0.62 (measured 0.90)
+#: and serrations into the smooth outline of the classic hand's CAD fingers; the opening
+#: trims the thin slivers it leaves (the wrist cut's edge, the thumb's tip). Chosen by
+#: measurement in two spaces (assets/icub_mjcf/README.md): the five shape means (with
+#: the thumb at 25 and the wrist cut, closings 15-23 with openings 0-5 keep all 15 hand
+#: means within 0.05), and the full 12 descriptors the network reads, where the real
+#: hand views put the straight hand's compactness above the arched and bent hands'
+#: (0.53 > 0.51 > 0.49) and the mk3 hand, closed by 21 px alone, below them (0.49 <
+#: 0.52 = 0.52). 17 then 5 is the setting of those with which the sim-hand-trained
+#: network selects the real rake for draw most often (0.85, from 0.60 with 21/0).
+HAND_CLOSING_PX = 17
+HAND_OPENING_PX = 5
 #: A tool's silhouette is the tool alone. True adds the fist that holds it: measured, 10
 #: instead of 7 of the 25 tool and object means within one published sd, but the stick's
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
 #: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1). With
 #: today's hands and a 15 px closing: tools 10 of 15 means, HT draw 0.44, 0.12, 0.00.
 TOOL_WITH_HAND = False
+#: With TOOL_WITH_HAND, the closing of the fist-and-tool mask [px at 240 px height] (the
+#: camera segmentation merging fist and shaft into one blob). Measured with today's
+#: hands: 0-31 px give 7-9 of the 15 tool means, 121 px 10 (17 of 25 with the objects),
+#: but the hand-trained network then selects no tool for draw on the simulated tools
+#: (stick 0.23, hook 0.00, rake 0.00) and its accuracy falls below the action-only
+#: baseline (52.1% against 52.6%), so it stays off (assets/icub_mjcf/README.md).
+TOOL_CLOSING_PX = 0
 #: The robot's body (the fist over the handle, the arm) hides the parts of a held tool
 #: behind it, as in the eye's camera image the tool was segmented from.
 TOOL_OCCLUDED_BY_ROBOT = True
@@ -311,6 +323,8 @@ class Imaginer:
         scale = height / eye.EYE_IMAGE_SIZE[1]
         self.closing = round(HAND_CLOSING_PX * scale) if self.is_hand else 0
         self.opening = round(HAND_OPENING_PX * scale) if self.is_hand else 0
+        if not (self.is_hand or self.is_object) and TOOL_WITH_HAND:
+            self.closing = round(TOOL_CLOSING_PX * scale)
         self._cam_pos0 = m.cam_pos[self.camera].copy()
         self._cam_rot0 = np.zeros(9)
         mujoco.mju_quat2Mat(self._cam_rot0, m.cam_quat[self.camera])
@@ -444,7 +458,8 @@ class Imaginer:
         return (world - d.xpos[hand]) @ d.xmat[hand].reshape(3, 3)[:, 0]
 
     def smooth(self, mask: np.ndarray) -> np.ndarray:
-        """The hands' closing and opening (:data:`HAND_CLOSING_PX`); other shapes as they are."""
+        """The hands' closing and opening (:data:`HAND_CLOSING_PX`, :data:`HAND_OPENING_PX`), a
+        fist-held tool's closing (:data:`TOOL_CLOSING_PX`); other shapes as they are."""
         if not mask.any():
             return mask
         pad = max(self.closing, self.opening)
