@@ -1,6 +1,7 @@
 """Fidelity against the real robot and the effects figure."""
 
 import cv2
+import numpy as np
 import pytest
 
 from icub_aff_sim.cli import main
@@ -67,3 +68,54 @@ def test_cli_fidelity_and_plot(tmp_path, capsys):
 def test_cli_refuses_a_folder_that_is_not_a_run(tmp_path, capsys):
     assert main(["fidelity", str(tmp_path)]) == 2
     assert "is not a run directory" in capsys.readouterr().err
+
+
+def _views(rows):
+    from icub_aff_sim.dataset import views_table
+    from icub_aff_sim.vocabulary import DESCRIPTORS
+
+    return views_table([{"shape": s, "view": i, **dict.fromkeys(DESCRIPTORS, 0.0), **d}
+                        for i, (s, d) in enumerate(rows)])
+
+
+def test_hand_view_distances_in_pooled_real_sd():
+    from icub_aff_sim.fidelity import format_hand_view_distances, hand_view_distances
+
+    # real: straight compactness 0.50, 0.52; arched 0.54, 0.56 -> pooled sd (ddof 1) of
+    # [0.50, 0.52, 0.54, 0.56] = 0.02582; every other descriptor constant (sd 0)
+    real = _views([("straight", {"compactness": 0.50}), ("straight", {"compactness": 0.52}),
+                   ("arched", {"compactness": 0.54}), ("arched", {"compactness": 0.56}),
+                   ("stick", {"compactness": 0.9})])
+    sim = _views([("straight", {"compactness": 0.48}), ("arched", {"compactness": 0.60}),
+                  ("bent", {"compactness": 0.5})])
+    rows = hand_view_distances(sim, real)
+    assert {r.posture for r in rows} == {"straight", "arched"}  # bent: no real views
+    assert len(rows) == 2 * 12  # the 12 network descriptors, convexityDefects left out
+    comp = {r.posture: r for r in rows if r.descriptor == "compactness"}
+    pooled = np.std([0.50, 0.52, 0.54, 0.56], ddof=1)
+    assert comp["straight"].pooled_sd == pytest.approx(pooled)
+    assert comp["straight"].distance_sd == pytest.approx((0.48 - 0.51) / pooled)  # -1.16
+    assert comp["arched"].distance_sd == pytest.approx((0.60 - 0.55) / pooled)  # +1.94
+    text = format_hand_view_distances(rows)
+    assert "-1.2" in text.splitlines()[2] and "+1.9" in text.splitlines()[3]
+
+
+def test_cli_fidelity_real_views(tmp_path, capsys):
+    from icub_aff_sim.dataset import write_views
+
+    real = _views([("straight", {"compactness": 0.50, "convexity": 0.8}),
+                   ("straight", {"compactness": 0.52, "convexity": 0.9})])
+    sim = _views([("straight", {"compactness": 0.51, "convexity": 0.85}),
+                  ("pear", {"compactness": 0.8})])
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "real" / "views").mkdir(parents=True)
+    write_views(sim, tmp_path / "sim")
+    write_views(real, tmp_path / "real" / "views")  # a run: RUN/views/views.parquet
+    assert main(["fidelity", "--views", str(tmp_path / "sim"),
+                 "--real-views", str(tmp_path / "real")]) == 0
+    out = capsys.readouterr().out
+    assert "hands in the network's 12 descriptors" in out and "straight" in out.splitlines()[-1]
+    assert main(["fidelity", "--real-views", str(tmp_path / "real")]) == 2
+    assert "--views" in capsys.readouterr().err
+    assert main(["fidelity", "--views", str(tmp_path / "sim"),
+                 "--real-views", str(tmp_path / "nothing")]) == 2

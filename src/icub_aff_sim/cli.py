@@ -188,7 +188,34 @@ def _cmd_fidelity(args: argparse.Namespace) -> int:
         if args.run is not None:
             print()
         print(_view_fidelity_text(args.views))
+    if getattr(args, "real_views", None) is not None:
+        if args.views is None:
+            raise ConfigError("--real-views compares the hands of --views: give --views too")
+        print()
+        print(_hand_distances_text(args.views, args.real_views))
     return 0
+
+
+def _views_table_in(path: Path) -> Path:
+    path = Path(path)
+    table = path / "views" / "views.parquet" if (path / "views" / "views.parquet").exists() \
+        else path / "views.parquet"
+    if not table.exists():
+        raise ConfigError(f"{path} holds no views.parquet (nor views/views.parquet); run "
+                          "`icub-aff-sim imagine ... --out DIR` first")
+    return table
+
+
+def _hand_distances_text(views: Path, real_views: Path) -> str:
+    """The hands of VIEWS against those of REAL_VIEWS in all 12 network descriptors."""
+    from .dataset import read_views
+    from .fidelity import format_hand_view_distances, hand_view_distances
+
+    rows = hand_view_distances(read_views(_views_table_in(views)),
+                               read_views(_views_table_in(real_views)))
+    if not rows:
+        raise ConfigError(f"{views} and {real_views} have no hand posture in common")
+    return format_hand_view_distances(rows)
 
 
 def _view_fidelity_text(path: Path) -> str:
@@ -717,6 +744,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also (or only) compare the views' descriptor means with the published "
                    "means and spreads: distance in published sd; within tolerance: hands within "
                    "0.05, tools and objects within 1 sd")
+    p.add_argument("--real-views", type=Path, default=None, metavar="RUN_OR_VIEWS_DIR",
+                   help="with --views: also compare its hand postures with these (e.g. an "
+                   "imported real run) in all 12 descriptors the network reads, in the real "
+                   "hand views' pooled sd")
     p.set_defaults(func=_cmd_fidelity)
 
     p = sub.add_parser(

@@ -228,6 +228,66 @@ def format_view_fidelity(rows: list[DescriptorRow]) -> str:
     return "\n".join(lines)
 
 
+# --- hands in the network's space: all 12 descriptors against the real hand views -------
+
+
+@dataclass(frozen=True)
+class HandDescriptorRow:
+    """One posture's descriptor, simulated mean beside the real hand views' mean, and
+    their distance in the real hand views' pooled sd (over the three postures: the
+    z-scoring the hand-trained network applies before its PCA)."""
+
+    posture: str
+    descriptor: str
+    mean: float
+    real_mean: float
+    pooled_sd: float
+
+    @property
+    def distance_sd(self) -> float:
+        """(simulated mean - real mean) / pooled real sd, signed."""
+        return (self.mean - self.real_mean) / self.pooled_sd if self.pooled_sd > 0 else float("inf")
+
+
+def hand_view_distances(views: pa.Table, real_views: pa.Table) -> list[HandDescriptorRow]:
+    """Per posture both tables have and each of the 12 network descriptors: the mean of
+    ``views`` beside the mean of ``real_views`` (e.g. an imported real run's), with the
+    distance in the real hand views' pooled sd. Where the hands land in the network's
+    PCA space, relative to the tool views it is asked about, follows these numbers, not
+    only the five shape descriptors of :func:`view_fidelity`."""
+    from .vocabulary import NETWORK_DESCRIPTORS, POSTURES
+
+    def by_shape(table: pa.Table) -> dict[str, np.ndarray]:
+        shapes = np.asarray(table.column("shape").to_pylist(), dtype=object)
+        x = np.column_stack([np.asarray(table.column(d).to_pylist(), dtype=float)
+                             for d in NETWORK_DESCRIPTORS])
+        return {p: x[shapes == p] for p in POSTURES if (shapes == p).any()}
+
+    sim, real = by_shape(views), by_shape(real_views)
+    common = [p for p in POSTURES if p in sim and p in real]
+    if not real:
+        return []
+    pooled = np.concatenate(list(real.values())).std(axis=0, ddof=1)
+    return [HandDescriptorRow(p, d, float(sim[p][:, j].mean()), float(real[p][:, j].mean()),
+                              float(pooled[j]))
+            for p in common for j, d in enumerate(NETWORK_DESCRIPTORS)]
+
+
+def format_hand_view_distances(rows: list[HandDescriptorRow]) -> str:
+    """One line per posture: the signed distance of each of the 12 descriptors in pooled
+    real sd, and the root mean square over them."""
+    from .vocabulary import NETWORK_DESCRIPTORS
+
+    names = list(NETWORK_DESCRIPTORS)
+    lines = ["hands in the network's 12 descriptors: (sim mean - real mean) / pooled real hand sd",
+             f"{'posture':<9} " + " ".join(f"{n[:6]:>6}" for n in names) + "     rms"]
+    for posture in dict.fromkeys(r.posture for r in rows):
+        d = np.array([r.distance_sd for r in rows if r.posture == posture])
+        lines.append(f"{posture:<9} " + " ".join(f"{v:+6.1f}" for v in d)
+                     + f"  {float(np.sqrt((d ** 2).mean())):6.2f}")
+    return "\n".join(lines)
+
+
 # --- spreads (issue 12) ------------------------------------------------------------------
 
 
