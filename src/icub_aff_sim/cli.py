@@ -246,19 +246,43 @@ def _cmd_fidelity(args: argparse.Namespace) -> int:
         if args.run is not None:
             print()
         print(_view_fidelity_text(args.views))
+    if getattr(args, "real_views", None) is not None:
+        if args.views is None:
+            raise ConfigError("--real-views compares the hands of --views: give --views too")
+        print()
+        print(_hand_distances_text(args.views, args.real_views))
     return 0
 
 
-def _view_fidelity_text(path: Path) -> str:
-    """The descriptor table of the views in PATH (a run, or a folder imagine wrote)."""
-    from .dataset import read_views
-    from .fidelity import format_view_fidelity, view_fidelity
+def _views_table_in(path: Path) -> Path:
+    """The views table of PATH: a run's, or that of a folder imagine wrote."""
     from .rundir import ViewsDir
 
     table = ViewsDir.of(Path(path)).table
     if not table.exists():
         raise ConfigError(f"{path} holds no views.parquet (nor views/views.parquet); run "
                           "`icub-aff-sim imagine ... --out DIR` first")
+    return table
+
+
+def _hand_distances_text(views: Path, real_views: Path) -> str:
+    """The hands of VIEWS against those of REAL_VIEWS in all 12 network descriptors."""
+    from .dataset import read_views
+    from .fidelity import format_hand_view_distances, hand_view_distances
+
+    rows = hand_view_distances(read_views(_views_table_in(views)),
+                               read_views(_views_table_in(real_views)))
+    if not rows:
+        raise ConfigError(f"{views} and {real_views} have no hand posture in common")
+    return format_hand_view_distances(rows)
+
+
+def _view_fidelity_text(path: Path) -> str:
+    """The descriptor table of the views in PATH (a run, or a folder imagine wrote)."""
+    from .dataset import read_views
+    from .fidelity import format_view_fidelity, view_fidelity
+
+    table = _views_table_in(path)
     rows = view_fidelity(read_views(table))
     if not rows:
         raise ConfigError(f"{table} has no views of a shape with published descriptors")
@@ -731,10 +755,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(sub, "fidelity", _cmd_fidelity)
     p.add_argument("run", type=Path, nargs="?", default=None, help="run directory")
     p.add_argument("--all", action="store_true", help="also list real cells the run has no trial for")
-    p.add_argument("--views", type=Path, default=None, metavar="RUN_OR_VIEWS_DIR",
-                   help="also (or only) compare the views' descriptor means with the published "
-                   "means and spreads: distance in published sd; within tolerance: hands within "
-                   "0.05, tools and objects within 1 sd")
+    views_help = {
+        "--views": "also (or only) compare the views' descriptor means with the published means "
+        "and spreads: distance in published sd; within tolerance: hands within 0.05, tools "
+        "and objects within 1 sd",
+        "--real-views": "with --views: also compare its hand postures with these (e.g. an "
+        "imported real run) in all 12 descriptors the network reads, in the real hand views' "
+        "pooled sd"}
+    for flag, text in views_help.items():
+        p.add_argument(flag, type=Path, default=None, metavar="RUN_OR_VIEWS_DIR", help=text)
 
     p = _command(sub, "reproduce", _cmd_reproduce)
     p.add_argument("--config", type=Path, default=Path("experiments/paper.toml"),
