@@ -327,7 +327,7 @@ class Imaginer:
         mujoco.mju_quat2Mat(self._cam_rot0, m.cam_quat[self.camera])
         self._cam_rot0 = self._cam_rot0.reshape(3, 3)
         if self.is_object:
-            self.geoms = self.scene.object_geoms
+            self.geoms = self.scene.object_silhouette_geoms
         elif self.is_hand or not TOOL_WITH_HAND:
             self.geoms = self.scene.manipulator_geoms
         else:

@@ -92,6 +92,15 @@ class Scene:
         return self.physics.model.ptr
 
     @property
+    def object_silhouette_geoms(self) -> np.ndarray:
+        """The object's geoms a camera segmentation of its colour finds: all but a pear's
+        stalk (brown on the green pear; the published pear silhouettes, convexity
+        0.92 +- 0.01, show none)."""
+        m = self.model
+        return np.array([g for g in self.object_geoms
+                         if not m.geom(int(g)).name.endswith("/stalk")], int)
+
+    @property
     def data(self) -> mujoco.MjData:
         return self.physics.data.ptr
 
