@@ -21,16 +21,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .config import ExperimentConfig  # noqa: E402
-from .dataset import ok_trials  # noqa: E402
-from .errors import ConfigError, DatasetError, DisplayError, RenderError  # noqa: E402
-from .scene import ROBOT, TABLE_Z, Scene  # noqa: E402
-from .trial import TrialRunner, TrialSpec  # noqa: E402
+from .config import ExperimentConfig
+from .dataset import ok_trials
+from .errors import ConfigError, DatasetError, DisplayError, RenderError
+from .scene import ROBOT, TABLE_Z, Scene
+from .trial import TrialRunner, TrialSpec
 
 #: The control rate at which a trial's observer is called [Hz]: the highest frame rate.
 CONTROL_RATE = 25.0
@@ -492,7 +490,7 @@ def report_clips(run_dir, progress: bool = True) -> list[dict]:
     """Render the report's clips into RUN/report/clips (reusing those already there) and
     write its ``clips.json``: per clip its trial, file and replay verdict. ``run_dir``: a
     RunDir (whose trials table is then not read again) or its path."""
-    from .dataset import atomic_write_json
+    from .atomic import atomic_write_json
     from .progress import Progress
     from .rundir import as_run
 

@@ -12,15 +12,13 @@ import os
 from dataclasses import dataclass, field
 from functools import cache
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
+from dm_control import mjcf
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from dm_control import mjcf  # noqa: E402
-
-from . import assets  # noqa: E402
-from .errors import AssetError, ConfigError  # noqa: E402
-from .postures import (  # noqa: E402
+from . import assets
+from .errors import AssetError, ConfigError
+from .postures import (
     ARM_HOME_DEG,
     ARM_JOINTS,
     FINGER_JOINTS,
@@ -29,13 +27,16 @@ from .postures import (  # noqa: E402
     TORSO_JOINTS,
     hand_posture,
 )
-from .vocabulary import OBJECTS, manipulator, object_kind  # noqa: E402
+from .vocabulary import OBJECTS, manipulator, object_kind
 
 #: Height of the table top in the root frame [m]. Not published; REFERENCE section 1
 #: puts it 0.15-0.18 m below the waist (the safety floor z >= -0.13 m sits 3 cm above it).
 TABLE_Z = -0.16
-#: Table top extent in the root frame [m]: from just in front of the robot to 1 m out.
-TABLE_X = (-1.05, -0.15)
+#: Table top extent in the root frame [m]: 1 m out from the robot, whose waist it meets
+#: (the iCub stands at the table; its torso, 5 cm from the root to its front, is not a
+#: collision body here). With the near edge 15 cm out, pears that a hand knocked onto
+#: their side and then drew rolled off it in the wide-noise soak (8 of 653 trials).
+TABLE_X = (-1.05, -0.05)
 TABLE_Y = (-0.60, 0.40)
 TABLE_THICKNESS = 0.04
 
@@ -89,6 +90,15 @@ class Scene:
     @property
     def model(self) -> mujoco.MjModel:
         return self.physics.model.ptr
+
+    @property
+    def object_silhouette_geoms(self) -> np.ndarray:
+        """The object's geoms a camera segmentation of its colour finds: all but a pear's
+        stalk (brown on the green pear; the published pear silhouettes, convexity
+        0.92 +- 0.01, show none)."""
+        m = self.model
+        return np.array([g for g in self.object_geoms
+                         if not m.geom(int(g)).name.endswith("/stalk")], int)
 
     @property
     def data(self) -> mujoco.MjData:
@@ -145,6 +155,17 @@ class Scene:
         d.qpos[adr + 3 : adr + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
         d.qvel[:] = 0.0
         mujoco.mj_forward(self.model, d)
+
+    def object_centre_of_mass(self) -> np.ndarray:
+        """The object's centre of mass (x, y, z) in the root frame [m], as of the last
+        kinematics (mj_forward or the last step)."""
+        # weighted by today's body masses: MuJoCo's subtree_com divides by the subtree
+        # mass of the compiled model, which a trial's mass scaling does not update
+        m = self.model
+        root = m.jnt_bodyid[m.joint(f"{self.object}/").id]
+        bodies = [b for b in range(m.nbody) if b == root or m.body_parentid[b] == root]
+        mass = m.body_mass[bodies]
+        return (mass @ self.data.xipos[bodies]) / mass.sum()
 
     def object_dof_adr(self) -> int:
         """Index of the object's free joint in qvel: linear velocity [m/s] first, then angular."""
