@@ -41,14 +41,15 @@ OBJECT_REFERENCE_HEIGHT = 0.0
 MAX_OBJECT_SPEED = 3.0
 #: Farthest the object may move between two control periods [m] (a jump, at that speed).
 MAX_OBJECT_STEP = MAX_OBJECT_SPEED * CONTROL_DT
-#: The roll's speed factor (``speed_sd``) stays within this factor of the nominal speed
-#: either way: the robot ran its actions with fixed trajectory times, and its speed varied
-#: around them, not by the log-normal's tail. Unbounded, a 2-sd draw of the tools' 0.6
-#: rolls 3.3x faster (the tool's tip over 3.7 m/s, far past what the iCub's arm does) and
-#: taps the pear off the table: 3 of the paper's 480 trials, at factors 2.2, 2.8 and 4.6
-#: (measured). The draws keep their stream; only the tail beyond the limit is cut.
+#: A trial's motion runs at most this factor faster (or slower) than the plan's nominal
+#: timing, whatever its timing jitter and speed factor (``speed_sd``) multiply to: the
+#: robot ran its actions with fixed trajectory times and its speed varied around them,
+#: not by the log-normal's tail. Unbounded, a 2-sd draw of the tools' 0.6 rolls 3.3x
+#: faster (the tool's tip over 3.7 m/s, far past what the iCub's arm does) and taps the
+#: pear off the table: 3 of the paper's 480 trials, at factors 2.2, 2.8 and 4.6, and in
+#: the wide soak (timing +-30%) 2 of 2,016 at 2 x 1.3 (measured). The draws keep their
+#: streams; only the product is bounded, in trial_plan.
 SPEED_FACTOR_LIMIT = 2.0
-_LOG_SPEED_LIMIT = float(np.log(SPEED_FACTOR_LIMIT))
 
 
 @dataclass(frozen=True)
@@ -189,8 +190,7 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
         fingers = tuple((j, float(v)) for j, v in zip(NOISY_FINGER_JOINTS, f, strict=True))
     speed = 1.0
     if noise.speed_sd[kind] > 0:
-        log_speed = stream("speed").normal(0.0, noise.speed_sd[kind])
-        speed = float(np.exp(np.clip(log_speed, -_LOG_SPEED_LIMIT, _LOG_SPEED_LIMIT)))
+        speed = float(np.exp(stream("speed").normal(0.0, noise.speed_sd[kind])))
     grasp = Grasp()
     if is_tool:
         g = stream("grasp").normal(0.0, 1.0, 4)
@@ -214,8 +214,10 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
 def trial_plan(spec: TrialSpec, drawn: TrialNoise) -> ActionPlan:
     """The plan the robot executes: made from its estimate of the object, with the
     controller's errors at the waypoints. Raises UnsafeActionError like plan_action."""
+    time_scale = float(np.clip(drawn.time_scale / drawn.speed_scale,
+                               1.0 / SPEED_FACTOR_LIMIT, SPEED_FACTOR_LIMIT))
     plan = plan_action(spec.action, spec.manipulator, np.array(drawn.estimated_centre),
-                       offset=np.array(drawn.offset), time_scale=drawn.time_scale / drawn.speed_scale,
+                       offset=np.array(drawn.offset), time_scale=time_scale,
                        roll_extra=drawn.roll_extra)
     return with_waypoint_errors(plan, drawn.approach_error, drawn.roll_error)
 
