@@ -92,8 +92,9 @@ seed = 5
 manipulators = ["straight", "rake"]
 objects = ["pear", "ylego"]
 actions = ["tapFromLeft", "tapFromRight", "draw", "push"]
-repetitions = 3
+repetitions = 12
 """
+INTERRUPT_TRIALS = 2 * 2 * 4 * 12  # 192: a minute or more at 2 workers
 
 
 @pytest.mark.slow
@@ -114,18 +115,19 @@ def test_interrupted_collect_saves_what_it_has_and_says_how_to_resume(sig, statu
 
     proc = subprocess.Popen(cmd, env=env, preexec_fn=own_group, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    time.sleep(40)
+    time.sleep(25)  # the workers have started and finished some trials, not all
     os.killpg(proc.pid, sig)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == status
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
     done = RunDir(run).trials().num_rows
-    assert 0 < done < 48 and f"{done} of 48 trials" in lines[0]
-    assert f"{48 - done} remaining; run the same command again to resume" in lines[0]
+    n = INTERRUPT_TRIALS
+    assert 0 < done < n and f"{done} of {n} trials" in lines[0]
+    assert f"{n - done} remaining; run the same command again to resume" in lines[0]
     assert subprocess.run(cmd, env=env, capture_output=True).returncode == 0
     ids = RunDir(run).trials().column("trial_id").to_pylist()
-    assert len(ids) == len(set(ids)) == 48
+    assert len(ids) == len(set(ids)) == INTERRUPT_TRIALS
 
 
 def test_mujoco_warnings_go_into_the_reason_not_onto_the_terminal(capfd):
