@@ -94,7 +94,7 @@ TRIAL_SCHEMA = pa.schema(
         ("repetition", pa.int32()),
         ("seed", pa.int64()),
         ("status", pa.string()),  # ok, unsafe, unreachable, unstable, error
-        ("reason", pa.string()),  # why, when status != ok ("" otherwise)
+        ("reason", pa.string()),  # why, when status != ok; an ok trial: "" or a note (its shortened carry-through)
         *((c, pa.float64()) for c in ("init_x", "init_y", "final_x", "final_y", "dx", "dy")),
         ("touched", pa.bool_()),
         ("object_yaw", pa.float64()),
