@@ -186,6 +186,22 @@ def scene_batches(specs: list[TrialSpec], size: int = SCENE_BATCH) -> list[list[
     return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
 
 
+#: The campaign's last batches are split into batches of this many trials, so that the
+#: last one to finish leaves the other workers idle for a few trials only.
+TAIL_BATCH = 4
+
+
+def balanced_batches(specs: list[TrialSpec], workers: int) -> list[list[TrialSpec]]:
+    """scene_batches() with the last ``2 x workers`` of them split into TAIL_BATCH trials:
+    most scenes stay on one worker (each worker builds a scene once, 0.5 s or more), and
+    the campaign's tail is shared (with whole scene batches its last one left the other
+    worker idle for up to 20 trials)."""
+    batches = scene_batches(specs)
+    cut = max(0, len(batches) - 2 * workers)
+    tail = [b[i : i + TAIL_BATCH] for b in batches[cut:] for i in range(0, len(b), TAIL_BATCH)]
+    return batches[:cut] + tail
+
+
 def _run_batch(specs: list[TrialSpec]) -> list[dict]:
     return [_run_one(s) for s in specs]
 
@@ -202,7 +218,7 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
                   initargs=(noise, record, family_dir)) as pool:
         # one task per scene (at most SCENE_BATCH trials): a worker compiles a scene once
         # and runs its trials, instead of every worker compiling every scene
-        for rows in pool.imap_unordered(_run_batch, scene_batches(specs)):
+        for rows in pool.imap_unordered(_run_batch, balanced_batches(specs, workers)):
             yield from rows
 
 
