@@ -482,14 +482,22 @@ class TrialRunner:
         bodies = {m.geom_bodyid[g] for g in scene.hand_geoms}
         return [g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies and m.geom_contype[g] != 0]
 
-    def _check_reach(self, ctl: CartesianController, plan: ActionPlan) -> str:
-        """'' when every waypoint of the plan is reachable, else the reason."""
-        points = [seg.target for seg in plan.segments if seg.target is not None]
+    @staticmethod
+    def _waypoints(plan: ActionPlan) -> list:
+        return [seg.target for seg in plan.segments if seg.target is not None]
+
+    @staticmethod
+    def _first_unreachable(ctl: CartesianController, points) -> str:
+        """'' when the IK settles onto each of ``points`` in turn, else the reason."""
         for point in points:
             err = ctl.settle(point)
             if not err.reached:
                 return _unreachable_reason(point, err)
         return ""
+
+    def _check_reach(self, ctl: CartesianController, plan: ActionPlan) -> str:
+        """'' when every waypoint of the plan is reachable, else the reason."""
+        return self._first_unreachable(ctl, self._waypoints(plan))
 
     def _reachable_extension(self, ctl: CartesianController, spec: TrialSpec, drawn: TrialNoise,
                              plan: ActionPlan, unreachable: str) -> tuple[ActionPlan, str, str]:
@@ -505,12 +513,9 @@ class TrialRunner:
         nominal = trial_plan(spec, replace(drawn, roll_extra=0.0))
         if nominal == plan:
             return plan, unreachable, ""
-        points = [seg.target for seg in nominal.segments if seg.target is not None]
         # the roll's end is the last waypoint, the carry-through moves nothing else
-        for point in points[:-1]:
-            err = ctl.settle(point)
-            if not err.reached:
-                return nominal, _unreachable_reason(point, err), ""
+        if reason := self._first_unreachable(ctl, self._waypoints(nominal)[:-1]):
+            return nominal, reason, ""
         q = ctl.configuration.q.copy()
 
         def roll_end(extra: float) -> tuple[ActionPlan, tuple, object]:
