@@ -18,6 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from icub_aff_sim.errors import IcubAffSimError  # noqa: E402
 from icub_aff_sim.rundir import RunDir  # noqa: E402
 
 #: An ok push that brings the object this much closer to the robot is a glitch [m].
@@ -26,10 +27,17 @@ PUSH_TOWARD_ROBOT = 0.05
 
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
+    if args in (["-h"], ["--help"]):
+        print(__doc__)
+        return 0
     if len(args) != 1:
         print(__doc__)
         return 2
-    rows = RunDir(Path(args[0])).require_run().trials().to_pylist()
+    try:
+        rows = RunDir(Path(args[0])).require_run().trials().to_pylist()
+    except IcubAffSimError as exc:
+        print(f"soak_report: error: {exc}", file=sys.stderr)
+        return 2
     counts = Counter(r["status"] for r in rows)
     n = len(rows)
     print(f"{n} rows, {len({r['trial_id'] for r in rows})} unique trial ids: "

@@ -32,12 +32,18 @@ from .vocabulary import OBJECTS, manipulator, object_kind
 #: Height of the table top in the root frame [m]. Not published; REFERENCE section 1
 #: puts it 0.15-0.18 m below the waist (the safety floor z >= -0.13 m sits 3 cm above it).
 TABLE_Z = -0.16
-#: Table top extent in the root frame [m]: 1 m out from the robot, whose waist it meets
+#: Table top extent in the root frame [m]: 1.2 m out from the robot, whose waist it meets
 #: (the iCub stands at the table; its torso, 5 cm from the root to its front, is not a
-#: collision body here). With the near edge 15 cm out, pears that a hand knocked onto
-#: their side and then drew rolled off it in the wide-noise soak (8 of 653 trials).
-TABLE_X = (-1.05, -0.05)
-TABLE_Y = (-0.60, 0.40)
+#: collision body here), and 1.4 m across, 1 m of it on the left arm's side. Not published;
+#: bounded below by the real robot's own data: its tool trials put objects as far out as
+#: x = -1.01 and as far left as y = -0.63 (published tool_exp positions), and moved them
+#: up to 61 cm (hook), 55 cm (stick). With the near edge 15 cm out, pears that a hand knocked
+#: onto their side and then drew rolled off it in the wide-noise soak (8 of 653 trials);
+#: with the left edge at y = -0.60 (a 1 m table), 2 of 2,016 soak pears that a tool knocked
+#: onto their side and then tapped at the fastest speed (2x) tumbled 45-51 cm and off it,
+#: displacements the real robot's tools also made (benchmarks/soak_report.py).
+TABLE_X = (-1.25, -0.05)
+TABLE_Y = (-1.00, 0.40)
 TABLE_THICKNESS = 0.04
 
 ROBOT = "icub/"  # prefix PyMJCF gives the robot's names
