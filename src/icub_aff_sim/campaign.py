@@ -3,8 +3,9 @@
 - Ids are ``<manipulator>-<object>-<action>-<repetition>``; a trial's seed is a hash of
   the experiment seed and its id, so neither the number of workers nor the order in
   which they finish changes any trial.
-- Executors: ``local`` (worker processes started with *spawn*: each makes its own MuJoCo
-  and EGL state; one task per scene, so a worker compiles a scene once) and ``ray`` (the
+- Executors: ``local`` (the driver and N - 1 worker processes started with *spawn*: each
+  makes its own MuJoCo and EGL state; one task per scene, so a worker compiles a scene
+  once) and ``ray`` (the
   same trials as Ray tasks; optional extra).
 - A config's ``[tool_family]`` adds its generated tools after the listed manipulators
   (family.py); prepare_run writes them into RUN/assets/tools and workers load them from
@@ -27,10 +28,11 @@ from __future__ import annotations
 import hashlib
 import multiprocessing as mp
 import os
+import queue
 import signal
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -208,18 +210,51 @@ def _run_batch(specs: list[TrialSpec]) -> list[dict]:
 
 def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
            record: bool = False, family_dir: str | None = None) -> Iterator[dict]:
+    """The trials' rows, in the order they finish, from ``workers`` local workers.
+
+    The driver is one of them: it runs scene batches itself between collecting the
+    others', so with N workers it starts N - 1 processes (*spawn*), and works while they
+    import and start (1-2 s each, time in which a pool of N would leave the driver idle).
+    All take the next batch from the same queue (balanced_batches); each pool process
+    has at most two batches handed to it, so the tail stays shared.
+    """
+    _init_worker(noise, record, family_dir)  # the driver's own runner
     if workers == 1:
-        _init_worker(noise, record, family_dir)
         for spec in specs:
             yield _run_one(spec)
         return
+    batches = deque(balanced_batches(specs, workers))
+    finished: queue.SimpleQueue = queue.SimpleQueue()  # rows, or a worker's exception
+    in_flight = 0
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers, initializer=_init_pool_worker,
+    with ctx.Pool(workers - 1, initializer=_init_pool_worker,
                   initargs=(noise, record, family_dir)) as pool:
-        # one task per scene (at most SCENE_BATCH trials): a worker compiles a scene once
-        # and runs its trials, instead of every worker compiling every scene
-        for rows in pool.imap_unordered(_run_batch, balanced_batches(specs, workers)):
-            yield from rows
+
+        def hand_out() -> None:
+            nonlocal in_flight
+            while batches and in_flight < 2 * (workers - 1):
+                pool.apply_async(_run_batch, (batches.popleft(),),
+                                 callback=finished.put, error_callback=finished.put)
+                in_flight += 1
+
+        hand_out()
+        mine: deque[TrialSpec] = deque()
+        while mine or batches or in_flight:
+            idle = not (mine or batches)
+            try:  # the others' rows first; when there is nothing left to run, wait for them
+                done = finished.get(timeout=0.5) if idle else finished.get_nowait()
+            except queue.Empty:
+                done = None
+            if done is not None:
+                in_flight -= 1
+                if isinstance(done, BaseException):
+                    raise done
+                yield from done
+                hand_out()
+            elif not idle:
+                if not mine:
+                    mine.extend(batches.popleft())
+                yield _run_one(mine.popleft())
 
 
 #: Trials per Ray task: what a lost actor costs at most (its in-flight batch).
