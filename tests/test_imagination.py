@@ -336,6 +336,24 @@ def test_the_pear_lies_on_its_side_in_its_views_only():
     assert axis[2] == pytest.approx(1.0)
 
 
+def test_the_ylego_looks_as_square_from_the_eye_as_the_real_one(run):
+    from icub_aff_sim import props
+    from icub_aff_sim.fidelity import view_fidelity
+
+    out, _ = run
+    rows = [r for r in view_fidelity(pq.read_table(out / "views.parquet")) if r.shape == "ylego"]
+    # measured at seed 0: all five means within 0.1-0.8 published sd; the former 6.4 x
+    # 3.2 cm footprint gave eccentricity 0.56 (1.2 sd) and compactness 0.71 (1.1 sd)
+    assert [r.descriptor for r in rows if not r.within] == []
+    # its 3 x 4 studs (a Duplo brick's 16 mm pitch) lie on its top face, as the trials' block's
+    size = props.OBJECT_SPECS["ylego"].size
+    studs = props.box_studs(size)
+    assert len(studs) == 12 and len(props.box_studs((0.032, 0.016, 0.016))) == 8
+    assert max(abs(x) for x, _ in studs) < size[0] and max(abs(y) for _, y in studs) < size[1]
+    scene = build_scene("straight", "ylego", table=True)
+    assert len(scene.object_geoms) == 13  # the body and its studs
+
+
 def test_the_fist_hides_the_handle_of_a_held_tool(monkeypatch):
     view = view_plan("stick", "published", 0)[0]
     seen = Imaginer("stick")

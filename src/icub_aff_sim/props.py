@@ -77,8 +77,19 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # rolled it 40 cm and off the table; with it none did, and the cells' spreads stayed
     # (benchmarks' soak; assets/objects/README.md).
     "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1", stalk=0.02),
-    # A Lego-like block: 6.4 x 3.2 x 3.2 cm body (half sizes below).
-    "ylego": ObjectSpec("ylego", "box", (0.032, 0.016, 0.016), 0.04, 0.5, "0.95 0.85 0.1 1"),
+    # A Lego-like block: 6.4 x 4.8 x 3.2 cm body (half sizes below), 3 x 4 studs on its
+    # top at a Duplo brick's 16 mm pitch. The width is measured from the real robot's 13
+    # views (the only record of its size besides REFERENCE's "~6 cm"): their silhouettes'
+    # aspect ratio (minor / major axis of the second moments) runs 0.57-0.92, median
+    # 0.81; the former 6.4 x 3.2 cm block seen from the eye gives 0.47-0.66 whatever its
+    # yaw, so no pose makes it look like them (eccentricity 0.55, compactness 0.69,
+    # circularity 0.58 against the real 0.79, 0.75, 0.63). Widths 3.2-6.4 cm and heights
+    # 1.9-4.8 cm were rendered over 6 seeds of 13 views (assets/objects/README.md): from
+    # 4.0 cm wide all five means come within one sd; 4.8 cm spreads the aspect nearly as
+    # the real views do (10th-90th percentile 0.72-0.84, the real 0.62-0.92; a square
+    # 6.4 cm footprint 0.89-0.94). The height and the 40 g stay (only the footprint
+    # changed); the trials were re-verified (48 of 48 cells, README there).
+    "ylego": ObjectSpec("ylego", "box", (0.032, 0.024, 0.016), 0.04, 0.5, "0.95 0.85 0.1 1"),
     # A plastic lemon lying on its side: 7 cm long, 5 cm across.
     "lemon": ObjectSpec("lemon", "ellipsoid", (0.035, 0.025, 0.025), 0.05, 0.6, "0.95 0.9 0.2 1"),
     # A white foam ball, 6.5 cm across.
@@ -163,6 +174,14 @@ def tool_xml(spec: ToolSpec, origin: str | None = None) -> str:
             + ET.tostring(root, encoding="unicode") + "\n")
 
 
+def box_studs(size) -> list[tuple[float, float]]:
+    """The (x, y) centres [m] of a box object's studs on its top, from its half sizes:
+    4 along the length (x), at that pitch as many rows across (y) as fit the width."""
+    pitch = 2 * size[0] / 4
+    rows = max(1, int(2 * size[1] / pitch + 1e-6))  # whole rows only: no stud overhangs
+    return [((i - 1.5) * pitch, (j - (rows - 1) / 2) * pitch) for i in range(4) for j in range(rows)]
+
+
 def object_xml(spec: ObjectSpec) -> str:
     root = ET.Element("mujoco", model=spec.name)
     default = ET.SubElement(root, "default")
@@ -184,14 +203,14 @@ def object_xml(spec: ObjectSpec) -> str:
                           pos=_f([0.002, 0, s[1] + spec.stalk / 2 - 0.002]), euler="0 10 0",
                           mass="0.001", rgba="0.45 0.3 0.15 1")
     elif spec.shape == "box":
+        # studs on top at the pitch of 4 along the length (a Duplo brick's 16 mm on
+        # the ylego's 6.4 cm), as many rows across as fit that pitch; 1 % of the mass each
+        studs = box_studs(s)
         ET.SubElement(body, "geom", name="shape", type="box", size=_f(s), pos=_f([0, 0, s[2]]),
-                      mass=_f(spec.mass * 0.92))
-        # studs on top, 2 x 4 as on a Lego brick
-        for ix in (-1.5, -0.5, 0.5, 1.5):
-            for iy in (-0.5, 0.5):
-                ET.SubElement(body, "geom", type="cylinder", size="0.0048 0.0017",
-                              pos=_f([ix * s[0] / 2, iy * s[1], 2 * s[2] + 0.0017]),
-                              mass=_f(spec.mass * 0.01))
+                      mass=_f(spec.mass * (1.0 - 0.01 * len(studs))))
+        for x, y in studs:
+            ET.SubElement(body, "geom", type="cylinder", size="0.0048 0.0017",
+                          pos=_f([x, y, 2 * s[2] + 0.0017]), mass=_f(spec.mass * 0.01))
     elif spec.shape == "ellipsoid":
         ET.SubElement(body, "geom", name="shape", type="ellipsoid", size=_f(s), pos=_f([0, 0, s[2]]),
                       mass=_f(spec.mass))
