@@ -271,7 +271,7 @@ def test_fidelity_views_table_counts_what_matches(run, capsys):
     assert hands == 15  # measured: 15 of 15 hand means within 0.05 (README)
     assert "of which the 2017 campaign's tools and objects (stick, rake, hook, pear, ylego)" in text
     campaign = int(text.split("(stick, rake, hook, pear, ylego): ")[1].split(" of 25")[0])
-    assert campaign >= 13  # measured: 14 of 25 at seed 0 (13 at the paper's seed 2017)
+    assert campaign >= 16  # measured: 16 of 25 at seed 0 and at the paper's seed 2017 (README)
     assert main(["fidelity", "--views", str(out / "nothing")]) == 2
 
 
