@@ -443,10 +443,20 @@ __all__ = [
 ]
 
 
-def check_real_path(path: Path) -> None:
-    """``reproduce --real PATH``: a run directory or a published-format folder, else one line."""
+def real_source(path: Path) -> str:
+    """What ``reproduce --real PATH`` names: ``"run"``, a run directory (trials/ and
+    views/views.parquet, as import-published writes), or ``"published"``, a
+    published-format folder; anything else is one line."""
     path = Path(path)
-    if not (RunDir(path).trials_dir.is_dir() or (path.is_dir() and any(
-            (path / f).exists() for f in PUBLISHED_FILES))):
-        raise DatasetError(f"--real {path} is neither a run directory (trials/, "
-                           "views/views.parquet) nor a published-format folder")
+    given = RunDir(path)
+    if given.trials_dir.is_dir() and given.views_table.exists():
+        return "run"
+    if path.is_dir() and any((path / f).exists() for f in PUBLISHED_FILES):
+        return "published"
+    raise DatasetError(f"--real {path} is neither a run directory (trials/, "
+                       f"views/views.parquet) nor a published-format folder ({HAND_DESC}, ...)")
+
+
+def check_real_path(path: Path) -> None:
+    """``reproduce --real PATH``, checked before any work (:func:`real_source`)."""
+    real_source(path)

@@ -241,19 +241,15 @@ def real_run(path: Path, out: RunDir) -> tuple[RunDir, str]:
     """The real robot's run for ``reproduce --real PATH``: PATH itself when it is a run
     directory (an imported one), else the published-format folder PATH imported into
     OUT/real (reused when it holds that same import)."""
-    from .published import HAND_DESC, PUBLISHED_FILES, import_published
+    from .published import import_published, real_source
 
     path = Path(path)
-    given = RunDir(path)
-    if given.trials_dir.is_dir() and given.views_table.exists():
-        return given, f"real robot's run {path}"
-    if path.is_dir() and any((path / f).exists() for f in PUBLISHED_FILES):
-        target = RunDir(out.imported_real)
-        s = import_published(path, target.root)
-        return target, (f"published dataset {path} imported into {target} ({s.hand_trials} hand, "
-                        f"{s.tool_trials} tool trials)")
-    raise DatasetError(f"--real {path} is neither a run directory (trials/, views/views.parquet) "
-                       f"nor a published-format folder ({HAND_DESC}, ...)")
+    if real_source(path) == "run":
+        return RunDir(path), f"real robot's run {path}"
+    target = RunDir(out.imported_real)
+    s = import_published(path, target.root)
+    return target, (f"published dataset {path} imported into {target} ({s.hand_trials} hand, "
+                    f"{s.tool_trials} tool trials)")
 
 
 def _transfer_to_real(out: RunDir, real: Path, stages: dict[str, str]) -> list[str]:
