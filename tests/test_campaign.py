@@ -14,6 +14,7 @@ from icub_aff_sim.campaign import run_campaign, trial_seed, trial_specs
 from icub_aff_sim.cli import main
 from icub_aff_sim.config import config_from_table, load_config, parse_config
 from icub_aff_sim.dataset import read_trials
+from icub_aff_sim.trial import simulator_fingerprint
 
 TINY = """
 [experiment]
@@ -120,6 +121,21 @@ def test_manifest_and_refusing_another_experiment(tiny, tmp_path, capsys):
     other.write_text(TINY.replace("seed = 3", "seed = 4"))
     assert main(["collect", "--config", str(other), "--out", str(tmp_path), "--quiet"]) == 2
     assert "holds a different experiment" in capsys.readouterr().err
+
+
+def test_trials_of_another_simulator_are_not_mixed(tiny, tmp_path, capsys):
+    # a run's manifest names the simulator that made its trials; once the physics' code
+    # or assets change, collecting more into it is refused (one line, exit 2), never mixed
+    run_campaign(tiny, tmp_path, workers=1, limit=1, progress=False)
+    path = tmp_path / "manifest.json"
+    manifest = json.loads(path.read_text())
+    assert manifest["simulator"] == simulator_fingerprint() and len(manifest["simulator"]) == 16
+    manifest["simulator"] = "0123456789abcdef"  # as if written before a physics change
+    path.write_text(json.dumps(manifest))
+    assert main(["collect", "--config", str(tiny.source), "--out", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "holds trials of another simulator" in err and "\n" not in err.strip()
+    assert read_trials(tmp_path).num_rows == 1  # nothing lost, nothing added
 
 
 @pytest.mark.parametrize(

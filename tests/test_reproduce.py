@@ -16,6 +16,7 @@ import pytest
 
 from icub_aff_sim.cli import main
 from icub_aff_sim.dataset import read_trials
+from icub_aff_sim.imagination import fingerprint
 from icub_aff_sim.replay import read_video
 from icub_aff_sim.reproduce import reproduce
 
@@ -77,6 +78,19 @@ def test_reproduce_again_reuses_everything(run, monkeypatch):
     assert again.stages["imagination"].startswith("reused")
     assert "0 trials run" in again.stages["campaign"]
     assert "2 reused" in again.stages["clips"]
+
+
+def test_views_made_by_another_simulator_are_rendered_again(run):
+    # the views' stamp names what rendered them; a stamp from before a change to the
+    # imagination's code or assets does not hide that change
+    out, _ = run
+    stamp = out / "views" / "imagination.json"
+    made = json.loads(stamp.read_text())
+    assert made["simulator"] == fingerprint()
+    stamp.write_text(json.dumps({**made, "simulator": "0123456789abcdef"}))
+    again = reproduce(ROOT / "experiments" / "smoke.toml", out, workers=1, progress=False)
+    assert again.stages["imagination"].startswith("rendered")
+    assert json.loads(stamp.read_text())["simulator"] == fingerprint()
 
 
 def test_golden_predicted_effect_bins(run, capsys):

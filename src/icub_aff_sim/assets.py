@@ -99,3 +99,23 @@ def icub_urdf_for_mujoco(robot: str, discard_visual: bool = True) -> str:
     if n != 1:
         raise AssetError(f"{icub_urdf(robot)} has no <robot> element")
     return text
+
+
+def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...]) -> str:
+    """A digest of the code of this package's ``modules`` (names under icub_aff_sim),
+    every MJCF file under :func:`assets_dir` and the installed versions of ``dists``:
+    what a stage's results depend on beyond its config. 16 hex digits."""
+    import hashlib
+    from importlib import metadata
+
+    h = hashlib.sha256()
+    files = [_package_root() / f"{name}.py" for name in modules]
+    files += sorted(assets_dir().glob("*/*.xml"))
+    for path in files:
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for dist in dists:
+        try:
+            h.update(f"{dist} {metadata.version(dist)}\0".encode())
+        except metadata.PackageNotFoundError:
+            h.update(f"{dist} none\0".encode())
+    return h.hexdigest()[:16]

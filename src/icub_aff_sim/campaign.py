@@ -93,8 +93,11 @@ def trial_specs(config: ExperimentConfig) -> list[TrialSpec]:
 
 
 def manifest(config: ExperimentConfig) -> Manifest:
+    from .trial import simulator_fingerprint
+
     return Manifest(kind="campaign", experiment=config.name, config_hash=config.digest(),
-                    trials=len(trial_specs(config)), config=config.as_dict())
+                    trials=len(trial_specs(config)), config=config.as_dict(),
+                    simulator=simulator_fingerprint())
 
 
 def _rundir(run: RunDir | Path) -> RunDir:

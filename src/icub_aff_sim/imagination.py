@@ -550,6 +550,21 @@ def imagine(
     return result
 
 
+#: The package's modules whose code decides what a view looks like (the scene, the
+#: robot's pose and eye, the props, the masks and their descriptors).
+_VIEW_MODULES = ("imagination", "eye", "features", "scene", "props", "postures", "control",
+                 "vocabulary")
+
+
+def fingerprint() -> str:
+    """What decides the views beyond a config (:func:`assets.fingerprint` of
+    :data:`_VIEW_MODULES`): a run's views are rendered again when it changes, so a
+    simulator change is never hidden behind views made before it."""
+    from .assets import fingerprint as digest
+
+    return digest(_VIEW_MODULES, ("mujoco", "icub-models"))
+
+
 def write_imagination(result: Imagination, out_dir) -> None:
     """Write ``<shape>/NNN.png`` (binary masks, 0/255), ``views.parquet`` and ``views.csv``
     (one row per good view), ``view_errors.csv`` when a view failed, ``contact_sheet.png``

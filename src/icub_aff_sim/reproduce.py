@@ -41,12 +41,13 @@ class ReproduceSummary:
 
 def _imagination(config: ExperimentConfig, run: RunDir, progress: bool) -> str:
     from .campaign import campaign_manipulators
-    from .imagination import imagine, write_imagination
+    from .imagination import fingerprint, imagine, write_imagination
 
     shapes = list(dict.fromkeys(campaign_manipulators(config) + config.campaign.objects))
     views_dir = run.views_dir
     stamp = {"shapes": shapes, "views": config.views, "seed": config.seed,
-             "size": list(config.image_size), "package_version": __version__}
+             "size": list(config.image_size), "package_version": __version__,
+             "simulator": fingerprint()}
     stamp_path = run.imagination_stamp
     if stamp_path.exists() and run.views_table.exists():
         try:

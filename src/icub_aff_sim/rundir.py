@@ -66,6 +66,9 @@ class Manifest:
     trials: int  # trials the run is meant to hold
     config: dict | None = None  # the resolved experiment config (campaigns)
     source: dict | None = None  # where imported data came from: dir, file digests, counts
+    #: what simulated the trials (campaigns: trial.simulator_fingerprint(), the physics'
+    #: code, assets and library versions); None for imports and older runs
+    simulator: str | None = None
     package: str = "icub-aff-sim"
     package_version: str = __version__
     format_version: int = FORMAT_VERSION
@@ -385,6 +388,13 @@ class RunDir:
                     f"{self.root} holds a different experiment ({held}; this is {what}, "
                     f"{manifest.config_hash[:16]}): refusing to mix them: choose another --out"
                 )
+            if (old.simulator and manifest.simulator and old.simulator != manifest.simulator
+                    and self.trial_parts()):
+                raise ConfigError(
+                    f"{self.root} holds trials of another simulator (its physics code, assets or "
+                    f"MuJoCo/mink/icub-models changed since: {old.simulator}, now "
+                    f"{manifest.simulator}): refusing to mix them: choose another --out, or delete "
+                    f"{self.trials_dir} to simulate them again")
         elif self.trials_dir.exists():
             raise ConfigError(f"{self.root} has trials but no manifest.json; choose another --out")
         elif manifest.kind == "published" and self.root.is_dir() and any(

@@ -57,6 +57,21 @@ SPEED_FACTOR_LIMIT = 2.0
 EXTENSION_RESOLUTION = 0.002
 
 
+#: The package's modules whose code decides a trial's physics (campaign scheduling and
+#: the readers are not among them: they change no trial).
+SIMULATOR_MODULES = ("trial", "scene", "props", "control", "actions", "postures", "vocabulary",
+                     "family")
+
+
+def simulator_fingerprint() -> str:
+    """What simulates the trials beyond a config (:func:`assets.fingerprint` of
+    :data:`SIMULATOR_MODULES`, the MJCF files, MuJoCo, mink and icub-models): recorded in
+    a run's manifest, so trials of two simulators are never mixed in one run."""
+    from .assets import fingerprint
+
+    return fingerprint(SIMULATOR_MODULES, ("mujoco", "mink", "icub-models"))
+
+
 def _unreachable_reason(point, err) -> str:
     return (f"IK cannot reach {np.round(point, 3).tolist()}: error {err.position * 100:.1f} cm, "
             f"{np.degrees(err.orientation):.0f} deg (tolerance 1 cm, 6 deg)")
