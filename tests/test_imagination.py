@@ -287,27 +287,70 @@ def test_config_views_published_or_a_count():
     assert parse_config(paper.read_text(), str(paper)).views == "published"
 
 
-def test_the_hand_silhouette_starts_past_the_wrist(monkeypatch):
-    """The wrist cut leaves out exactly the pixels whose surface lies within
-    HAND_WRIST_CUT_M of the wrist, and nothing else (before the closing and opening)."""
-    view = view_plan("bent", "published", 0)[0]
-    monkeypatch.setattr(imagination, "HAND_CLOSING_PX", 0)
-    monkeypatch.setattr(imagination, "HAND_OPENING_PX", 0)
-    imaginer = Imaginer("bent")
+def _no_smoothing(monkeypatch):
+    monkeypatch.setattr(imagination, "HAND_CLOSING_PX", dict.fromkeys(imagination.POSTURES, 0))
+    monkeypatch.setattr(imagination, "HAND_OPENING_PX", dict.fromkeys(imagination.POSTURES, 0))
+
+
+def _palm_pixels(imaginer) -> np.ndarray:
+    """Per pixel of the current view, whether the eye sees the palm there (the wrist
+    cut's body), from a segmentation render of the scene as it is posed."""
+
+    imaginer.renderer.update_scene(imaginer.scene.data, camera=imaginer.camera)
+    seg = imaginer.renderer.render()
+    return np.isin(seg[..., 0], imaginer._cut_geoms()) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+
+
+@pytest.mark.parametrize(("shape", "index"), [("bent", 0), ("straight", 1)])
+def test_the_hand_silhouette_starts_past_the_wrist(monkeypatch, shape, index):
+    """The wrist cut leaves out exactly the palm's pixels whose surface lies within
+    HAND_WRIST_CUT_M of the wrist, and nothing else (before the closing and opening):
+    the thumb, whose base lies over the palm's lower part, stays whole."""
+    view = view_plan(shape, "published", 0)[index]
+    _no_smoothing(monkeypatch)
+    limit = imagination.HAND_WRIST_CUT_M
+    imaginer = Imaginer(shape)
     try:
         cut = imaginer.render(view)
         x = imaginer._hand_x()
+        palm = _palm_pixels(imaginer)
         monkeypatch.setattr(imagination, "HAND_WRIST_CUT_M", 0.0)
         whole = imaginer.render(view)
     finally:
         imaginer.close()
     assert imagination.HAND_WRIST_CUT_M == 0.0 and cut.sum() > 0
+    assert limit > 0 and imagination.HAND_WRIST_CUT_BODY == "l_hand_palm_link"
     assert not (cut & ~whole).any()  # a cut only removes
     removed = whole & ~cut
-    assert 0.05 * whole.sum() < removed.sum() < 0.5 * whole.sum()
-    assert (x[removed] < 0.025).all() and (x[cut] >= 0.025).all()
-    # the removed pixels are the palm's end at the wrist: the silhouette gets rounder
-    assert features.describe(cut)["eccentricity"] > features.describe(whole)["eccentricity"] + 0.03
+    # measured: the wrist stub, 87 of 1892 px (bent) and 93 of 1669 px (straight)
+    assert 0.02 * whole.sum() < removed.sum() < 0.2 * whole.sum()
+    np.testing.assert_array_equal(removed, whole & palm & (x < limit))
+    # what stays below the cut is the thumb's base, not the palm
+    below = cut & (x < limit)
+    assert below.sum() > 0.1 * whole.sum() and not (below & palm).any()  # measured: 539, 546 px
+    if shape == "bent":  # the removed pixels are the palm's end at the wrist: rounder
+        assert features.describe(cut)["eccentricity"] > features.describe(whole)["eccentricity"] + 0.03
+
+
+def test_each_posture_has_its_own_closing():
+    """HAND_CLOSING_PX is read per posture: the same raw mask comes out of the straight
+    hand's imaginer closed by its closing, and of the bent hand's by the bent one's."""
+    assert set(imagination.HAND_CLOSING_PX) == set(imagination.POSTURES) == set(imagination.HAND_OPENING_PX)
+    assert imagination.HAND_CLOSING_PX["straight"] > imagination.HAND_CLOSING_PX["bent"]
+    mask = np.zeros((240, 320), bool)
+    mask[80:160, 100:140] = True
+    mask[80:160, 150:190] = True  # two blocks 10 px apart: a gap between two fingers
+    mask[80:100, 140:150] = True  # joined at one end, so the gap is a notch of the contour
+    out = {}
+    for shape in ("straight", "bent"):
+        imaginer = Imaginer(shape)
+        try:
+            assert imaginer.closing == imagination.HAND_CLOSING_PX[shape]
+            out[shape] = imaginer.smooth(mask)
+        finally:
+            imaginer.close()
+    assert out["straight"][120, 145]  # the straight hand's closing (21 px) fills a 10 px gap
+    assert not out["bent"][120, 145]  # the bent hand's (7 px) leaves it: its L stays open
 
 
 def test_the_closing_does_not_glue_a_silhouette_to_the_border():

@@ -14,8 +14,9 @@ on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) s
 Each view is a binary segmentation mask of the manipulator (palm and fingers, or the
 tool where the robot's body does not hide it) or the object, every other geom hidden.
 Hands are rendered with an imagination-only thumb (:data:`IMAGINATION_FINGERS_DEG`),
-from :data:`HAND_WRIST_CUT_M` past the wrist, and with a morphological closing and
-opening (:data:`HAND_CLOSING_PX`, :data:`HAND_OPENING_PX`): the mk3 hand's separated, serrated fingers stand in for the
+the palm from :data:`HAND_WRIST_CUT_M` past the wrist (:data:`HAND_WRIST_CUT_BODY`), and
+with a morphological closing and opening per posture (:data:`HAND_CLOSING_PX`,
+:data:`HAND_OPENING_PX`): the mk3 hand's separated, serrated fingers stand in for the
 classic hand's smooth CAD fingers (measured in assets/icub_mjcf/README.md). The acting
 hand, and the objects and tools of the trials, are not touched.
 
@@ -107,25 +108,41 @@ IMAGINATION_FINGERS_DEG: dict[str, float] = {
     "l_hand_index_adduction_joint": 0.0,
 }
 #: The hand silhouette starts this far from the wrist [m], along the fingers (x of the
-#: ``l_hand`` frame, whose origin is the wrist): the mk3 palm's wrist block (its first
-#: 25 mm, a narrow stub below the palm as the eye sees it) is left out of the mask, as
-#: the classic hand's CAD imagination shows the hand, not the wrist. Each hand pixel's
-#: point comes from a depth render of the same view. Measured with the thumb and the
-#: closing (assets/icub_mjcf/README.md); 0 keeps the whole palm.
-HAND_WRIST_CUT_M = 0.025
-#: Diameters of the elliptic closing, then opening, applied to hand masks at 240 px
-#: image height [px] (scaled with the height): the closing merges the mk3 fingers' gaps
-#: and serrations into the smooth outline of the classic hand's CAD fingers; the opening
-#: trims the thin slivers it leaves (the wrist cut's edge, the thumb's tip). Chosen by
-#: measurement in two spaces (assets/icub_mjcf/README.md): the five shape means (with
-#: the thumb at 25 and the wrist cut, closings 15-23 with openings 0-5 keep all 15 hand
-#: means within 0.05), and the full 12 descriptors the network reads, where the real
-#: hand views put the straight hand's compactness above the arched and bent hands'
-#: (0.53 > 0.51 > 0.49) and the mk3 hand, closed by 21 px alone, below them (0.49 <
-#: 0.52 = 0.52). 17 then 5 is the setting of those with which the sim-hand-trained
-#: network selects the real rake for draw most often (0.85, from 0.60 with 21/0).
-HAND_CLOSING_PX = 17
-HAND_OPENING_PX = 5
+#: ``l_hand`` frame, whose origin is the wrist), on the palm only
+#: (:data:`HAND_WRIST_CUT_BODY`): the mk3 palm's wrist block (a narrow stub below the
+#: palm as the eye sees it) is left out of the mask, as the classic hand's CAD imagination
+#: shows the hand, not the wrist. Each hand pixel's point comes from a depth render of the
+#: same view. 0 keeps the whole palm. Measured with the closing (assets/icub_mjcf/README.md:
+#: palm-only cuts of 25-32.5 mm keep 15 of 15 hand means and give the same network
+#: downstream; 30 mm brings the arched and bent hands nearest the real hand views in all
+#: 12 descriptors). Until the third round the cut applied to the thumb too, at 25 mm.
+HAND_WRIST_CUT_M = 0.030
+#: The body the wrist cut applies to: the palm, which carries the wrist block. The thumb
+#: (its metacarpus lies over the palm's lower part, in front of it as the eye sees the
+#: hand) stays whole: cut with the palm, it left a notch between the palm's remaining strip
+#: and the thumb in 5 of the 15 straight views (convexity 0.70-0.76 against the real
+#: 0.84-0.87), which put those straight views among the arched and bent ones in the
+#: network's space and the real rake's views beside the straight hand (measured in the
+#: README: the sim-hand-trained network's real rake draw 0.85 -> 1.00, accuracy on the
+#: real tools 51.6% -> 52.7%). Cutting the thumb's metacarpus too: 13 of 15 means, rake 0.54.
+HAND_WRIST_CUT_BODY = "l_hand_palm_link"
+#: Diameters of the elliptic closing, then opening, applied to each posture's hand masks
+#: at 240 px image height [px] (scaled with the height). The closing merges the mk3
+#: fingers' gaps and serrations into the smooth outline of the classic hand's CAD
+#: fingers; how wide those gaps are depends on the posture: the straight hand's extended
+#: fingers show gaps side by side (closings under 13 px leave its convexity 0.06-0.19
+#: under the published 0.86), while the bent hand's L and the arched hand's claw are real
+#: concavities, which closings over 9 px fill (bent convexity and compactness +0.05..+0.13
+#: over the published). So each posture has its own: of the closings that keep the
+#: posture's five published means within 0.05, the one that brings its 12 descriptor
+#: means (the network's inputs) nearest the real hand views' (rms distance in the real
+#: hands' pooled sd: straight 0.64, arched 0.44, bent 0.52). No opening: it trimmed the
+#: thin slivers the thumb's cut left (third round: the thumb is not cut), and 5 px costs
+#: the straight hand 0.13 of that rms. Measured over cuts 25-32.5 mm and closings 3-25 px
+#: (assets/icub_mjcf/README.md); one closing for all postures keeps at most 13 of 15 means.
+#: Until the third round: 17 px then an opening of 5 px for every posture.
+HAND_CLOSING_PX: dict[str, int] = {"straight": 21, "arched": 9, "bent": 7}
+HAND_OPENING_PX: dict[str, int] = {"straight": 0, "arched": 0, "bent": 0}
 #: A tool's silhouette is the tool alone. True adds the fist that holds it: measured, 10
 #: instead of 7 of the 25 tool and object means within one published sd, but the stick's
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
@@ -318,8 +335,8 @@ class Imaginer:
         # the eye's vertical field of view at this image height (fy scales with height)
         m.cam_fovy[self.camera] = eye.fovy_deg(height)
         scale = height / eye.EYE_IMAGE_SIZE[1]
-        self.closing = round(HAND_CLOSING_PX * scale) if self.is_hand else 0
-        self.opening = round(HAND_OPENING_PX * scale) if self.is_hand else 0
+        self.closing = round(HAND_CLOSING_PX[shape] * scale) if self.is_hand else 0
+        self.opening = round(HAND_OPENING_PX[shape] * scale) if self.is_hand else 0
         if not (self.is_hand or self.is_object) and TOOL_WITH_HAND:
             self.closing = round(TOOL_CLOSING_PX * scale)
         self._cam_pos0 = m.cam_pos[self.camera].copy()
@@ -429,8 +446,15 @@ class Imaginer:
         seg = self.renderer.render()
         mask = np.isin(seg[..., 0], self.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
         if self.is_hand and HAND_WRIST_CUT_M > 0 and mask.any():
-            mask &= self._hand_x() >= HAND_WRIST_CUT_M
+            palm = mask & np.isin(seg[..., 0], self._cut_geoms())
+            mask &= ~(palm & (self._hand_x() < HAND_WRIST_CUT_M))
         return self.smooth(mask)
+
+    def _cut_geoms(self) -> np.ndarray:
+        """The silhouette's geoms the wrist cut applies to (:data:`HAND_WRIST_CUT_BODY`)."""
+        m = self.scene.model
+        body = m.body(f"{ROBOT}{HAND_WRIST_CUT_BODY}").id
+        return self.geoms[m.geom_bodyid[self.geoms] == body]
 
     def _hand_x(self) -> np.ndarray:
         """Per pixel, how far along the fingers from the wrist its surface point is [m]
@@ -455,7 +479,7 @@ class Imaginer:
         return (world - d.xpos[hand]) @ d.xmat[hand].reshape(3, 3)[:, 0]
 
     def smooth(self, mask: np.ndarray) -> np.ndarray:
-        """The hands' closing and opening (:data:`HAND_CLOSING_PX`, :data:`HAND_OPENING_PX`), a
+        """The posture's closing and opening (:data:`HAND_CLOSING_PX`, :data:`HAND_OPENING_PX`), a
         fist-held tool's closing (:data:`TOOL_CLOSING_PX`); other shapes as they are."""
         if not mask.any():
             return mask
