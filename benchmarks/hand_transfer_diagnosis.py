@@ -8,9 +8,8 @@ robot's), prints:
 - the cells of the hand views each network was trained on (numbered as the network
   numbers them), the cells where it predicts a draw, and per tool every view's
   manipulator components and cell (the median split of each component) and per cell
-  the accuracy
-  the network would give that tool's rows if its views fell there (the network as it
-  is): so which cells the views should fall in, and the best those cells can give;
+  the accuracy the network would give that tool's rows if its views fell there (the
+  network as it is): so which cells the views should fall in, and the best they give;
 - per tool, each descriptor's mean weighted z-score in the first component (the hands'
   z-score and PCA loading of that descriptor): what puts a view on the straight hand's
   side or the curled hands'. The first component's sign is turned so that the straight
