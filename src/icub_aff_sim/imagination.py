@@ -114,8 +114,9 @@ IMAGINATION_FINGERS_DEG: dict[str, float] = {
 #: shows the hand, not the wrist. Each hand pixel's point comes from a depth render of the
 #: same view. 0 keeps the whole palm. Measured with the closing (assets/icub_mjcf/README.md:
 #: palm-only cuts of 25-32.5 mm keep 15 of 15 hand means and give the same network
-#: downstream; 30 mm brings the arched and bent hands nearest the real hand views in all
-#: 12 descriptors). Until the third round the cut applied to the thumb too, at 25 mm.
+#: downstream; at 25 mm the bent hand's eccentricity sits on the tolerance, 0.050 from the
+#: published mean, at 30 mm 0.043). Until the third round the cut applied to the thumb
+#: too, at 25 mm.
 HAND_WRIST_CUT_M = 0.030
 #: The body the wrist cut applies to: the palm, which carries the wrist block. The thumb
 #: (its metacarpus lies over the palm's lower part, in front of it as the eye sees the
@@ -130,10 +131,10 @@ HAND_WRIST_CUT_BODY = "l_hand_palm_link"
 #: at 240 px image height [px] (scaled with the height). The closing merges the mk3
 #: fingers' gaps and serrations into the smooth outline of the classic hand's CAD
 #: fingers; how wide those gaps are depends on the posture: the straight hand's extended
-#: fingers show gaps side by side (closings under 13 px leave its convexity 0.06-0.19
+#: fingers show gaps side by side (closings of 5-11 px leave its convexity 0.06-0.19
 #: under the published 0.86), while the bent hand's L and the arched hand's claw are real
-#: concavities, which closings over 9 px fill (bent convexity and compactness +0.05..+0.13
-#: over the published). So each posture has its own: of the closings that keep the
+#: concavities, which closings of 9 px or more fill (bent compactness +0.05..+0.13 and
+#: convexity up to +0.10 over the published). So each posture has its own: of the closings that keep the
 #: posture's five published means within 0.05, the one that brings its 12 descriptor
 #: means (the network's inputs) nearest the real hand views' (rms distance in the real
 #: hands' pooled sd: straight 0.64, arched 0.44, bent 0.52). No opening: it trimmed the
