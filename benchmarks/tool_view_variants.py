@@ -6,8 +6,9 @@ script renders the published number of views (13) of each tool under each varian
 below, at the paper's seed, and prints per tool the means of the five shape descriptors
 with their distance in published sd, and the count within 1 sd (of 15 per variant):
 
-- default: the tool held over the trials' tool region, alone in the mask, behind the
-  robot's body (``imagination.TOOL_OCCLUDED_BY_ROBOT``);
+- default: the tool views of ``imagination.view_plan`` (held over the trials' tool
+  region, or up toward the eye: ``TOOL_OVER_TABLE_SHARE``, ``TOOL_TOWARD_EYE_POSES``),
+  alone in the mask, behind the robot's body (``imagination.TOOL_OCCLUDED_BY_ROBOT``);
 - closing N: the same mask closed by an N px disc;
 - with hand, closing N: the fist in the silhouette (``TOOL_WITH_HAND``), closed by N px
   (``TOOL_CLOSING_PX``: the camera segmentation merging fist and shaft);

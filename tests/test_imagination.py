@@ -337,7 +337,7 @@ def test_the_pear_lies_on_its_side_in_its_views_only():
 
 
 def test_the_fist_hides_the_handle_of_a_held_tool(monkeypatch):
-    view = view_plan("stick", "published", 0)[0]
+    view = next(v for v in view_plan("stick", "published", 0) if v.label == "over the table")
     seen = Imaginer("stick")
     monkeypatch.setattr(imagination, "TOOL_OCCLUDED_BY_ROBOT", False)
     bare = Imaginer("stick")
@@ -348,3 +348,53 @@ def test_the_fist_hides_the_handle_of_a_held_tool(monkeypatch):
         bare.close()
     assert not (behind & ~alone).any()  # the robot only hides, it is never in the mask
     assert 0.02 * alone.sum() < (alone & ~behind).sum() < 0.5 * alone.sum()
+
+
+def test_tool_views_are_held_over_the_table_or_up_toward_the_eye():
+    plan = view_plan("stick", "published", 2017)
+    assert plan == view_plan("stick", "published", 2017)
+    over = [v for v in plan if v.label == "over the table"]
+    toward = [v for v in plan if v.label == "toward the eye"]
+    assert len(plan) == 13 and len(over) == round(13 * imagination.TOOL_OVER_TABLE_SHARE)
+    assert len(toward) == 13 - len(over)
+    assert all(v.effector_xyz is not None for v in over)
+    poses = {tuple(map(float, p)) for p in imagination.TOOL_TOWARD_EYE_POSES}
+    assert all(v.effector_xyz is None and v.arm_deg in poses for v in toward)
+    assert len({v.arm_deg for v in toward}) == len(toward)  # no pose twice while the pool lasts
+    other = view_plan("stick", "published", 2018)
+    assert [v.label for v in other] != [v.label for v in plan] or [v.arm_deg for v in other] != [
+        v.arm_deg for v in plan]
+    # more views than poses: the poses come round again
+    many = view_plan("rake", 80, 0)
+    assert sum(v.label == "toward the eye" for v in many) == 80 - round(80 * imagination.TOOL_OVER_TABLE_SHARE)
+
+
+def test_the_toward_eye_poses_point_each_tool_at_the_eye():
+    """Every pose of the pool still meets the search's criteria (benchmarks/tool_view_poses.py)
+    with today's model, and a tool seen that way is foreshortened: squatter than over the table."""
+    stick = build_scene("stick", None, table=False)
+    for pose in imagination.TOOL_TOWARD_EYE_POSES:
+        angle, near = imagination.tool_line_of_sight(stick, pose)
+        assert angle <= imagination.TOOL_TOWARD_EYE_DEG + 0.1
+        assert near >= imagination.TOOL_EYE_CLEARANCE_M - 1e-3
+    # held over the table, the stick points across the view (the trials' orientation)
+    angle, _ = imagination.tool_line_of_sight(stick, _over_table_arm())
+    assert angle > 60.0
+    imaginer = Imaginer("stick")
+    try:
+        plan = view_plan("stick", "published", 2017)
+        ecc = {label: np.mean([rv.descriptors["eccentricity"] for rv in imaginer.views(plan)
+                               if rv.label == label and rv.error is None])
+               for label in ("over the table", "toward the eye")}
+    finally:
+        imaginer.close()
+    assert ecc["toward the eye"] > 2 * ecc["over the table"]
+
+
+def _over_table_arm():
+    imaginer = Imaginer("stick")
+    try:
+        view = next(v for v in view_plan("stick", "published", 2017) if v.label == "over the table")
+        return imaginer.arm_deg(view)
+    finally:
+        imaginer.close()

@@ -44,8 +44,9 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     Render the viewpoints of each shape offscreen (EGL) from the robot's left eye (iKin's
     eye chain, the iCub camera's intrinsics) and describe each silhouette. Hands: the
     published arm perturbations of the 2017 imagination, head at the logged joints (neck
-    pitch -30, yaw +30); tools: held over the table as in the trials; objects: on the
-    table at the trials' positions; the head looks at tools and objects. Writes
+    pitch -30, yaw +30); tools: held over the table as in the trials, or up pointing
+    toward the eye; objects: on the table at the trials' positions; the head looks at
+    tools and objects. Writes
     DIR/<shape>/NNN.png, DIR/views.parquet, DIR/views.csv and DIR/contact_sheet.png.
 
     example: icub-aff-sim imagine straight arched bent stick rake hook pear ylego lemon

@@ -6,7 +6,10 @@ on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) s
 - hands: the arm at the imagination pose (shoulder -50/60/0, elbow 40, wrist 0/0/0)
   perturbed as in the published views (REFERENCE section 2: 15, 15 and 13 per posture),
   the head at the logged joints (neck pitch -30, roll 0, yaw +30, eyes 0);
-- tools: held in the hand at perturbed arm poses, the head turned to look at the tool;
+- tools: held in the hand, a share of the views over the trials' tool region with the
+  trials' tool orientation, the others held up pointing toward the eye
+  (:data:`TOOL_TOWARD_EYE_POSES`: foreshortened, as the real tool views are), the head
+  turned to look at the tool;
 - objects: on the table at seeded positions of the trials' hand region, seeded yaw, the
   head turned to look at the object (a gaze, as the robot fixated what it segmented);
   the pear lying on its side (:data:`OBJECTS_LYING`).
@@ -142,6 +145,77 @@ TOOL_CLOSING_PX = 0
 #: The robot's body (the fist over the handle, the arm) hides the parts of a held tool
 #: behind it, as in the eye's camera image the tool was segmented from.
 TOOL_OCCLUDED_BY_ROBOT = True
+#: Tool views held up toward the eye (TOOL_TOWARD_EYE_POSES): the shaft points within
+#: this angle of the left eye [deg] (``tool_line_of_sight``; 0 is straight at it), no part
+#: of the tool nearer it than TOOL_EYE_CLEARANCE_M [m]. Why: the real tools' silhouettes
+#: are about 1:5 (stick eccentricity 0.20 +- 0.07) where ours, held over the table, are
+#: 1:18 (0.055); a 31 cm shaft looks 1:5 only within about 20 deg of the line of sight,
+#: and the arm reaches that only pointing the tool back at the eye (pointing it away,
+#: no pose of the joint ranges comes within 61 deg). Seen so, the near working end is
+#: the wide end of a wedge, as the real silhouettes are wedges (stick squareness 0.54).
+#: Measured at 155-165 deg from the eye (13 views each, the tool alone): stick
+#: eccentricity 0.23 +- 0.08, circularity 0.23, squareness 0.63; rake 5 of 5 means
+#: within one sd; the hook's compactness 0.40 (real 0.21); at 130-155 deg the stick
+#: stays 1:13 (eccentricity 0.07).
+TOOL_TOWARD_EYE_DEG = 25.0
+TOOL_EYE_CLEARANCE_M = 0.10
+#: A pose toward the eye must leave at least this share of each tool's silhouette
+#: visible (not hidden by the robot's own arm, hand or head; held over the table the fist
+#: hides 0.23-0.25 of the stick).
+TOOL_MIN_VISIBLE = 0.7
+#: Of a tool's views, the share held over the table as in the trials (rounded half to
+#: even: 6 of 13); the others are held toward the eye (TOOL_TOWARD_EYE_POSES). The
+#: toward views alone bring the tools' means closest to the real ones, but the
+#: hand-trained network sees most of them as the straight hand (a draw that fails), so
+#: this share is what keeps its draw selection near the simulator's measured draw
+#: success (stick 0.20, hook 0.70, rake 0.85 in the paper run). Measured on a copy of the
+#: paper run (tool means within one published sd of 15; HT draw stick, hook, rake; 100%
+#: hand / 100% tool accuracy against the action-only 54.5%), with these poses: share 0.25:
+#: 12, 0.23, 0.46, 0.54; 0.3: 11, 0.23, 0.46, 0.62; 0.4: 11, 0.15, 0.54, 0.69, 54.8%;
+#: 0.5: 11, 0.15, 0.62, 0.69, 54.8% (tool -> tool 56.9%, the TT draw 0.35, 0.43, 0.96).
+#: With the first pool (any image direction, see TOOL_TOWARD_EYE_POSES): 0.25: 13, 0.23,
+#: 0.31, 0.38, 54.5% (no gain over action-only); 0.4: 12, 0.23, 0.46, 0.46; 0.5: 11, 0.15,
+#: 0.54, 0.54; 0.6: 8, 0.08, 0.69, 0.62, 54.9%. Over the table only (the former plan): 6,
+#: 0.00, 1.00, 1.00, 55.3%.
+TOOL_OVER_TABLE_SHARE = 0.5
+#: Arm poses [deg] (ARM_JOINTS order) of the tool views held toward the eye, from
+#: ``python benchmarks/tool_view_poses.py --left-or-below`` (seed 2017): a seeded search of
+#: the joint space kept by geometry alone (never by descriptors): the stick's shaft within
+#: TOOL_TOWARD_EYE_DEG of the eye, no part nearer than TOOL_EYE_CLEARANCE_M, each of
+#: stick, rake and hook whole in the image, and the working end seen left of the fist
+#: when the shaft runs across the image, below it when it runs up and down: the side
+#: where every real tool view has its wide end (the stick's horizontal views nu30
+#: +0.08..+0.33, its vertical ones nu03 -0.07..-0.12). 24 kept of 1.06 M poses drawn
+#: (18021 aimed at the eye). The first pool (without that side, 24 of 139 k) had the wide
+#: end right or up in 22 of 24 poses: tools 13 of 15 means at share 0.25 but the
+#: hand-trained network's draw selection 0.31 and 0.38 for hook and rake (see above).
+#: Per pose: the shaft's angle to the eye and the nearest distance.
+TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = (
+    (5.3, 11.2, -31.8, 100.4, -15.4, -46.4, -11.1),  # 24.1 deg, 0.16 m
+    (-1.5, 30.8, 64.7, 103.7, -12, -5.6, -15.9),  # 14.2 deg, 0.11 m
+    (6.1, 35.3, 63.6, 105.2, -11, 2.5, -17),  # 13.2 deg, 0.11 m
+    (-8.9, 27.1, 63.7, 95.5, -7.4, 24.2, -16.1),  # 15.6 deg, 0.12 m
+    (3, 64.3, 55.4, 105.2, -13, -3.3, -19),  # 23.6 deg, 0.15 m
+    (-8.9, 14.2, -30.5, 96.9, -8.8, -57.8, -13.5),  # 21.9 deg, 0.14 m
+    (-19.3, 10.9, 79, 99.6, -8.1, -25.9, -19.4),  # 23.0 deg, 0.12 m
+    (7, 62.4, 51.1, 105.9, -10.6, 16.8, -16.5),  # 22.2 deg, 0.15 m
+    (1.6, 19.2, -25.6, 100.5, -15.7, -76.2, -10.8),  # 24.4 deg, 0.15 m
+    (-28, 25.1, 78.3, 99, -16.4, 0.6, -14.3),  # 19.2 deg, 0.11 m
+    (2.3, 25.9, 51.1, 100.3, -0.8, -16.6, -19),  # 21.2 deg, 0.13 m
+    (-17.5, 28.1, 69.6, 105.2, -8.5, -10.4, -15.3),  # 22.0 deg, 0.12 m
+    (-11.9, 44.9, 77.1, 104, -15.5, 14.3, -16.8),  # 16.4 deg, 0.12 m
+    (-7.1, 27.4, 68.8, 97.6, -6, 23.8, -19.2),  # 14.7 deg, 0.12 m
+    (-11.4, 23.6, 58.2, 105, -5.3, 11.8, -15),  # 18.6 deg, 0.10 m
+    (8.7, 19.1, -25.2, 97.6, -25.4, -36.1, -16),  # 23.1 deg, 0.15 m
+    (-10.9, 30.9, 71.8, 91.9, -3.5, 0.1, -20),  # 23.8 deg, 0.17 m
+    (-13.7, 28.6, 75.5, 105.6, -11.2, 6.1, -15.9),  # 17.3 deg, 0.11 m
+    (-22.7, 15.2, 68.9, 90.2, -5.5, 24.4, -17.3),  # 18.6 deg, 0.12 m
+    (-13.6, 24.8, 74.4, 103.3, -9, -24.2, -14.2),  # 21.4 deg, 0.12 m
+    (4.1, 25.4, 48.3, 99.2, 6.8, 18.8, -19.6),  # 21.3 deg, 0.15 m
+    (-15, 25.4, 58.4, 102.6, -3.7, 12.4, -12.3),  # 22.0 deg, 0.12 m
+    (3.3, 55.7, 46.6, 105.4, -12.4, 19.1, -17.1),  # 17.5 deg, 0.12 m
+    (4.4, 28.1, 70.4, 98.2, -0.2, -9, -19.5),  # 22.6 deg, 0.16 m
+)
 #: Objects the imagination shows lying on their side, with the height of their axis
 #: over the table [m] (their widest radius). The published pear silhouettes
 #: (eccentricity 0.70 +- 0.10, circularity 0.63) are those of a pear lying down: seen
@@ -154,6 +228,26 @@ _NECK_PITCH = (-40.0, 30.0)
 _NECK_YAW = (-55.0, 55.0)
 #: Eyes tilt range [deg] (iKin's eye chain).
 _EYE_TILT = (-35.0, 15.0)
+
+
+def tool_line_of_sight(scene: Scene, arm_deg) -> tuple[float, float]:
+    """How a held tool points at the left eye with the arm at ``arm_deg`` [deg] and the
+    head at the logged joints: the angle between the shaft (the tool body's origin in the
+    fist to the ``effector`` working point) and the line from the fist to the eye [deg]
+    (0: pointing straight at the eye, 90: across the view), and the distance of the
+    working point and the tool geoms' centres from the eye [m] (the nearest)."""
+    m, d = scene.model, scene.data
+    for joints, values in ((ARM_JOINTS, arm_deg), (NECK_JOINTS, eye.LOGGED_NECK_DEG)):
+        for joint, value in zip(joints, values, strict=True):
+            d.qpos[scene.joint_qpos_adr(joint)] = np.radians(value)
+    mujoco.mj_kinematics(m, d)  # positions only: cheap enough for a search of the joint space
+    eye_xyz = eye.left_eye_pose(neck_deg=eye.LOGGED_NECK_DEG)[:3, 3]
+    grip = d.xpos[m.body(f"{ROBOT}{scene.manipulator}/tool").id]
+    tip = d.site(scene.effector_site).xpos
+    shaft, to_eye = tip - grip, eye_xyz - grip
+    cos = shaft @ to_eye / (np.linalg.norm(shaft) * np.linalg.norm(to_eye))
+    near = np.linalg.norm(np.vstack([d.geom_xpos[scene.tool_geoms], tip]) - eye_xyz, axis=1).min()
+    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))), float(near)
 
 
 @dataclass(frozen=True)
@@ -217,9 +311,10 @@ def view_plan(shape: str, n_views: int | str, seed: int) -> list[View]:
     ``n_views="published"``: hands get the published perturbations (15, 15, 13), tools
     and objects :func:`published_view_count` views. With a count, hands take the
     published list first, then the single-joint perturbations in a seeded order, then
-    poses drawing every perturbed joint at once. Tools: held with the trials' tool
-    orientation, the working point at seeded places of :data:`TOOL_REGION` and heights
-    :data:`TOOL_HEIGHT` over the table. Objects: seeded positions in
+    poses drawing every perturbed joint at once. Tools (:func:`_tool_plan`): a share
+    :data:`TOOL_OVER_TABLE_SHARE` held with the trials' tool orientation, the working
+    point at seeded places of :data:`TOOL_REGION` and heights :data:`TOOL_HEIGHT` over
+    the table; the others at :data:`TOOL_TOWARD_EYE_POSES`. Objects: seeded positions in
     :data:`OBJECT_REGION` and seeded yaws.
     """
     check_shape(shape)
@@ -233,19 +328,33 @@ def view_plan(shape: str, n_views: int | str, seed: int) -> list[View]:
                  object_yaw=float(rng.uniform(0, 2 * np.pi)), label="table")
             for i in range(n)
         ]
-    if shape not in PUBLISHED_VIEWS:  # a tool, held over the table as in the trials
-        x0, x1, y0, y1 = TOOL_REGION
-        return [
-            View(index=i, effector_xyz=(float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)),
-                                        TABLE_Z + float(rng.uniform(*TOOL_HEIGHT)))
-                 , label="over the table")
-            for i in range(n)
-        ]
+    if shape not in PUBLISHED_VIEWS:  # a tool: held over the table, or up toward the eye
+        return _tool_plan(n, rng)
     singles = _single_joint_views()
     ordered = list(PUBLISHED_VIEWS[shape]) + [singles[k] for k in rng.permutation(len(singles))]
     while len(ordered) < n:
         ordered.append({j: float(rng.uniform(min(v), max(v))) for j, v in PERTURBED_VALUES_DEG.items()})
     return [View(index=i, arm_deg=_pose(c), label=_label(c)) for i, c in enumerate(ordered[:n])]
+
+
+def _tool_plan(n: int, rng: np.random.Generator) -> list[View]:
+    """``n`` tool views: :data:`TOOL_OVER_TABLE_SHARE` of them (rounded) held over the
+    table as in the trials, the others at :data:`TOOL_TOWARD_EYE_POSES` in a seeded order
+    (cycled when there are more views than poses), the two kinds in a seeded order."""
+    x0, x1, y0, y1 = TOOL_REGION
+    n_over = min(n, round(n * TOOL_OVER_TABLE_SHARE))
+    over = rng.permutation(np.arange(n) < n_over)
+    poses = rng.permutation(len(TOOL_TOWARD_EYE_POSES))
+    views, k = [], 0
+    for i, held_over in enumerate(over):
+        if held_over:
+            xyz = (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)), TABLE_Z + float(rng.uniform(*TOOL_HEIGHT)))
+            views.append(View(index=i, effector_xyz=xyz, label="over the table"))
+        else:
+            pose = TOOL_TOWARD_EYE_POSES[poses[k % len(poses)]]
+            views.append(View(index=i, arm_deg=tuple(float(v) for v in pose), label="toward the eye"))
+            k += 1
+    return views
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,99 @@
+"""The arm poses of the tool views held toward the eye (``imagination.TOOL_TOWARD_EYE_POSES``).
+
+A seeded search in the arm's joint space: left arm joints drawn uniformly within the
+model's ranges, the head at the logged joints, kept when the held stick's shaft points
+within ``imagination.TOOL_TOWARD_EYE_DEG`` of the left eye
+(``imagination.tool_line_of_sight``), no part of it nearer the eye than
+``imagination.TOOL_EYE_CLEARANCE_M``, and each of stick, rake and hook then rendered
+whole (in the image, not clipped by its border) with the head gazing at it, at least
+``imagination.TOOL_MIN_VISIBLE`` of each tool's silhouette left visible by the robot's
+body (as held over the table, where the fist hides about a quarter). The poses
+are chosen by these geometric criteria only, never by their descriptors. Prints the
+poses as the constant's Python source, and the search's yield.
+
+    python benchmarks/tool_view_poses.py [--count N] [--seed S]   (about 2 min)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from icub_aff_sim import imagination as im  # noqa: E402
+from icub_aff_sim.postures import ARM_JOINTS  # noqa: E402
+from icub_aff_sim.scene import ROBOT  # noqa: E402
+
+TOOLS = ("stick", "rake", "hook")
+
+
+def left_or_below(imaginer: im.Imaginer) -> bool:
+    """Whether, in the view just rendered, the tool's working end is seen left of its
+    fist end (shaft across the image) or below it (shaft up and down)."""
+    sc = imaginer.scene
+    m, d = sc.model, sc.data
+    rot, pos = d.cam_xmat[imaginer.camera].reshape(3, 3), d.cam_xpos[imaginer.camera]
+
+    def image(p):  # MuJoCo camera: looking along -z, +x right, +y up
+        c = rot.T @ (p - pos)
+        return c[:2] / -c[2]
+
+    dx, dy = image(d.site(sc.effector_site).xpos) - image(d.xpos[m.body(f"{ROBOT}stick/tool").id])
+    return dx < 0 if abs(dx) > abs(dy) else dy < 0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--count", type=int, default=24)
+    ap.add_argument("--seed", type=int, default=2017)
+    ap.add_argument("--left-or-below", action="store_true",
+                    help="keep only poses whose working end is seen left of the fist when the shaft runs "
+                         "across the image, below it when it runs up and down")
+    args = ap.parse_args()
+    imaginers = {t: im.Imaginer(t) for t in TOOLS}
+    im.TOOL_OCCLUDED_BY_ROBOT = False
+    bare = {t: im.Imaginer(t) for t in TOOLS}  # the whole tool, for the share the body hides
+    im.TOOL_OCCLUDED_BY_ROBOT = True
+    stick = imaginers["stick"].scene
+    m = stick.model
+    ids = [m.joint(ROBOT + j).id for j in ARM_JOINTS]
+    lo, hi = np.degrees(m.jnt_range[ids, 0]), np.degrees(m.jnt_range[ids, 1])
+    rng = np.random.default_rng(args.seed)
+    kept, drawn, aimed, start = [], 0, 0, time.perf_counter()
+    try:
+        while len(kept) < args.count:
+            q = tuple(float(round(v, 1)) for v in rng.uniform(lo, hi))
+            drawn += 1
+            angle, near = im.tool_line_of_sight(stick, q)
+            if angle > im.TOOL_TOWARD_EYE_DEG or near < im.TOOL_EYE_CLEARANCE_M:
+                continue
+            aimed += 1
+            view = im.View(index=0, arm_deg=q, label="toward the eye")
+            seen = []
+            for t in TOOLS:  # the stick first: most poses fail on it already
+                rv = next(imaginers[t].views([view]))
+                if rv.error is not None or (t == "stick" and args.left_or_below
+                                            and not left_or_below(imaginers["stick"])):
+                    break
+                seen.append(rv.mask.sum() / max(1, bare[t].render(view).sum()))
+                if seen[-1] < im.TOOL_MIN_VISIBLE:
+                    break
+            else:
+                kept.append((q, angle, near, min(seen)))
+    finally:
+        for imaginer in (*imaginers.values(), *bare.values()):
+            imaginer.close()
+    print(f"# {drawn} poses drawn, {aimed} aimed at the eye, {len(kept)} kept "
+          f"({time.perf_counter() - start:.0f} s)")
+    print("TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = (")
+    for q, angle, near, visible in kept:
+        print(f"    ({', '.join(f'{v:g}' for v in q)}),  # {angle:.1f} deg, {near:.2f} m, {visible:.2f} seen")
+    print(")")
+
+
+if __name__ == "__main__":
+    main()
