@@ -5,13 +5,17 @@ model's ranges, the head at the logged joints, kept when the held stick's shaft 
 within ``imagination.TOOL_TOWARD_EYE_DEG`` of the left eye
 (``imagination.tool_line_of_sight``), no part of it nearer the eye than
 ``imagination.TOOL_EYE_CLEARANCE_M``, and each of stick, rake and hook then rendered
-whole (in the image, not clipped by its border) with the head gazing at it, at least
-``imagination.TOOL_MIN_VISIBLE`` of each tool's silhouette left visible by the robot's
-body (as held over the table, where the fist hides about a quarter). The poses
+whole (in the image, not clipped by its border) with the head gazing at it; with
+``--left-or-below`` (how the constant was made), only poses whose working end is seen
+left of the fist or below it; with ``--min-visible F``, only poses that leave at least F
+of each tool's silhouette visible behind the robot's body (not used for the constant: at
+0.7 the search ran over 30 min without finishing). The poses
 are chosen by these geometric criteria only, never by their descriptors. Prints the
 poses as the constant's Python source, and the search's yield.
 
-    python benchmarks/tool_view_poses.py [--count N] [--seed S]   (about 2 min)
+    python benchmarks/tool_view_poses.py [--count N] [--seed S] [--left-or-below] [--min-visible F]
+
+(about 2 min; 16 min with --left-or-below)
 """
 
 from __future__ import annotations
@@ -50,6 +54,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--count", type=int, default=24)
     ap.add_argument("--seed", type=int, default=2017)
+    ap.add_argument("--min-visible", type=float, default=0.0,
+                    help="least share of each tool's silhouette the robot's body must leave visible")
     ap.add_argument("--left-or-below", action="store_true",
                     help="keep only poses whose working end is seen left of the fist when the shaft runs "
                          "across the image, below it when it runs up and down")
@@ -79,11 +85,12 @@ def main() -> None:
                 if rv.error is not None or (t == "stick" and args.left_or_below
                                             and not left_or_below(imaginers["stick"])):
                     break
-                seen.append(rv.mask.sum() / max(1, bare[t].render(view).sum()))
-                if seen[-1] < im.TOOL_MIN_VISIBLE:
-                    break
+                if args.min_visible > 0:
+                    seen.append(rv.mask.sum() / max(1, bare[t].render(view).sum()))
+                    if seen[-1] < args.min_visible:
+                        break
             else:
-                kept.append((q, angle, near, min(seen)))
+                kept.append((q, angle, near, min(seen, default=float("nan"))))
     finally:
         for imaginer in (*imaginers.values(), *bare.values()):
             imaginer.close()
@@ -91,7 +98,8 @@ def main() -> None:
           f"({time.perf_counter() - start:.0f} s)")
     print("TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = (")
     for q, angle, near, visible in kept:
-        print(f"    ({', '.join(f'{v:g}' for v in q)}),  # {angle:.1f} deg, {near:.2f} m, {visible:.2f} seen")
+        seen = "" if np.isnan(visible) else f", {visible:.2f} seen"
+        print(f"    ({', '.join(f'{v:g}' for v in q)}),  # {angle:.1f} deg, {near:.2f} m{seen}")
     print(")")
 
 

@@ -153,16 +153,12 @@ TOOL_OCCLUDED_BY_ROBOT = True
 #: and the arm reaches that only pointing the tool back at the eye (pointing it away,
 #: no pose of the joint ranges comes within 61 deg). Seen so, the near working end is
 #: the wide end of a wedge, as the real silhouettes are wedges (stick squareness 0.54).
-#: Measured at 155-165 deg from the eye (13 views each, the tool alone): stick
+#: Measured 13-20 deg off the line of sight (13 views each, the tool alone): stick
 #: eccentricity 0.23 +- 0.08, circularity 0.23, squareness 0.63; rake 5 of 5 means
-#: within one sd; the hook's compactness 0.40 (real 0.21); at 130-155 deg the stick
+#: within one sd; the hook's compactness 0.40 (real 0.21); 23-40 deg off, the stick
 #: stays 1:13 (eccentricity 0.07).
 TOOL_TOWARD_EYE_DEG = 25.0
 TOOL_EYE_CLEARANCE_M = 0.10
-#: A pose toward the eye must leave at least this share of each tool's silhouette
-#: visible (not hidden by the robot's own arm, hand or head; held over the table the fist
-#: hides 0.23-0.25 of the stick).
-TOOL_MIN_VISIBLE = 0.7
 #: Of a tool's views, the share held over the table as in the trials (rounded half to
 #: even: 6 of 13); the others are held toward the eye (TOOL_TOWARD_EYE_POSES). The
 #: toward views alone bring the tools' means closest to the real ones, but the
@@ -189,7 +185,9 @@ TOOL_OVER_TABLE_SHARE = 0.5
 #: (18021 aimed at the eye). The first pool (without that side, 24 of 139 k) had the wide
 #: end right or up in 22 of 24 poses: tools 13 of 15 means at share 0.25 but the
 #: hand-trained network's draw selection 0.31 and 0.38 for hook and rake (see above).
-#: Per pose: the shaft's angle to the eye and the nearest distance.
+#: The robot's own forearm and hand hide part of the tool in these views: a median 0.53
+#: (stick), 0.64 (rake), 0.54 (hook) of its silhouette is visible (0.14-0.99 per pose;
+#: over the table 0.74-0.80). Per pose: the shaft's angle to the eye and the nearest distance.
 TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = (
     (5.3, 11.2, -31.8, 100.4, -15.4, -46.4, -11.1),  # 24.1 deg, 0.16 m
     (-1.5, 30.8, 64.7, 103.7, -12, -5.6, -15.9),  # 14.2 deg, 0.11 m
