@@ -7,7 +7,7 @@ import pytest
 
 from icub_aff_sim.config import NoiseConfig
 from icub_aff_sim.control import CartesianController
-from icub_aff_sim.scene import TABLE_Z, build_scene
+from icub_aff_sim.scene import TABLE_Y, TABLE_Z, build_scene
 from icub_aff_sim.trial import TrialRunner, TrialSpec
 
 
@@ -65,7 +65,7 @@ def test_unsafe_plans_are_recorded_not_attempted():
 def test_instability_is_detected():
     scene = build_scene("straight", "pear")
     assert TrialRunner._instability(scene) is None
-    scene.place_object(-0.35, -0.90)
+    scene.place_object(-0.35, TABLE_Y[0] - 0.05)  # 5 cm past the table's left edge
     assert "left the table" in TrialRunner._instability(scene)
     scene.place_object(-0.35, -0.20)
     scene.data.qvel[0] = np.nan
