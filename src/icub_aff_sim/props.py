@@ -67,6 +67,8 @@ class ObjectSpec:
     rgba: str
     #: length of the pear's stalk [m] (a capsule on its top; 0: none)
     stalk: float = 0.0
+    #: the pear's neck: its radius at 0.8 of the height, as a fraction of the widest
+    neck: float = 0.55
 
 
 OBJECT_SPECS: dict[str, ObjectSpec] = {
@@ -76,6 +78,12 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # turn, as on a real table. Without it, 2 of the paper's 120 tool trials on the pear
     # rolled it 40 cm and off the table; with it none did, and the cells' spreads stayed
     # (benchmarks' soak; assets/objects/README.md).
+    # Its lying views are rounder than the real robot's (aspect 0.74-0.85 against
+    # 0.61-0.81, q10-q90); a pear 1.4-1.5 times as long as wide (5.0 x 7.0, 5.6 x 8.0 cm)
+    # matches them (KS p 0.12, all five means within one sd; benchmarks/pear_proportions.py),
+    # but its trials cost the sim-hand-trained network's transfer to the real tools
+    # 1.2-3.2 points at seeds 2017 and 2018 (5.6 x 8.0 cm: 48.7 and 49.4 % against 50.1
+    # and 52.6 %) and 0-2 effect cells, so the proportions stay (assets/objects/README.md).
     "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1", stalk=0.02),
     # A Lego-like block: 6.4 x 4.8 x 3.2 cm body (half sizes below), 3 x 4 studs on its
     # top at a Duplo brick's 16 mm pitch. The width is measured from the real robot's 13
@@ -104,18 +112,18 @@ def _f(values) -> str:
     return " ".join(f"{v:.6g}" for v in np.atleast_1d(values))
 
 
-def pear_mesh(radius: float, height: float, segments: int = 32):
+def pear_mesh(radius: float, height: float, neck: float = 0.55, segments: int = 32):
     """A pear as a trimesh surface of revolution about z, base on z = 0.
 
     Profile r(t), t = z / height: a wide bottom bulb (max ``radius`` at t ~ 0.33), a
-    narrower neck (0.55 radius at t ~ 0.8) and a rounded top.
+    narrower neck (``neck`` x radius at t ~ 0.8) and a rounded top.
     """
     import trimesh
 
     t = np.linspace(0.0, 1.0, 25)
     bulb = np.sin(np.pi * np.clip(t / 0.66, 0, 1)) * (t <= 0.66)
-    neck = 0.55 * np.sqrt(np.clip(1 - ((t - 0.8) / 0.2) ** 2, 0, 1)) * (t > 0.6)
-    r = radius * np.maximum(np.maximum(bulb, neck), 0.0)
+    top = neck * np.sqrt(np.clip(1 - ((t - 0.8) / 0.2) ** 2, 0, 1)) * (t > 0.6)
+    r = radius * np.maximum(np.maximum(bulb, top), 0.0)
     r[0] = r[-1] = 0.0
     bottom = 0.35 * radius  # a flat base so the pear stands
     r[0] = bottom
@@ -192,7 +200,7 @@ def object_xml(spec: ObjectSpec) -> str:
     body = ET.SubElement(world, "body", name="object", childclass="object")
     s = spec.size
     if spec.shape == "pear":
-        mesh = pear_mesh(*s)
+        mesh = pear_mesh(*s, neck=spec.neck)
         asset = ET.Element("asset")
         verts = np.round(mesh.vertices, 5)
         ET.SubElement(asset, "mesh", name=spec.name, vertex=_f(verts.reshape(-1)))
