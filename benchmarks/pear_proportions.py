@@ -6,9 +6,10 @@ pear views: the aspect ratio of each silhouette (minor over major axis of its se
 moments, from nu20, nu11, nu02) by a two-sample KS test, and the five descriptor means
 in published sds (REFERENCE section 4). With ``--transfer RUN``, also the sim-hand-
 trained network's accuracy on the real robot's tool rows (``transfer``'s hand -> tool)
-when RUN's views of the pear (seed 2017, the paper's) are replaced by these: a copy of
-RUN's trials with the new views, so it measures the views alone (the pear's geometry
-also changes its trials; only a campaign measures both: assets/objects/README.md).
+when RUN's views of the pear are replaced by these (the first seed's: 2017, the
+paper's, by default): a copy of RUN's trials with the new views, so it measures the
+views alone (the pear's geometry also changes its trials; only a campaign measures
+both: assets/objects/README.md).
 
     PYTHONPATH=src MUJOCO_GL=egl python benchmarks/pear_proportions.py REAL_RUN \
         --grid 0.031:0.075:0.55 0.028:0.080:0.55 ... [--seeds 2017 1 2 3 4 5] [--transfer RUN]
