@@ -18,7 +18,8 @@ very state the trial ended in (bit for bit), so it is the same motion through th
 contacts, and its wall time is what the campaign would cost if the physics were all
 there was: no IK, no reach check, no per-period callbacks, no scene compilation, no
 process start or table writing. The campaign's ratio is that replay time over the
-campaign's whole wall time with one worker (scene builds included).
+campaign's whole wall time with one worker (scene builds included). Each campaign runs in
+a fresh process (``fresh_campaign``), as ``collect`` would.
 
 ``--resting`` also prints the earlier, easier yardstick: ``mj_step`` of the resting
 scene (arm at home, object placed) for each trial's simulated time. A resting scene's
@@ -29,8 +30,11 @@ the campaign. ``--physics-share`` times ``mj_step`` inside the trials themselves
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -40,7 +44,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from icub_aff_sim.campaign import run_campaign  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
 from icub_aff_sim.dataset import read_trials  # noqa: E402
 from icub_aff_sim.trial import TrialRunner  # noqa: E402
@@ -54,6 +57,20 @@ def config_with(repetitions: int):
     path = Path(tempfile.mkdtemp()) / "bench.toml"
     path.write_text(text.replace('name = "paper"', 'name = "bench"'))
     return load_config(path)
+
+
+def fresh_campaign(config, out: Path, workers: int) -> dict:
+    """``run_campaign`` of ``config`` into ``out`` in a new Python process, as a ``collect``
+    would run it: its imports and caches cold, whatever this process ran before (a driver
+    that runs trials itself must not profit from the scenes the 1-worker run left here).
+    Returns {"seconds", "ran"}: the campaign's own wall time, start-up excluded."""
+    code = ("import json, sys; from icub_aff_sim.campaign import run_campaign; "
+            "from icub_aff_sim.config import load_config; "
+            "s = run_campaign(load_config(sys.argv[1]), sys.argv[2], workers=int(sys.argv[3]), "
+            "progress=False); print(json.dumps({'seconds': s.seconds, 'ran': s.ran}))")
+    done = subprocess.run([sys.executable, "-c", code, str(config.source), str(out), str(workers)],
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def bare_stepping(rows: list[dict]) -> float:
@@ -251,10 +268,10 @@ def main() -> None:
         print(f"interleaved, {n} trials: bare physics (controls replayed) / trial execution = "
               f"{bare_s / trial_s:.2f} (scenes built beforehand in {build:.1f} s, not counted) {load()}")
     one = Path(tempfile.mkdtemp())
-    s1 = run_campaign(config, one, workers=1, progress=False)
+    s1 = argparse.Namespace(**fresh_campaign(config, one, 1))
     after_one = load()
     two = Path(tempfile.mkdtemp())
-    s2 = run_campaign(config, two, workers=2, progress=False)
+    s2 = argparse.Namespace(**fresh_campaign(config, two, 2))
     after_two = load()
     table = read_trials(one)
     all_rows = table.to_pylist()
