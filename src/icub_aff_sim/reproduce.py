@@ -20,7 +20,6 @@ from .atomic import atomic_write_bytes, atomic_write_json
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
 from .dataset import ok_trials
-from .errors import DatasetError
 from .fidelity import fidelity, format_fidelity, spread_summary
 from .published import check_real_path
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
