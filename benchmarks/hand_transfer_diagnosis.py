@@ -24,13 +24,12 @@ and the real run in assets/icub_mjcf/README.md ("Third round").
 
 from __future__ import annotations
 
-import argparse
-import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from _runs import scratch_copy, sim_and_real
 from icub_aff_sim.dataset import shape_views
 from icub_aff_sim.evaluation import _argmax_credit, criterion_met
 from icub_aff_sim.learning import learning_data, object_views, run_name, transfer_runs
@@ -106,13 +105,9 @@ def _report(label: str, net: AffordanceNetwork, sim_hands: dict, real) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sim", type=Path, help="a simulated run (make reproduce)")
-    parser.add_argument("real", type=Path, help="the imported real run (import-published)")
-    args = parser.parse_args()
+    args = sim_and_real(__doc__)
     with tempfile.TemporaryDirectory() as tmp:
-        a = Path(tmp) / "sim"
-        shutil.copytree(args.sim, a, ignore=shutil.ignore_patterns("clips", "published"))
+        a = scratch_copy(args.sim, Path(tmp), "clips", "published")
         r = transfer_runs(a, args.real)
         for key, acc, sel in (("sim hands", "accuracy", "selection"),
                               ("real hands", "reference", "reference_selection")):

@@ -18,12 +18,12 @@ Run: ``python benchmarks/transfer_speed.py SIM_RUN REAL_RUN`` (REAL_RUN: an
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import tempfile
 import time
 from pathlib import Path
 
+from _runs import scratch_copy, sim_and_real
 from icub_aff_sim.learning import transfer_runs
 
 AIM_SECONDS = 10.0
@@ -38,14 +38,10 @@ def _line(name: str, r: dict) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sim", type=Path, help="a simulated run (make reproduce)")
-    parser.add_argument("real", type=Path, help="the imported real run (import-published)")
-    args = parser.parse_args()
+    args = sim_and_real(__doc__)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        a = tmp / "sim"
-        shutil.copytree(args.sim, a, ignore=shutil.ignore_patterns("transfer-*", "real"))
+        a = scratch_copy(args.sim, tmp, "transfer-*", "real")
         t = time.perf_counter()
         cold = transfer_runs(a, args.real)
         t_cold = time.perf_counter() - t
