@@ -56,6 +56,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2017)
     ap.add_argument("--min-visible", type=float, default=0.0,
                     help="least share of each tool's silhouette the robot's body must leave visible")
+    ap.add_argument("--clear-of-body", action="store_true",
+                    help="keep only poses where no tool reaches into the robot's body "
+                         "(imagination.tool_in_robot) and each tool is whole in the image even where the body hides it")
     ap.add_argument("--left-or-below", action="store_true",
                     help="keep only poses whose working end is seen left of the fist when the shaft runs "
                          "across the image, below it when it runs up and down")
@@ -85,12 +88,18 @@ def main() -> None:
                 if rv.error is not None or (t == "stick" and args.left_or_below
                                             and not left_or_below(imaginers["stick"])):
                     break
+                if args.clear_of_body and (im.tool_in_robot(imaginers[t].scene) > 0
+                                           or im.features.touches_border(bare[t].render(view))):
+                    break
                 if args.min_visible > 0:
                     seen.append(rv.mask.sum() / max(1, bare[t].render(view).sum()))
                     if seen[-1] < args.min_visible:
                         break
             else:
                 kept.append((q, angle, near, min(seen, default=float("nan"))))
+                print(f"# kept {len(kept)} after {drawn} drawn, {aimed} aimed, "
+                      f"{time.perf_counter() - start:.0f} s: ({', '.join(f'{v:g}' for v in q)}),  "
+                      f"# {angle:.1f} deg, {near:.2f} m", flush=True)
     finally:
         for imaginer in (*imaginers.values(), *bare.values()):
             imaginer.close()

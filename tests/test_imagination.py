@@ -459,3 +459,19 @@ def _over_table_arm():
         return imaginer.arm_deg(view)
     finally:
         imaginer.close()
+
+
+def test_tool_in_robot_finds_a_tool_through_the_chest():
+    """``tool_in_robot`` measures how deep a held tool reaches into the robot's own body:
+    nothing over the table (the trials' pose), several cm when the arm holds the shaft up
+    along the chest with its end at the chin (a pose the joint ranges allow)."""
+    imaginer = Imaginer("hook")
+    try:
+        for view in view_plan("hook", "published", 0):
+            if view.label == "over the table":
+                imaginer.pose(view)
+                assert imagination.tool_in_robot(imaginer.scene) == 0.0
+        imaginer.pose(imagination.View(index=0, arm_deg=(-1.5, 30.8, 64.7, 103.7, -12, -5.6, -15.9)))
+        assert imagination.tool_in_robot(imaginer.scene) > 0.02
+    finally:
+        imaginer.close()

@@ -266,6 +266,25 @@ def tool_line_of_sight(scene: Scene, arm_deg) -> tuple[float, float]:
     return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))), float(near)
 
 
+def tool_in_robot(scene: Scene) -> float:
+    """How deep the held tool reaches into the robot's own body at the current pose [m]:
+    the deepest overlap of a tool geom with any robot visual geom outside the hand that
+    holds it (the trunk, head, arm); 0 when the tool is clear. MuJoCo's geom distance
+    works on the meshes' convex hulls, so this can only overstate an overlap (by too much
+    to check the arm against the trunk: the hulls of neighbouring links overlap by 4-10 cm
+    at the imagination pose). A real tool cannot pass through the robot's chest: a pose
+    with an overlap is not a view the robot had."""
+    m, d = scene.model, scene.data
+    robot = {b for b in range(m.nbody) if m.body(b).name.startswith(ROBOT)
+             and not m.body(b).name.removeprefix(ROBOT).startswith("l_hand")}
+    body = [g for g in range(m.ngeom) if m.geom_group[g] == 2 and m.geom_bodyid[g] in robot]
+    deepest = 0.0
+    for t in scene.tool_geoms:
+        for g in body:
+            deepest = min(deepest, mujoco.mj_geomDistance(m, d, int(t), g, 0.01, None))
+    return float(-deepest) if deepest < 0 else 0.0
+
+
 @dataclass(frozen=True)
 class View:
     """One viewpoint: the arm pose [deg]; for objects, where the object stands and its yaw."""
