@@ -6,16 +6,21 @@ within ``imagination.TOOL_TOWARD_EYE_DEG`` of the left eye
 (``imagination.tool_line_of_sight``), no part of it nearer the eye than
 ``imagination.TOOL_EYE_CLEARANCE_M``, and each of stick, rake and hook then rendered
 whole (in the image, not clipped by its border) with the head gazing at it; with
-``--left-or-below`` (how the constant was made), only poses whose working end is seen
-left of the fist or below it; with ``--min-visible F``, only poses that leave at least F
+``--left-or-below``, only poses whose working end is seen left of the fist or below it;
+with ``--clear-of-body``, only poses where no tool reaches into the robot's body
+(``imagination.tool_in_robot``) and each tool, also where the body hides it, lies whole
+in the image (the constant: ``--left-or-below --clear-of-body --count 12``, seeds 2017
+then 2018; without ``--clear-of-body`` 20 of 24 poses held the tool through the chest);
+with ``--min-visible F``, only poses that leave at least F
 of each tool's silhouette visible behind the robot's body (not used for the constant: at
 0.7 the search ran over 30 min without finishing). The poses
 are chosen by these geometric criteria only, never by their descriptors. Prints the
 poses as the constant's Python source, and the search's yield.
 
-    python benchmarks/tool_view_poses.py [--count N] [--seed S] [--left-or-below] [--min-visible F]
+    python benchmarks/tool_view_poses.py [--count N] [--seed S] [--left-or-below] [--clear-of-body]
+                                         [--min-visible F]
 
-(about 2 min; 16 min with --left-or-below)
+(about 2 min; 16 min with --left-or-below; with both, 23-27 min per 12 poses)
 """
 
 from __future__ import annotations

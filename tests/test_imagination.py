@@ -449,7 +449,9 @@ def test_the_toward_eye_poses_point_each_tool_at_the_eye():
                for label in ("over the table", "toward the eye")}
     finally:
         imaginer.close()
-    assert ecc["toward the eye"] > 2 * ecc["over the table"]
+    # clear of the robot's body the arm brings the shaft no nearer than 19 deg to the eye:
+    # 1:9 rather than 1:18 (eccentricity 0.109 against 0.055 at this seed)
+    assert ecc["toward the eye"] > 1.5 * ecc["over the table"]
 
 
 def _over_table_arm():
@@ -475,3 +477,22 @@ def test_tool_in_robot_finds_a_tool_through_the_chest():
         assert imagination.tool_in_robot(imaginer.scene) > 0.02
     finally:
         imaginer.close()
+
+
+def test_the_toward_eye_poses_hold_each_tool_clear_of_the_robot_and_whole_in_view(monkeypatch):
+    """The pool's other geometric criteria (benchmarks/tool_view_poses.py --clear-of-body):
+    with the head gazing at it, no tool reaches into the robot's body and each is whole in
+    the image, also where the body hides part of it."""
+    seen = {t: Imaginer(t) for t in ("stick", "rake", "hook")}
+    monkeypatch.setattr(imagination, "TOOL_OCCLUDED_BY_ROBOT", False)
+    bare = {t: Imaginer(t) for t in seen}
+    try:
+        for pose in imagination.TOOL_TOWARD_EYE_POSES:
+            view = imagination.View(index=0, arm_deg=pose, label="toward the eye")
+            for tool, imaginer in seen.items():
+                assert next(imaginer.views([view])).error is None
+                assert imagination.tool_in_robot(imaginer.scene) == 0.0, (tool, pose)
+                assert not features.touches_border(bare[tool].render(view)), (tool, pose)
+    finally:
+        for imaginer in (*seen.values(), *bare.values()):
+            imaginer.close()

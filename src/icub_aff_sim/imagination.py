@@ -174,63 +174,72 @@ TOOL_OCCLUDED_BY_ROBOT = True
 #: Measured 13-20 deg off the line of sight (13 views each, the tool alone): stick
 #: eccentricity 0.23 +- 0.08, circularity 0.23, squareness 0.63; rake 5 of 5 means
 #: within one sd; the hook's compactness 0.40 (real 0.21); 23-40 deg off, the stick
-#: stays 1:13 (eccentricity 0.07).
+#: stays 1:13 (eccentricity 0.07). Most of those 13-20 deg poses held the tool through
+#: the robot's chest (TOOL_TOWARD_EYE_POSES); clear of the body, the arm brings the
+#: shaft no nearer than 19 deg, the stick 1:9 (eccentricity 0.08).
 TOOL_TOWARD_EYE_DEG = 25.0
 TOOL_EYE_CLEARANCE_M = 0.10
 #: Of a tool's views, the share held over the table as in the trials (rounded half to
-#: even: 6 of 13); the others are held toward the eye (TOOL_TOWARD_EYE_POSES). The
-#: toward views alone bring the tools' means closest to the real ones, but the
-#: hand-trained network sees most of them as the straight hand (a draw that fails), so
-#: this share is what keeps its draw selection near the simulator's measured draw
-#: success (stick 0.20, hook 0.70, rake 0.85 in the paper run). Measured on a copy of the
-#: paper run (tool means within one published sd of 15; HT draw stick, hook, rake; 100%
-#: hand / 100% tool accuracy against the action-only 54.5%), with these poses: share 0.25:
-#: 12, 0.23, 0.46, 0.54; 0.3: 11, 0.23, 0.46, 0.62; 0.4: 11, 0.15, 0.54, 0.69, 54.8%;
-#: 0.5: 11, 0.15, 0.62, 0.69, 54.8% (tool -> tool 56.9%, the TT draw 0.35, 0.43, 0.96).
-#: With the first pool (any image direction, see TOOL_TOWARD_EYE_POSES): 0.25: 13, 0.23,
-#: 0.31, 0.38, 54.5% (no gain over action-only); 0.4: 12, 0.23, 0.46, 0.46; 0.5: 11, 0.15,
-#: 0.54, 0.54; 0.6: 8, 0.08, 0.69, 0.62, 54.9%. Over the table only (the former plan): 6,
-#: 0.00, 1.00, 1.00, 55.3%.
-TOOL_OVER_TABLE_SHARE = 0.5
+#: even: 8 of 13); the others are held toward the eye (TOOL_TOWARD_EYE_POSES). The
+#: toward views bring the tools' means closer to the real ones, but the hand-trained
+#: network sees most of them as the straight hand (a draw that fails), so this share is
+#: what keeps its draw selection near the simulator's measured draw success (stick
+#: 0.25, hook 0.80, rake 0.90 in the paper run). Measured on a copy of the paper run
+#: with today's pool (clear of the robot's body), the paper's seed: tools and objects'
+#: means within one published sd of 25; HT draw stick, hook, rake; 100% hand / 100%
+#: tool accuracy against the action-only 57.7%: share 0.25: 18, 0.77, 1.00, 1.00, 58.2%;
+#: 0.4: 19, 0.62, 1.00, 1.00, 58.4%; 0.5: 18, 0.54, 1.00, 1.00, 58.5%; **0.6: 18, 0.38,
+#: 1.00, 1.00, 58.8%** (the one share with every draw within 0.25 of the measured);
+#: 0.75: 17, 0.23, 1.00, 1.00, 59.0%. With the former pool (20 of its 24 poses put the
+#: tool into the chest, see TOOL_TOWARD_EYE_POSES) share 0.5 gave 21 of 25 and 0.23,
+#: 0.69, 0.85, 58.4%; with its first version (any image direction), measured on an older
+#: tree against the action-only 54.5%: 0.25: 13 of 15 tool means, 0.23, 0.31, 0.38; 0.6:
+#: 8, 0.08, 0.69, 0.62. Over the table only (the plan of session 3): 0.00, 1.00, 1.00.
+TOOL_OVER_TABLE_SHARE = 0.6
 #: Arm poses [deg] (ARM_JOINTS order) of the tool views held toward the eye, from
-#: ``python benchmarks/tool_view_poses.py --left-or-below`` (seed 2017): a seeded search of
-#: the joint space kept by geometry alone (never by descriptors): the stick's shaft within
-#: TOOL_TOWARD_EYE_DEG of the eye, no part nearer than TOOL_EYE_CLEARANCE_M, each of
-#: stick, rake and hook whole in the image, and the working end seen left of the fist
-#: when the shaft runs across the image, below it when it runs up and down: the side
-#: where every real tool view has its wide end (the stick's horizontal views nu30
-#: +0.08..+0.33, its vertical ones nu03 -0.07..-0.12). 24 kept of 1.06 M poses drawn
-#: (18021 aimed at the eye). The first pool (without that side, 24 of 139 k) had the wide
-#: end right or up in 22 of 24 poses: tools 13 of 15 means at share 0.25 but the
-#: hand-trained network's draw selection 0.31 and 0.38 for hook and rake (see above).
-#: The robot's own forearm and hand hide part of the tool in these views: a median 0.53
-#: (stick), 0.64 (rake), 0.54 (hook) of its silhouette is visible (0.14-0.99 per pose;
-#: over the table 0.74-0.80). Per pose: the shaft's angle to the eye and the nearest distance.
+#: ``python benchmarks/tool_view_poses.py --left-or-below --clear-of-body --count 12``
+#: with seeds 2017 and 2018 (12 poses each, in that order): a seeded search of the
+#: joint space kept by geometry alone (never by descriptors): the stick's shaft within
+#: TOOL_TOWARD_EYE_DEG of the eye, no part nearer than TOOL_EYE_CLEARANCE_M; with the
+#: head gazing at it, each of stick, rake and hook whole in the image (also where the
+#: robot's body hides it) and clear of the robot's body (:func:`tool_in_robot` 0); the
+#: working end seen left of the fist when the shaft runs across the image, below it when
+#: it runs up and down: the side where every real tool view has its wide end (the
+#: stick's horizontal views nu30 +0.08..+0.33, its vertical ones nu03 -0.07..-0.12).
+#: 24 kept of 5.39 M poses drawn (91,308 aimed at the eye; 23 and 27 min, the two seeds
+#: run at once). All lie at 19-25 deg from the eye, the fist out beside the head
+#: (shoulder yaw -37..-6): per pose the stick's eccentricity 0.10-0.14 (real 0.20 +-
+#: 0.07), the hook's convexity 0.68-0.89 (real 0.59 +- 0.17). The former pool (same search without ``--clear-of-body``: 24 of 1.06
+#: M drawn) reached 13 deg, but 20 of its 24 poses held the shaft up along the chest
+#: with its end at the chin, 2.6-7.0 cm inside the robot's chest or neck: the body's
+#: own outline then cut the tool into the squat wedges that gave 22 of 25 means (21 at
+#: the paper's seed); the visible share of each tool was 0.14-0.83 in those 20 poses,
+#: 0.95-0.99 in the other 4 (which this pool keeps). Per pose: the shaft's angle to the eye and the nearest distance.
 TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = (
     (5.3, 11.2, -31.8, 100.4, -15.4, -46.4, -11.1),  # 24.1 deg, 0.16 m
-    (-1.5, 30.8, 64.7, 103.7, -12, -5.6, -15.9),  # 14.2 deg, 0.11 m
-    (6.1, 35.3, 63.6, 105.2, -11, 2.5, -17),  # 13.2 deg, 0.11 m
-    (-8.9, 27.1, 63.7, 95.5, -7.4, 24.2, -16.1),  # 15.6 deg, 0.12 m
-    (3, 64.3, 55.4, 105.2, -13, -3.3, -19),  # 23.6 deg, 0.15 m
     (-8.9, 14.2, -30.5, 96.9, -8.8, -57.8, -13.5),  # 21.9 deg, 0.14 m
-    (-19.3, 10.9, 79, 99.6, -8.1, -25.9, -19.4),  # 23.0 deg, 0.12 m
-    (7, 62.4, 51.1, 105.9, -10.6, 16.8, -16.5),  # 22.2 deg, 0.15 m
     (1.6, 19.2, -25.6, 100.5, -15.7, -76.2, -10.8),  # 24.4 deg, 0.15 m
-    (-28, 25.1, 78.3, 99, -16.4, 0.6, -14.3),  # 19.2 deg, 0.11 m
-    (2.3, 25.9, 51.1, 100.3, -0.8, -16.6, -19),  # 21.2 deg, 0.13 m
-    (-17.5, 28.1, 69.6, 105.2, -8.5, -10.4, -15.3),  # 22.0 deg, 0.12 m
-    (-11.9, 44.9, 77.1, 104, -15.5, 14.3, -16.8),  # 16.4 deg, 0.12 m
-    (-7.1, 27.4, 68.8, 97.6, -6, 23.8, -19.2),  # 14.7 deg, 0.12 m
-    (-11.4, 23.6, 58.2, 105, -5.3, 11.8, -15),  # 18.6 deg, 0.10 m
     (8.7, 19.1, -25.2, 97.6, -25.4, -36.1, -16),  # 23.1 deg, 0.15 m
-    (-10.9, 30.9, 71.8, 91.9, -3.5, 0.1, -20),  # 23.8 deg, 0.17 m
-    (-13.7, 28.6, 75.5, 105.6, -11.2, 6.1, -15.9),  # 17.3 deg, 0.11 m
-    (-22.7, 15.2, 68.9, 90.2, -5.5, 24.4, -17.3),  # 18.6 deg, 0.12 m
-    (-13.6, 24.8, 74.4, 103.3, -9, -24.2, -14.2),  # 21.4 deg, 0.12 m
-    (4.1, 25.4, 48.3, 99.2, 6.8, 18.8, -19.6),  # 21.3 deg, 0.15 m
-    (-15, 25.4, 58.4, 102.6, -3.7, 12.4, -12.3),  # 22.0 deg, 0.12 m
-    (3.3, 55.7, 46.6, 105.4, -12.4, 19.1, -17.1),  # 17.5 deg, 0.12 m
-    (4.4, 28.1, 70.4, 98.2, -0.2, -9, -19.5),  # 22.6 deg, 0.16 m
+    (-7.5, 9.7, -31.9, 93.1, -11.7, -34.4, -15.3),  # 22.8 deg, 0.15 m
+    (0.1, 1, -30.1, 84.6, -9.3, -6.4, -16),  # 24.7 deg, 0.18 m
+    (-15.1, 16.6, -31.1, 83.6, -10.2, -46.8, -19.6),  # 22.3 deg, 0.16 m
+    (-20.1, 7.4, -35.1, 88.2, -3.4, -24.9, -19.6),  # 19.3 deg, 0.13 m
+    (0.6, 33.1, -25, 89.4, -25.7, -40.8, -14.1),  # 24.5 deg, 0.16 m
+    (-13.1, 32.5, -26.4, 75.3, -19.9, -28, -18.6),  # 24.7 deg, 0.17 m
+    (-1.8, 10.4, -35.5, 101.3, -10.4, -34.5, -9),  # 23.5 deg, 0.15 m
+    (-4.9, 18.7, -29.4, 90.7, -16.1, -21, -12.2),  # 24.3 deg, 0.15 m
+    (-0.6, 12.8, -13.7, 99.4, -23, -72.2, -19.5),  # 23.0 deg, 0.15 m
+    (3.5, 24.2, -31.5, 81.9, -19.3, -12.5, -15.1),  # 24.4 deg, 0.18 m
+    (-1.1, 3.3, -29.7, 98.2, -10.8, -27.8, -11.3),  # 23.8 deg, 0.16 m
+    (-7.6, 35.5, -33.5, 77.5, -17.6, -11.4, -14.6),  # 24.7 deg, 0.16 m
+    (8.2, 9, -26.8, 101.6, -18, -28.3, -10.9),  # 23.9 deg, 0.15 m
+    (-31.5, 19.5, -31.1, 76.4, -6.1, -11.6, -18.2),  # 24.9 deg, 0.15 m
+    (-9.7, 13.6, -34.1, 82.6, -6.1, -10.1, -12.9),  # 24.2 deg, 0.17 m
+    (0.5, 26.8, -22.8, 75, -22.3, 0.4, -19.6),  # 24.3 deg, 0.17 m
+    (1.1, 4.5, -6, 95.6, -24.4, -59.2, -19.8),  # 24.9 deg, 0.16 m
+    (-6.2, 15.6, -7.1, 92.4, -26.1, -58, -18.5),  # 24.9 deg, 0.16 m
+    (5.1, 14.8, -35.5, 97.1, -19.1, -62.2, -16.3),  # 24.1 deg, 0.17 m
+    (-6.7, 6.9, -36.7, 101.2, 1.4, -47.9, -3.6),  # 24.9 deg, 0.16 m
 )
 #: Objects the imagination shows lying on their side, with the height of their axis
 #: over the table [m] (their widest radius). The published pear silhouettes
