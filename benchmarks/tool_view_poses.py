@@ -6,16 +6,21 @@ within ``imagination.TOOL_TOWARD_EYE_DEG`` of the left eye
 (``imagination.tool_line_of_sight``), no part of it nearer the eye than
 ``imagination.TOOL_EYE_CLEARANCE_M``, and each of stick, rake and hook then rendered
 whole (in the image, not clipped by its border) with the head gazing at it; with
-``--left-or-below`` (how the constant was made), only poses whose working end is seen
-left of the fist or below it; with ``--min-visible F``, only poses that leave at least F
+``--left-or-below``, only poses whose working end is seen left of the fist or below it;
+with ``--clear-of-body``, only poses where no tool reaches into the robot's body
+(``imagination.tool_in_robot``) and each tool, also where the body hides it, lies whole
+in the image (the constant: ``--left-or-below --clear-of-body --count 12``, seeds 2017
+then 2018; without ``--clear-of-body`` 20 of 24 poses held the tool through the chest);
+with ``--min-visible F``, only poses that leave at least F
 of each tool's silhouette visible behind the robot's body (not used for the constant: at
 0.7 the search ran over 30 min without finishing). The poses
 are chosen by these geometric criteria only, never by their descriptors. Prints the
 poses as the constant's Python source, and the search's yield.
 
-    python benchmarks/tool_view_poses.py [--count N] [--seed S] [--left-or-below] [--min-visible F]
+    python benchmarks/tool_view_poses.py [--count N] [--seed S] [--left-or-below] [--clear-of-body]
+                                         [--min-visible F]
 
-(about 2 min; 16 min with --left-or-below)
+(about 2 min; 16 min with --left-or-below; with both, 23-27 min per 12 poses)
 """
 
 from __future__ import annotations
@@ -56,6 +61,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2017)
     ap.add_argument("--min-visible", type=float, default=0.0,
                     help="least share of each tool's silhouette the robot's body must leave visible")
+    ap.add_argument("--clear-of-body", action="store_true",
+                    help="keep only poses where no tool reaches into the robot's body "
+                         "(imagination.tool_in_robot) and each tool is whole in the image even where the body hides it")
     ap.add_argument("--left-or-below", action="store_true",
                     help="keep only poses whose working end is seen left of the fist when the shaft runs "
                          "across the image, below it when it runs up and down")
@@ -85,12 +93,18 @@ def main() -> None:
                 if rv.error is not None or (t == "stick" and args.left_or_below
                                             and not left_or_below(imaginers["stick"])):
                     break
+                if args.clear_of_body and (im.tool_in_robot(imaginers[t].scene) > 0
+                                           or im.features.touches_border(bare[t].render(view))):
+                    break
                 if args.min_visible > 0:
                     seen.append(rv.mask.sum() / max(1, bare[t].render(view).sum()))
                     if seen[-1] < args.min_visible:
                         break
             else:
                 kept.append((q, angle, near, min(seen, default=float("nan"))))
+                print(f"# kept {len(kept)} after {drawn} drawn, {aimed} aimed, "
+                      f"{time.perf_counter() - start:.0f} s: ({', '.join(f'{v:g}' for v in q)}),  "
+                      f"# {angle:.1f} deg, {near:.2f} m", flush=True)
     finally:
         for imaginer in (*imaginers.values(), *bare.values()):
             imaginer.close()
