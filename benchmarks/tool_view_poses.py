@@ -110,11 +110,12 @@ def main() -> None:
             imaginer.close()
     print(f"# {drawn} poses drawn, {aimed} aimed at the eye, {len(kept)} kept "
           f"({time.perf_counter() - start:.0f} s)")
-    print("TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = (")
+    print(f"# the rows of src/icub_aff_sim/data/{im.TOOL_TOWARD_EYE_POSES_FILE} "
+          "(imagination.TOOL_TOWARD_EYE_POSES):")
+    print(",".join(ARM_JOINTS) + ",shaft_to_eye_deg,nearest_m")
     for q, angle, near, visible in kept:
-        seen = "" if np.isnan(visible) else f", {visible:.2f} seen"
-        print(f"    ({', '.join(f'{v:g}' for v in q)}),  # {angle:.1f} deg, {near:.2f} m{seen}")
-    print(")")
+        seen = "" if np.isnan(visible) else f"  # {visible:.2f} seen"
+        print(",".join(f"{v:g}" for v in q) + f",{angle:.1f},{near:.2f}{seen}")
 
 
 if __name__ == "__main__":

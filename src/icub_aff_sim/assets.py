@@ -101,15 +101,17 @@ def icub_urdf_for_mujoco(robot: str, discard_visual: bool = True) -> str:
     return text
 
 
-def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...]) -> str:
-    """A digest of the code of this package's ``modules`` (names under icub_aff_sim),
-    every MJCF file under :func:`assets_dir` and the installed versions of ``dists``:
-    what a stage's results depend on beyond its config. 16 hex digits."""
+def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...], data: tuple[str, ...] = ()) -> str:
+    """A digest of the code of this package's ``modules`` (names under icub_aff_sim), its
+    package ``data`` files (names under icub_aff_sim/data), every MJCF file under
+    :func:`assets_dir` and the installed versions of ``dists``: what a stage's results
+    depend on beyond its config. 16 hex digits."""
     import hashlib
     from importlib import metadata
 
     h = hashlib.sha256()
     files = [_package_root() / f"{name}.py" for name in modules]
+    files += [_package_root() / "data" / name for name in data]
     files += sorted(assets_dir().glob("*/*.xml"))
     for path in files:
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")

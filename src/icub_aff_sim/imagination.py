@@ -214,33 +214,24 @@ TOOL_OVER_TABLE_SHARE = 0.6
 #: with its end at the chin, 2.6-7.0 cm inside the robot's chest or neck: the body's
 #: own outline then cut the tool into the squat wedges that gave 22 of 25 means (21 at
 #: the paper's seed); the visible share of each tool was 0.14-0.83 in those 20 poses,
-#: 0.95-0.99 in the other 4 (which this pool keeps). Per pose: the shaft's angle to the eye and the nearest distance.
-TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = (
-    (5.3, 11.2, -31.8, 100.4, -15.4, -46.4, -11.1),  # 24.1 deg, 0.16 m
-    (-8.9, 14.2, -30.5, 96.9, -8.8, -57.8, -13.5),  # 21.9 deg, 0.14 m
-    (1.6, 19.2, -25.6, 100.5, -15.7, -76.2, -10.8),  # 24.4 deg, 0.15 m
-    (8.7, 19.1, -25.2, 97.6, -25.4, -36.1, -16),  # 23.1 deg, 0.15 m
-    (-7.5, 9.7, -31.9, 93.1, -11.7, -34.4, -15.3),  # 22.8 deg, 0.15 m
-    (0.1, 1, -30.1, 84.6, -9.3, -6.4, -16),  # 24.7 deg, 0.18 m
-    (-15.1, 16.6, -31.1, 83.6, -10.2, -46.8, -19.6),  # 22.3 deg, 0.16 m
-    (-20.1, 7.4, -35.1, 88.2, -3.4, -24.9, -19.6),  # 19.3 deg, 0.13 m
-    (0.6, 33.1, -25, 89.4, -25.7, -40.8, -14.1),  # 24.5 deg, 0.16 m
-    (-13.1, 32.5, -26.4, 75.3, -19.9, -28, -18.6),  # 24.7 deg, 0.17 m
-    (-1.8, 10.4, -35.5, 101.3, -10.4, -34.5, -9),  # 23.5 deg, 0.15 m
-    (-4.9, 18.7, -29.4, 90.7, -16.1, -21, -12.2),  # 24.3 deg, 0.15 m
-    (-0.6, 12.8, -13.7, 99.4, -23, -72.2, -19.5),  # 23.0 deg, 0.15 m
-    (3.5, 24.2, -31.5, 81.9, -19.3, -12.5, -15.1),  # 24.4 deg, 0.18 m
-    (-1.1, 3.3, -29.7, 98.2, -10.8, -27.8, -11.3),  # 23.8 deg, 0.16 m
-    (-7.6, 35.5, -33.5, 77.5, -17.6, -11.4, -14.6),  # 24.7 deg, 0.16 m
-    (8.2, 9, -26.8, 101.6, -18, -28.3, -10.9),  # 23.9 deg, 0.15 m
-    (-31.5, 19.5, -31.1, 76.4, -6.1, -11.6, -18.2),  # 24.9 deg, 0.15 m
-    (-9.7, 13.6, -34.1, 82.6, -6.1, -10.1, -12.9),  # 24.2 deg, 0.17 m
-    (0.5, 26.8, -22.8, 75, -22.3, 0.4, -19.6),  # 24.3 deg, 0.17 m
-    (1.1, 4.5, -6, 95.6, -24.4, -59.2, -19.8),  # 24.9 deg, 0.16 m
-    (-6.2, 15.6, -7.1, 92.4, -26.1, -58, -18.5),  # 24.9 deg, 0.16 m
-    (5.1, 14.8, -35.5, 97.1, -19.1, -62.2, -16.3),  # 24.1 deg, 0.17 m
-    (-6.7, 6.9, -36.7, 101.2, 1.4, -47.9, -3.6),  # 24.9 deg, 0.16 m
-)
+#: 0.95-0.99 in the other 4 (which this pool keeps).
+#: The table lives in package data (:data:`TOOL_TOWARD_EYE_POSES_FILE`, hashed into the
+#: views' :func:`fingerprint`), with each pose's shaft angle to the eye and nearest distance.
+TOOL_TOWARD_EYE_POSES_FILE = "tool_toward_eye_poses.csv"
+
+
+def _toward_eye_poses() -> tuple[tuple[float, ...], ...]:
+    """The arm poses of :data:`TOOL_TOWARD_EYE_POSES_FILE`, in ARM_JOINTS order [deg]."""
+    import csv
+    from importlib import resources
+
+    text = resources.files("icub_aff_sim").joinpath("data", TOOL_TOWARD_EYE_POSES_FILE).read_text()
+    rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
+    return tuple(tuple(float(r[j]) for j in ARM_JOINTS) for r in rows)
+
+
+#: The poses of the tool views held toward the eye (see TOOL_TOWARD_EYE_POSES_FILE).
+TOOL_TOWARD_EYE_POSES: tuple[tuple[float, ...], ...] = _toward_eye_poses()
 #: Objects the imagination shows lying on their side, with the height of their axis
 #: over the table [m] (their widest radius). The published pear silhouettes
 #: (eccentricity 0.70 +- 0.10, circularity 0.63) are those of a pear lying down: seen
@@ -722,7 +713,7 @@ def fingerprint() -> str:
     simulator change is never hidden behind views made before it."""
     from .assets import fingerprint as digest
 
-    return digest(_VIEW_MODULES, ("mujoco", "icub-models"))
+    return digest(_VIEW_MODULES, ("mujoco", "icub-models"), data=(TOOL_TOWARD_EYE_POSES_FILE,))
 
 
 def write_imagination(result: Imagination, out_dir) -> None:
