@@ -199,7 +199,7 @@
                                     <geom class="collision" mesh="sim_l_hand_distal_medium_finger_prt" pos="-0.003 0 0.003" />
                                   </body>
                                 </body>
-                                <site name="palm" pos="0.01 0 -0.006" />
+                                <site name="palm" pos="-0.0296254 -0.000745062 -0.0044668" quat="0.999657 8.55468e-17 -3.33258e-19 0.026177" />
                                 <site name="tool_mount" pos="-0.005 0 -0.022" quat="0.707107 -0.707107 0 0" />
                               </body>
                             </body>

@@ -42,7 +42,13 @@ DRAW_TRAVEL = 0.13
 #: With the bare hand the draw ends sooner, where the arm meets its reach near the body
 #: [m]: calibrated so the arched and bent hands' draws (4-7 cm on the real robot) come
 #: out alike; a tool keeps the hand 20 cm further out, so only DRAW_TRAVEL applies.
-DRAW_HAND_X_LIMIT = -0.33
+#: x of the hand's end-effector, iKin's (build_model.DH_FRAME_JOINT, in the palm, 4 cm
+#: behind the fingers' base) since issue 8; it was -0.33 for the former effector point at
+#: the fingers' base. Measured on the paper's seed (10 draws per cell; arched pear, arched
+#: ylego, bent pear, bent ylego, real +3.8, +6.9, +4.2, +4.5 cm): -0.29 gives +5.5, +7.2,
+#: +5.5, +6.8; -0.30 +4.8, +6.3, +4.9, +6.2; -0.31 +3.9, +5.5, +5.2, +5.4; -0.33 with the
+#: new effector +3.2, +3.9, +2.2, +4.0 (within 0.6 real sd of each cell at -0.30).
+DRAW_HAND_X_LIMIT = -0.30
 #: Draw with a tool: the approach moves out by the head's extent toward the robot [m]
 #: (the rake's bar, turned 30 deg off the y axis, reaches 2.5 cm closer than its centre).
 TOOL_DRAW_CLEARANCE = {"stick": 0.0, "hook": 0.0, "rake": 0.035}

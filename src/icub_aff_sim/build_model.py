@@ -63,9 +63,15 @@ COLLIDING_LINKS = {"l_forearm", "l_wrist_1"}
 #: checked by rendering (assets/icub_mjcf/README.md).
 HAND_POS = (0.08606, -0.00109, 0.02214)
 
-#: The hand's end-effector point in the mk3 palm frame [m]: on the palm surface, centred
-#: across it, at the base of the fingers.
-PALM_SITE_POS = "0.01 0 -0.006"
+#: The hand's end-effector frame: the iKin arm chain's end, which the robot's Cartesian
+#: controller moved (icub-models gives it as the fixed frame ``l_hand_dh_frame`` of
+#: ``l_hand``). In the mk3 palm frame it lies 4.0 cm behind the base of the fingers, in the
+#: palm, 1.5 mm off the palm surface, its axes within 3 deg of the palm frame's
+#: (:func:`_dh_frame_in_palm`). Until issue 8 the site sat at the base of the fingers
+#: (0.01, 0, -0.006): every hand plan then held the hand 4 cm closer to the robot than
+#: the robot held it, so a curled hand's fingers passed behind the object's centre (taps
+#: moved it away from the robot, pushes fell 5 cm short; assets/icub_mjcf/README.md).
+DH_FRAME_JOINT = "l_hand_dh_frame_fixed_joint"
 
 #: Joint groups: (default class, joints).
 JOINT_CLASSES: dict[str, tuple[str, ...]] = {
@@ -319,18 +325,48 @@ def build_icub_xml() -> str:
     return header + ET.tostring(root, encoding="unicode") + "\n"
 
 
+def _urdf_joint_origin(robot: str, joint: str) -> tuple[np.ndarray, np.ndarray]:
+    """(xyz [m], rotation matrix) of a URDF joint's origin: the child's frame in the parent's."""
+    el = ET.parse(assets.icub_urdf(robot)).getroot().find(f"joint[@name='{joint}']")
+    if el is None:
+        raise ValueError(f"{robot} has no joint {joint}")
+    origin = el.find("origin")
+    xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
+    r, p, y = (float(v) for v in origin.get("rpy", "0 0 0").split())
+    quat = np.zeros(4)
+    mujoco.mju_euler2Quat(quat, np.array([r, p, y]), "XYZ")  # URDF: fixed-axis roll, pitch, yaw
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, quat)
+    return xyz, mat.reshape(3, 3)
+
+
+def _dh_frame_in_palm() -> tuple[np.ndarray, np.ndarray]:
+    """Pose (pos, quat) of iKin's hand end-effector (``l_hand_dh_frame`` of V2_5's
+    ``l_hand``) in the mk3 palm frame, through the palm's pose in ``l_hand``."""
+    xyz, rot = _urdf_joint_origin(assets.ICUB_ROBOT, DH_FRAME_JOINT)
+    palm_rot = np.zeros(9)
+    mujoco.mju_quat2Mat(palm_rot, _hand_quat())
+    palm_rot = palm_rot.reshape(3, 3)
+    pos = palm_rot.T @ (xyz - np.asarray(HAND_POS))
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, (palm_rot.T @ rot).reshape(-1))
+    return pos, quat
+
+
 def _palm_sites(palm_el: ET.Element) -> None:
     """Sites on the palm: ``palm`` (the hand's end-effector frame) and ``tool_mount``.
 
     mk3 palm frame: fingers along +x, thumb toward -y, palm surface facing -z, fingers
-    curling toward -z. The ``palm`` site takes the same axes, at the centre of the palm
-    surface: x toward the fingertips, y from thumb to little finger, z out of the back
-    of the hand. With the hand orientation of REFERENCE section 3 (columns x=(-1,0,0),
+    curling toward -z. The ``palm`` site is iKin's end-effector frame (in the palm, 4 cm
+    behind the base of the fingers, :func:`_dh_frame_in_palm`), whose axes are the palm
+    frame's to 3 deg: x toward the fingertips, y from thumb to little finger, z out of
+    the back of the hand. With the hand orientation of REFERENCE section 3 (columns x=(-1,0,0),
     y=(0,0,-1), z=(0,-1,0) in the root frame) the fingers point forward, the thumb up and
     the palm faces inward (+y), so the hand is thin across y where the taps approach the
     object at 5 cm, and curled fingers reach behind the object when drawing.
     """
-    ET.SubElement(palm_el, "site", name="palm", pos=PALM_SITE_POS)
+    pos, quat = _dh_frame_in_palm()
+    ET.SubElement(palm_el, "site", name="palm", pos=_fmt(pos), quat=_fmt(quat))
     # Tools: handle across the palm (along mk3 y), shaft out of the thumb side (-y),
     # held in the closed fingers about 2 cm below the palm surface. The mount's axes:
     # x along the fingers, y out of the palm (mk3 -z), z toward the little finger (mk3 y).
