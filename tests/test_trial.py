@@ -34,11 +34,38 @@ def spec(man, obj, action, seed=11, rep=0):
     ],
 )
 def test_effect_directions(runner, man, action, axis, low, high):
+    if action == "draw" and man in ("straight", "bent"):
+        # a hand's draw: the median of 5 placements. The draw's palm passes 3 cm beside
+        # the object's centre, and the brick's half-diagonal is 4 cm: at some yaws the
+        # palm comes down on its corner and knocks it sideways (seed 11 since issue 8:
+        # straight dx -1.9, bent -0.6 cm with dy +6/+7; with the former effector point,
+        # seed 12: dy +7.7), as the campaigns' spread of the draws says
+        results = [runner.run(spec(man, "ylego", action, seed=s)) for s in range(11, 16)]
+        assert all(r.status == "ok" for r in results), [r.reason for r in results]
+        effect = float(np.median([r.effect[axis] for r in results]))
+        assert low < effect < high, [r.effect for r in results]
+        assert man == "straight" or all(r.touched for r in results)
+        return
     result = runner.run(spec(man, "ylego", action))
     assert result.status == "ok", result.reason
     assert low < result.effect[axis] < high, result.effect
     if action != "draw" or man != "straight":
         assert result.touched
+
+
+@pytest.mark.parametrize("man", ["arched", "bent"])
+def test_curled_hands_act_from_ikins_end_effector(runner, man):
+    # The plans move iKin's end-effector, in the palm 4 cm behind the fingers' base, as
+    # the robot's controller did (issue 8). From the fingers' base, the curled fingers
+    # passed behind the object's centre: a push moved the pear 8.6 cm and a tap from the
+    # left moved the ylego away from the robot (dx -2.1/-2.2 cm, seed 11); on the robot
+    # curled pushes went 9.5-13.7 cm and those taps +0.8/+1.2 cm toward it.
+    push = runner.run(spec(man, "pear", "push"))
+    assert push.status == "ok", push.reason
+    assert push.effect[0] < -0.10, push.effect  # 12.4 cm (both hands)
+    tap = runner.run(spec(man, "ylego", "tapFromLeft"))
+    assert tap.status == "ok", tap.reason
+    assert tap.effect[0] > 0.005 and tap.effect[1] > 0.05, tap.effect  # dx +1.9/+2.1 cm
 
 
 def test_a_trial_depends_on_its_seed_alone(runner):
