@@ -47,7 +47,11 @@ DRAW_TRAVEL = 0.13
 #: the fingers' base. Measured on the paper's seed (10 draws per cell; arched pear, arched
 #: ylego, bent pear, bent ylego, real +3.8, +6.9, +4.2, +4.5 cm): -0.29 gives +5.5, +7.2,
 #: +5.5, +6.8; -0.30 +4.8, +6.3, +4.9, +6.2; -0.31 +3.9, +5.5, +5.2, +5.4; -0.33 with the
-#: new effector +3.2, +3.9, +2.2, +4.0 (within 0.6 real sd of each cell at -0.30).
+#: new effector +3.2, +3.9, +2.2, +4.0. Chosen -0.30 for the smallest largest miss (0.6
+#: real sd; -0.31: 0.8, -0.29: 0.9), before the transfer to the real tools was measured,
+#: which turned out to hang on it (sim hands -> real tools at learning seed 0: -0.29 54.7%,
+#: -0.30 53.4%, -0.31 49.1%, -0.33 48.9%; the share of the curled draws past +6 cm, the
+#: effect bins' edge: 0.46, 0.41, 0.32, 0.19, the robot's 0.35): assets/icub_mjcf/README.md.
 DRAW_HAND_X_LIMIT = -0.30
 #: Draw with a tool: the approach moves out by the head's extent toward the robot [m]
 #: (the rake's bar, turned 30 deg off the y axis, reaches 2.5 cm closer than its centre).
