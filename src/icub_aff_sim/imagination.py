@@ -152,6 +152,13 @@ HAND_OPENING_PX: dict[str, int] = {"straight": 0, "arched": 0, "bent": 0}
 #: convexity drops from 0.87 to 0.71 (below every hand's) and the hand-trained draw
 #: selection turns to stick 0.69, hook 0.00, rake 0.00 (measured success 0, 0.9, 1). With
 #: today's hands and a 15 px closing: tools 10 of 15 means, HT draw 0.44, 0.12, 0.00.
+#: Re-measured with the clear-of-body pool (assets/icub_mjcf/README.md, issue 7): in every
+#: view the fist clips all the toward-the-eye views (9-21 of 39 fail); only over the table
+#: (those views with the fist, the toward-the-eye ones the tool alone), closing 0 px, share
+#: 0.4 gives 23 of 25 means at seed 0 (21 at the paper's seed) but HT draw 0.85, 0.62, 0.62
+#: (measured 0.25, 0.80, 0.90) and accuracy 56.5% under the action-only 57.7%; the other
+#: variants (closings 0-61 px, shares 0.25-0.75): 15-22 of 25, accuracy 53.3-57.4%, and
+#: never every draw within 0.25 of the measured. So it stays off.
 TOOL_WITH_HAND = False
 #: With TOOL_WITH_HAND, the closing of the fist-and-tool mask [px at 240 px height] (the
 #: camera segmentation merging fist and shaft into one blob). Measured with today's
