@@ -119,6 +119,28 @@ def test_controller_reaches_a_table_target_and_reports_an_unreachable_one():
     assert not err.reached and err.position > 0.2
 
 
+def test_reach_check_puts_position_before_the_rest_posture():
+    """A target at the robot's far left (straight ylego tapFromLeft 003's approach, paper
+    seed) that the controller's own posture cost misses by 1.3 cm is within reach once
+    the posture stops holding the arm back (trial._reach); a point out of the arm's
+    reach stays out of it."""
+    from icub_aff_sim.postures import ARM_HOME_DEG
+    from icub_aff_sim.trial import _reach
+
+    scene = build_scene("straight", None)
+    scene.set_posture(arm_deg=ARM_HOME_DEG)
+    ctl = CartesianController(scene)
+    target = [-0.42, -0.296, -0.12]
+    ctl.reset()
+    own = ctl.settle(target)
+    assert not own.reached and 0.011 < own.position < 0.016
+    ctl.reset()
+    assert _reach(ctl, target).reached
+    ctl.reset()
+    far = _reach(ctl, [-0.95, -0.20, TABLE_Z + 0.05])
+    assert not far.reached and far.position > 0.2
+
+
 def test_a_carry_through_out_of_reach_is_shortened_not_refused():
     """Issue 9: a tool's tap whose carry-through (tool_roll_extra) ends out of the arm's
     reach runs with the carry-through cut to the furthest reachable point (said in the

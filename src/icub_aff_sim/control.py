@@ -36,6 +36,20 @@ CONTROL_DT = 0.04
 SETTLE_DT = 0.1
 #: settle stops early once the reference is within this share of both tolerances.
 SETTLE_EARLY = 0.25
+#: Posture task cost of the reachability check's second try (trial._reach: a waypoint
+#: the controller's own posture cost misses is settled once more from the same start
+#: with this one), a tenth of the controller's. The iCub's Cartesian solver (iKinSlv)
+#: makes the position a constraint (||x_d - x||^2 < 1e-4 .. 1e-5 m^2) and keeps its
+#: rest-posture term (weight 0.01) among the costs with the orientation, so the rest
+#: posture never costs it reach. With only the controller's own 1e-2 the check traded
+#: 1.0-2.0 cm of position for the posture at 9 of the paper's 240 hand trials (objects
+#: at y < -0.215 m; the wrist pitch at its 25 deg limit in all 9, the torso at 56-70 deg
+#: of pitch) and refused them; at 1e-3 or 0 (the same 480 trials) 6 of the 9 are within
+#: tolerance, the other 3 end 1.0-1.6 cm short at icub-models' joint limits (torso pitch
+#: 70, roll 30, wrist prosup -60, wrist pitch 25 deg). Used alone (no first try with
+#: 1e-2) it is no better everywhere: 9 tools' carry-throughs then end sooner (the IK,
+#: local, walks the shoulder yaw into its limit), hence the second try only.
+REACH_POSTURE_COST = 1e-3
 #: A target is reached when the IK reference is this close [m], [rad].
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.10
@@ -198,10 +212,25 @@ class CartesianController:
             if on_step is not None:
                 on_step()
 
-    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 25) -> TrackingError:
-        """Solve the IK reference toward a fixed target (no physics) and report the error."""
+    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 25,
+               posture_cost: float | None = None) -> TrackingError:
+        """Solve the IK reference toward a fixed target (no physics) and report the error.
+
+        ``posture_cost``: the posture task's cost for this solve only (None: the
+        controller's own); the reachability check passes ``REACH_POSTURE_COST``.
+        """
         rot = self.rotation if rotation is None else rotation
         goal = np.asarray(position, dtype=float)
+        if posture_cost is None:
+            return self._settle(goal, rot, iterations)
+        saved = self.posture_task.cost.copy()
+        self.posture_task.set_cost(posture_cost)
+        try:
+            return self._settle(goal, rot, iterations)
+        finally:
+            self.posture_task.cost[:] = saved
+
+    def _settle(self, goal: np.ndarray, rot: np.ndarray, iterations: int) -> TrackingError:
         for i in range(iterations):
             self._solve(goal, rot, SETTLE_DT)
             # well inside the tolerance: the IK converges geometrically from here on, so

@@ -23,7 +23,13 @@ import numpy as np
 
 from .actions import ActionPlan, plan_action, with_waypoint_errors
 from .config import NoiseConfig
-from .control import CONTROL_DT, HAND_ROTATION, CartesianController, tool_rotation
+from .control import (
+    CONTROL_DT,
+    HAND_ROTATION,
+    REACH_POSTURE_COST,
+    CartesianController,
+    tool_rotation,
+)
 from .dataset import TrialStatus
 from .errors import IcubAffSimError, UnsafeActionError
 from .postures import ARM_HOME_DEG, FINGER_JOINTS, FINGER_LIMITS_DEG, hand_posture
@@ -75,6 +81,22 @@ def simulator_fingerprint() -> str:
 def _unreachable_reason(point, err) -> str:
     return (f"IK cannot reach {np.round(point, 3).tolist()}: error {err.position * 100:.1f} cm, "
             f"{np.degrees(err.orientation):.0f} deg (tolerance 1 cm, 6 deg)")
+
+
+def _reach(ctl: CartesianController, point):
+    """Settle the IK reference onto ``point`` [m] from where it stands: with the
+    controller's own posture task, and where that misses once more from the same start
+    with ``REACH_POSTURE_COST`` (a tenth of the posture task), the way the iCub's solver
+    puts position before its rest posture. A point the first solve reaches keeps its
+    configuration, so every plan the controller reached before is checked as before. Two
+    misses: the error of the closer one (the pose the robot's controller converges to)."""
+    start = ctl.configuration.q.copy()
+    err = ctl.settle(point)
+    if err.reached:
+        return err
+    ctl.configuration.update(start)
+    second = ctl.settle(point, posture_cost=REACH_POSTURE_COST)
+    return second if second.reached or second.position < err.position else err
 
 
 @dataclass(frozen=True)
@@ -505,7 +527,7 @@ class TrialRunner:
     def _first_unreachable(ctl: CartesianController, points) -> str:
         """'' when the IK settles onto each of ``points`` in turn, else the reason."""
         for point in points:
-            err = ctl.settle(point)
+            err = _reach(ctl, point)
             if not err.reached:
                 return _unreachable_reason(point, err)
         return ""
@@ -537,7 +559,7 @@ class TrialRunner:
             ctl.configuration.update(q)
             p = nominal if extra == 0.0 else trial_plan(spec, replace(drawn, roll_extra=extra))
             end = p.segments[-1].target
-            return p, end, ctl.settle(end)
+            return p, end, _reach(ctl, end)
 
         best, end, err = roll_end(0.0)
         if not err.reached:
