@@ -6,7 +6,16 @@ import pytest
 
 from icub_aff_sim.cli import main
 from icub_aff_sim.dataset import trials_table, write_trials_part
-from icub_aff_sim.fidelity import CellEffect, agrees, fidelity, real_effects
+from icub_aff_sim.fidelity import (
+    CellEffect,
+    agrees,
+    fidelity,
+    format_fidelity,
+    mean_z,
+    off_axis_close,
+    off_axis_z,
+    real_effects,
+)
 
 
 def row(man, obj, action, dx, dy, i=0, status="ok"):
@@ -38,6 +47,23 @@ def test_agreement_rule(sim_main, action, expected):
     real = real_effects()[("straight", "pear", action)]
     sim = CellEffect(sim_main, 0, 0, 0) if action == "draw" else CellEffect(0, 0, sim_main, 0)
     assert agrees(sim, real, action) is expected
+
+
+def test_off_axis_closeness_in_real_sd_with_a_floor():
+    # the robot's bent hand tapping the ylego from the left: dx +1.2 +- 0.5 cm, dy +5.4 +- 0.6
+    real = real_effects()[("bent", "ylego", "tapFromLeft")]
+    away = CellEffect(-0.008, 0.01, 0.108, 0.01)  # pushed away from the robot, twice as far
+    assert off_axis_z(away, real, "tapFromLeft") == pytest.approx(2.0)  # sd 0.5 cm floored at 1 cm
+    assert not off_axis_close(away, real, "tapFromLeft")
+    assert off_axis_close(CellEffect(0.02, 0.01, 0.108, 0.01), real, "tapFromLeft")  # 0.8 sd
+    assert mean_z(away, real, "dy") == pytest.approx(5.4)  # the main axis: agrees, yet 5.4 sd off
+    assert agrees(away, real, "tapFromLeft")
+    # the report's line counts both axes over the cells with data and names the furthest
+    rows = [row("bent", "ylego", "tapFromLeft", -0.008, 0.108, i) for i in range(3)]
+    rows += [row("straight", "pear", "draw", -0.003, 0.005, i) for i in range(3)]
+    text = format_fidelity(fidelity(trials_table(rows)))
+    assert ("means within 1.5 real sd (at least 1 cm) of the real ones: main axis 1 of 2 cells, "
+            "off the main axis 1 of 2; furthest off it: bent ylego tapFromLeft 2.0 sd") in text
 
 
 def test_fidelity_counts_only_ok_trials_and_cells_with_data():

@@ -2,7 +2,12 @@
 
 A cell is (manipulator, object, action). Its *main axis* is y for the taps and x for
 push and draw. A cell agrees when the simulated mean effect along the main axis has
-the real mean's sign and the same class: moving (|mean| >= 2.5 cm) or not.
+the real mean's sign and the same class: moving (|mean| >= 2.5 cm) or not. Off the main
+axis, where the agreement looks at nothing, a cell is *close* when the simulated mean
+lies within OFF_AXIS_SD real standard deviations of the real mean (never less than
+OFF_AXIS_FLOOR). The report counts both axes' means so: the agreement judges neither's
+size, and a 4 cm error of the hands' end-effector (issue 8) hid behind it for four
+sessions (the curled hands' taps moved the object away from the robot, 2.5-2.8 sd off).
 The real figures (REFERENCE section 8) ship with the package (data/real_effects.csv).
 """
 
@@ -18,6 +23,11 @@ import pyarrow as pa
 from .dataset import ok_trials
 
 MOVING = 0.025  # [m]
+#: Off the main axis, the simulated mean is close to the real one within this many real
+#: sd, and within OFF_AXIS_FLOOR [m] whatever the sd (the real cells' sds go down to
+#: 3 mm, under the table's measurement jitter).
+OFF_AXIS_SD = 1.5
+OFF_AXIS_FLOOR = 0.01
 
 
 @dataclass(frozen=True)
@@ -67,6 +77,24 @@ def agrees(sim: CellEffect, real: CellEffect, action: str) -> bool:
     if moving_s != moving_r:
         return False
     return bool((not moving_r) or np.sign(s) == np.sign(r))
+
+
+def mean_z(sim: CellEffect, real: CellEffect, axis: str) -> float:
+    """|simulated - real| mean along ``axis`` ("dx" or "dy") in real sd, the sd floored
+    at OFF_AXIS_FLOOR."""
+    s, r, sd = ((sim.mean_dx, real.mean_dx, real.sd_dx) if axis == "dx"
+                else (sim.mean_dy, real.mean_dy, real.sd_dy))
+    return abs(s - r) / max(sd, OFF_AXIS_FLOOR)
+
+
+def off_axis_z(sim: CellEffect, real: CellEffect, action: str) -> float:
+    """:func:`mean_z` off the action's main axis."""
+    return mean_z(sim, real, "dx" if main_axis(action) == "dy" else "dy")
+
+
+def off_axis_close(sim: CellEffect, real: CellEffect, action: str) -> bool:
+    """Whether the simulated mean off the main axis is within OFF_AXIS_SD real sd of the real."""
+    return off_axis_z(sim, real, action) <= OFF_AXIS_SD
 
 
 @dataclass
@@ -122,8 +150,23 @@ def format_fidelity(rows: list[FidelityRow], include_missing: bool = False) -> s
         f"agreement: {agree} of {len(have)} cells with data (of {len(rows)} real cells): main-axis "
         f"mean of the same sign and class (moving: |mean| >= {MOVING * 100:.1f} cm)"
     )
+    if have:
+        lines.append(off_axis_line(have))
     lines += [spread_line(s) for s in spread_summary(rows)]
     return "\n".join(lines)
+
+
+def off_axis_line(rows: list[FidelityRow], worst: int = 4) -> str:
+    """How many cells' means are close to the real ones, on the main axis and off it (the
+    agreement judges neither's size), and the furthest ``worst`` off it."""
+    rows = [r for r in rows if r.sim is not None]
+    main = sum(1 for r in rows if mean_z(r.sim, r.real, main_axis(r.cell[2])) <= OFF_AXIS_SD)
+    z = sorted(((off_axis_z(r.sim, r.real, r.cell[2]), r.cell) for r in rows), reverse=True)
+    close = sum(1 for d, _ in z if d <= OFF_AXIS_SD)
+    far = ", ".join(f"{' '.join(c)} {d:.1f} sd" for d, c in z[:worst] if d > OFF_AXIS_SD)
+    return (f"means within {OFF_AXIS_SD:g} real sd (at least {OFF_AXIS_FLOOR * 100:.0f} cm) of the "
+            f"real ones: main axis {main} of {len(rows)} cells, off the main axis {close} of "
+            f"{len(rows)}" + (f"; furthest off it: {far}" if far else ""))
 
 
 # --- the imagination against the real robot's views (REFERENCE section 4) -------------
