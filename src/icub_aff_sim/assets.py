@@ -26,6 +26,20 @@ def _package_root() -> Path:
     return Path(__file__).resolve().parent
 
 
+def data_path(name: str) -> Path:
+    """A file of the package's data (``icub_aff_sim/data/<name>``)."""
+    return _package_root() / "data" / name
+
+
+def data_rows(name: str) -> list[dict[str, str]]:
+    """The rows of the package's CSV data file ``name``, by header; lines that start with
+    ``#`` are comments (where each table says where its numbers come from)."""
+    import csv
+
+    lines = data_path(name).read_text().splitlines()
+    return list(csv.DictReader(line for line in lines if not line.startswith("#")))
+
+
 def assets_dir() -> Path:
     """The repository's ``assets/`` folder (or ``$ICUB_AFF_SIM_ASSETS`` when set)."""
     env = os.environ.get("ICUB_AFF_SIM_ASSETS")
@@ -111,7 +125,7 @@ def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...], data: tuple[st
 
     h = hashlib.sha256()
     files = [_package_root() / f"{name}.py" for name in modules]
-    files += [_package_root() / "data" / name for name in data]
+    files += [data_path(name) for name in data]
     files += sorted(assets_dir().glob("*/*.xml"))
     for path in files:
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")

@@ -13,13 +13,12 @@ The real figures (REFERENCE section 8) ship with the package (data/real_effects.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 import pyarrow as pa
 
+from .assets import data_rows
 from .dataset import ok_trials
 
 MOVING = 0.025  # [m]
@@ -41,8 +40,7 @@ class CellEffect:
 
 def real_effects() -> dict[tuple[str, str, str], CellEffect]:
     """The real iCub's mean and sd of (dx, dy) per cell [m]."""
-    text = resources.files("icub_aff_sim").joinpath("data/real_effects.csv").read_text()
-    rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
+    rows = data_rows("real_effects.csv")
     return {
         (r["manipulator"], r["object"], r["action"]): CellEffect(
             float(r["mean_dx"]), float(r["sd_dx"]), float(r["mean_dy"]), float(r["sd_dy"])
@@ -216,8 +214,7 @@ class DescriptorRow:
 
 def published_descriptors() -> dict[tuple[str, str], PublishedDescriptor]:
     """The real robot's descriptor mean and sd per (shape, descriptor)."""
-    text = resources.files("icub_aff_sim").joinpath("data/real_descriptors.csv").read_text()
-    rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
+    rows = data_rows("real_descriptors.csv")
     return {
         (r["shape"], r["descriptor"]): PublishedDescriptor(int(r["views"]), float(r["mean"]), float(r["sd"]))
         for r in rows

@@ -229,12 +229,9 @@ TOOL_TOWARD_EYE_POSES_FILE = "tool_toward_eye_poses.csv"
 
 def _toward_eye_poses() -> tuple[tuple[float, ...], ...]:
     """The arm poses of :data:`TOOL_TOWARD_EYE_POSES_FILE`, in ARM_JOINTS order [deg]."""
-    import csv
-    from importlib import resources
+    from .assets import data_rows
 
-    text = resources.files("icub_aff_sim").joinpath("data", TOOL_TOWARD_EYE_POSES_FILE).read_text()
-    rows = csv.DictReader(line for line in text.splitlines() if not line.startswith("#"))
-    return tuple(tuple(float(r[j]) for j in ARM_JOINTS) for r in rows)
+    return tuple(tuple(float(r[j]) for j in ARM_JOINTS) for r in data_rows(TOOL_TOWARD_EYE_POSES_FILE))
 
 
 #: The poses of the tool views held toward the eye (see TOOL_TOWARD_EYE_POSES_FILE).
