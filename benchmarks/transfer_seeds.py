@@ -33,8 +33,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("real", type=Path, help="the imported real run (import-published)")
     parser.add_argument("sims", type=Path, nargs="+", help="simulated runs (reproduce), one per campaign seed")
-    parser.add_argument("--seeds", type=int, default=5, help="learning seeds 0..N-1 (default 5)")
+    parser.add_argument("--seeds", type=int, default=5, help="learning seeds 0..N-1 (default 5, at least 2)")
     args = parser.parse_args()
+    if args.seeds < 2:
+        parser.error(f"--seeds must be at least 2 (a spread needs two), got {args.seeds}")
     for path in (args.real, *args.sims):
         if not path.is_dir():
             parser.error(f"{path} is not a run directory")
