@@ -1,0 +1,113 @@
+"""The robot's own silhouettes through our pipeline: what issue 7's downstream must-shows
+would read if our tool views were exactly the real iCub's.
+
+Issue 7 asks for tool silhouettes like the robot's (means within one published sd) and,
+on the same run, a hand-trained (HT) network whose strict draw selection of each tool is
+within 0.25 of the simulator's measured draw success, with its accuracy on the tool rows
+above the action-only baseline. This benchmark swaps the robot's published views in for
+ours (an oracle: the best any rendering could do at matching them) and prints, for each
+learning seed:
+
+- SIM as it is (our views);
+- SIM's trials with the robot's tool views (stick, rake, hook), our hands and objects;
+- SIM's trials with the robot's tool and object views;
+- the real run itself (the robot's trials and views).
+
+Each line: the HT strict draw selection of each tool / the run's measured draw success
+(and the gap), and the HT accuracy on the tool rows against the action-only baseline.
+Then, per view of the stick (the robot's and ours), the share of (view x object view)
+queries the HT network selects for draw, with the view's squareness, eccentricity and
+third-order moment along its length (the wedge's side).
+
+Run: ``python benchmarks/oracle_views.py SIM_RUN REAL_RUN [--seeds N]`` (REAL_RUN: an
+``icub-aff-sim import-published`` of the published dataset). Writes nothing in either run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+from _runs import mixed_views_run
+from icub_aff_sim.errors import IcubAffSimError
+from icub_aff_sim.evaluation import selection_scores
+from icub_aff_sim.learning import (
+    evaluate_run,
+    learning_settings,
+    load_views,
+    object_views,
+    run_learning_data,
+    shape_views,
+    trained_network,
+)
+from icub_aff_sim.vocabulary import NETWORK_DESCRIPTORS
+
+TOOLS = ("stick", "hook", "rake")
+OBJECTS = ("pear", "ylego")
+#: issue 7: the HT draw selection within this of the measured draw success
+TOLERANCE = 0.25
+
+
+def _line(name: str, m: dict) -> str:
+    sel, ok = m["selection"]["hand_tool"]["draw"], m["measured_success"]["draw"]
+    gaps = {t: abs(sel[t] - ok[t]) for t in TOOLS}
+    tools = "  ".join(f"{t} {sel[t]:.2f}/{ok[t]:.2f}{'' if gaps[t] <= TOLERANCE else ' MISS'}"
+                      for t in TOOLS)
+    acc, base = m["accuracy"]["hand_tool"], m["baseline_action_only"]["hand_tool"]
+    return (f"  {name:<34} HT draw / measured: {tools};  HT on tools {100 * acc:5.1f}% "
+            f"(action-only {100 * base:5.1f}%{'' if acc > base else ', NOT above'})")
+
+
+def _per_view(run: Path, seed: int, who: str) -> None:
+    """The HT network's draw selection of each stick view of ``run``."""
+    cfg, _ = learning_settings(run, seed=seed)
+    data = run_learning_data(run, cfg, write_cache=False)
+    net = trained_network(run, "hand_100", data.hand, cfg.network_args())
+    views = load_views(run)
+    table = shape_views(views, "stick")[1]
+    objects = object_views(views, "tool")
+    per = selection_scores(net, {str(i): table[i:i + 1] for i in range(len(table))}, objects,
+                           actions=("draw",))["draw"]
+    print(f"  {who}: {sum(v >= 0.5 for v in per.values())} of {len(per)} stick views selected "
+          "for draw by most object views")
+    col = {d: NETWORK_DESCRIPTORS.index(d) for d in NETWORK_DESCRIPTORS}
+    for i, share in per.items():
+        row = table[int(i)]
+        along = row[col["nu30"]] if row[col["nu20"]] > row[col["nu02"]] else row[col["nu03"]]
+        print(f"    view {int(i):2d}: draw {share:.2f}   squareness {row[col['squareness']]:.2f}  "
+              f"eccentricity {row[col['eccentricity']]:.2f}  third moment along it {along:+.3f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sim", type=Path, help="a simulated run (make reproduce)")
+    parser.add_argument("real", type=Path, help="the imported real run (import-published)")
+    parser.add_argument("--seeds", type=int, default=3, help="learning seeds 0..N-1 (default 3)")
+    args = parser.parse_args()
+    if args.seeds < 1:
+        sys.exit(f"oracle_views.py: --seeds must be at least 1, got {args.seeds}")
+    with tempfile.TemporaryDirectory() as tmp:
+        runs = {
+            "our views (as is)": mixed_views_run(Path(tmp) / "as-is", args.sim, {}),
+            "robot's tool views": mixed_views_run(Path(tmp) / "tools", args.sim,
+                                                  dict.fromkeys(TOOLS, args.real)),
+            "robot's tool and object views": mixed_views_run(
+                Path(tmp) / "tools-objects", args.sim, dict.fromkeys(TOOLS + OBJECTS, args.real)),
+            "the robot (its trials and views)": mixed_views_run(Path(tmp) / "real", args.real, {}),
+        }
+        for seed in range(args.seeds):
+            print(f"learning seed {seed}:")
+            for name, run in runs.items():
+                print(_line(name, evaluate_run(run, seed=seed)))
+        print("stick views, HT network of learning seed 0 on SIM's trials:")
+        _per_view(runs["robot's tool views"], 0, "the robot's")
+        _per_view(runs["our views (as is)"], 0, "ours")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except (IcubAffSimError, OSError) as exc:
+        sys.exit(f"oracle_views.py: {exc}")
