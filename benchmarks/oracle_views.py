@@ -32,7 +32,7 @@ from pathlib import Path
 
 from _runs import mixed_views_run
 from icub_aff_sim.errors import IcubAffSimError
-from icub_aff_sim.evaluation import selection_scores
+from icub_aff_sim.evaluation import view_selection
 from icub_aff_sim.learning import (
     evaluate_run,
     learning_settings,
@@ -68,15 +68,14 @@ def _per_view(run: Path, seed: int, who: str) -> None:
     views = load_views(run)
     table = shape_views(views, "stick")[1]
     objects = object_views(views, "tool")
-    per = selection_scores(net, {str(i): table[i:i + 1] for i in range(len(table))}, objects,
-                           actions=("draw",))["draw"]
-    print(f"  {who}: {sum(v >= 0.5 for v in per.values())} of {len(per)} stick views selected "
+    per = view_selection(net, table, objects, "draw")
+    print(f"  {who}: {int((per >= 0.5).sum())} of {len(per)} stick views selected "
           "for draw by most object views")
     col = {d: NETWORK_DESCRIPTORS.index(d) for d in NETWORK_DESCRIPTORS}
-    for i, share in per.items():
-        row = table[int(i)]
+    for i, share in enumerate(per):
+        row = table[i]
         along = row[col["nu30"]] if row[col["nu20"]] > row[col["nu02"]] else row[col["nu03"]]
-        print(f"    view {int(i):2d}: draw {share:.2f}   squareness {row[col['squareness']]:.2f}  "
+        print(f"    view {i:2d}: draw {share:.2f}   squareness {row[col['squareness']]:.2f}  "
               f"eccentricity {row[col['eccentricity']]:.2f}  third moment along it {along:+.3f}")
 
 

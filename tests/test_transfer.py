@@ -287,6 +287,33 @@ def test_real_robot_evaluate_matches_the_published_figures(real_run):
 
 
 @needs_real
+def test_the_robots_stick_wedges_read_as_a_curled_hand(real_run):
+    """Which of the robot's 13 stick views its hand-trained network selects for draw: the
+    7 horizontal ones (the shaft across the image, a wedge whose wide end, the fist, is
+    left: nu30 > 0) with every object view, the 6 vertical ones with none. That is the
+    stick's 0.54 against the 0 of 20 draws it made, and why silhouettes like the robot's
+    put a stick's draw selection near 0.54 whatever it measured (issue 7;
+    benchmarks/oracle_views.py)."""
+    from icub_aff_sim.dataset import shape_views
+    from icub_aff_sim.evaluation import view_selection
+    from icub_aff_sim.learning import learning_data, load_views, object_views, trained_network
+    from icub_aff_sim.vocabulary import NETWORK_DESCRIPTORS
+
+    data = learning_data(real_run, write_cache=False)
+    net = trained_network(real_run, "hand_100", data.hand, None)
+    views = load_views(real_run)
+    stick = shape_views(views, "stick")[1]
+    share = view_selection(net, stick, object_views(views, "tool"), "draw")
+    col = NETWORK_DESCRIPTORS.index
+    across = stick[:, col("nu20")] > stick[:, col("nu02")]
+    assert across.sum() == 7
+    assert np.all(stick[across, col("nu30")] > 0.08)  # every horizontal one wide at the left
+    assert np.all(share[across] == 1.0) and np.all(share[~across] == 0.0)
+    assert share.mean() == pytest.approx(7 / 13)
+    assert np.all(stick[:, col("squareness")] < 0.6)  # wedges, all 13 (a rectangle is 1)
+
+
+@needs_real
 def test_real_robot_within_itself(real_run):
     r = transfer_runs(real_run, real_run)
     assert r["reference"] == r["accuracy"]  # the same rows: A's networks are B's

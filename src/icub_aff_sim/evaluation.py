@@ -179,6 +179,22 @@ def selection_scores(
     return out
 
 
+def view_selection(network: AffordanceNetwork, views: np.ndarray, objects: dict[str, np.ndarray],
+                   action: str | int | Action, criterion: str = "strict") -> np.ndarray:
+    """Per view of a manipulator (the rows of ``views``), the fraction of its (view x
+    object view) queries whose posterior meets the criterion for ``action``: which of a
+    tool's views the network selects (selection_scores averages these over the views)."""
+    obj = np.concatenate(list(objects.values())) if objects else np.zeros((0, 12))
+    if len(obj) == 0:
+        raise DatasetError("no object views to select with")
+    shares = np.zeros(len(views))
+    for i in range(len(views)):
+        h, o = pair_views(views[i:i + 1], obj)
+        ids = np.full(len(h), Action.parse(action).value)
+        shares[i] = criterion_met(network.posteriors(h, o, ids), action, criterion).mean()
+    return shares
+
+
 def average_posterior(network: AffordanceNetwork, manipulator_views: np.ndarray,
                       object_views: np.ndarray, action: str | int | Action) -> tuple[np.ndarray, float]:
     """The 5x5 posterior averaged over every (manipulator view, object view) pair, and the
