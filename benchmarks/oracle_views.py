@@ -86,7 +86,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3, help="learning seeds 0..N-1 (default 3)")
     args = parser.parse_args()
     if args.seeds < 1:
-        sys.exit(f"oracle_views.py: --seeds must be at least 1, got {args.seeds}")
+        parser.error(f"--seeds must be at least 1, got {args.seeds}")
     with tempfile.TemporaryDirectory() as tmp:
         runs = {
             "our views (as is)": mixed_views_run(Path(tmp) / "as-is", args.sim, {}),
@@ -109,4 +109,5 @@ if __name__ == "__main__":
     try:
         main()
     except (IcubAffSimError, OSError) as exc:
-        sys.exit(f"oracle_views.py: {exc}")
+        print(f"oracle_views.py: {exc}", file=sys.stderr)
+        sys.exit(2)
