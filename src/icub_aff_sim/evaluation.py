@@ -157,6 +157,21 @@ def pair_views(manipulator_views: np.ndarray, object_views: np.ndarray) -> tuple
             np.tile(object_views, (len(manipulator_views), 1)))
 
 
+def _all_object_views(objects: dict[str, np.ndarray]) -> np.ndarray:
+    obj = np.concatenate(list(objects.values())) if objects else np.zeros((0, 12))
+    if len(obj) == 0:
+        raise DatasetError("no object views to select with")
+    return obj
+
+
+def _selected(network: AffordanceNetwork, views: np.ndarray, obj: np.ndarray,
+              action: str | int | Action, criterion: str) -> np.ndarray:
+    """(n views, n object views): whether each pair's posterior meets the criterion."""
+    h, o = pair_views(views, obj)
+    ids = np.full(len(h), Action.parse(action).value)
+    return criterion_met(network.posteriors(h, o, ids), action, criterion).reshape(len(views), len(obj))
+
+
 def selection_scores(
     network: AffordanceNetwork,
     manipulators: dict[str, np.ndarray],
@@ -166,33 +181,17 @@ def selection_scores(
 ) -> dict[str, dict[str, float]]:
     """{action: {manipulator: fraction of (manipulator view x object view) queries whose
     posterior meets the criterion}}, over every object's views."""
-    obj = np.concatenate(list(objects.values())) if objects else np.zeros((0, 12))
-    if len(obj) == 0:
-        raise DatasetError("no object views to select with")
-    out: dict[str, dict[str, float]] = {a: {} for a in actions}
-    for name, views in manipulators.items():
-        h, o = pair_views(views, obj)
-        for a in actions:
-            ids = np.full(len(h), Action.parse(a).value)
-            met = criterion_met(network.posteriors(h, o, ids), a, criterion)
-            out[a][name] = float(met.mean())
-    return out
+    obj = _all_object_views(objects)
+    return {a: {name: float(_selected(network, views, obj, a, criterion).mean())
+                for name, views in manipulators.items()} for a in actions}
 
 
 def view_selection(network: AffordanceNetwork, views: np.ndarray, objects: dict[str, np.ndarray],
                    action: str | int | Action, criterion: str = "strict") -> np.ndarray:
     """Per view of a manipulator (the rows of ``views``), the fraction of its (view x
     object view) queries whose posterior meets the criterion for ``action``: which of a
-    tool's views the network selects (selection_scores averages these over the views)."""
-    obj = np.concatenate(list(objects.values())) if objects else np.zeros((0, 12))
-    if len(obj) == 0:
-        raise DatasetError("no object views to select with")
-    shares = np.zeros(len(views))
-    for i in range(len(views)):
-        h, o = pair_views(views[i:i + 1], obj)
-        ids = np.full(len(h), Action.parse(action).value)
-        shares[i] = criterion_met(network.posteriors(h, o, ids), action, criterion).mean()
-    return shares
+    tool's views the network selects (selection_scores is their mean)."""
+    return _selected(network, views, _all_object_views(objects), action, criterion).mean(axis=1)
 
 
 def average_posterior(network: AffordanceNetwork, manipulator_views: np.ndarray,
