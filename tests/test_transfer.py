@@ -24,15 +24,31 @@ import numpy as np
 import pytest
 
 from icub_aff_sim.cli import main
-from icub_aff_sim.dataset import trials_table, views_table, write_trials_part, write_views
+from icub_aff_sim.dataset import (
+    shape_views,
+    trials_table,
+    views_table,
+    write_trials_part,
+    write_views,
+)
 from icub_aff_sim.evaluation import (
     AffordanceRows,
     action_only_accuracy,
     measured_success,
     measured_success_counts,
+    view_selection,
 )
-from icub_aff_sim.learning import evaluate_run, model_path, transfer_path, transfer_runs
-from icub_aff_sim.vocabulary import DESCRIPTORS
+from icub_aff_sim.learning import (
+    evaluate_run,
+    learning_data,
+    load_views,
+    model_path,
+    object_views,
+    trained_network,
+    transfer_path,
+    transfer_runs,
+)
+from icub_aff_sim.vocabulary import DESCRIPTORS, NETWORK_DESCRIPTORS
 
 ROOT = Path(__file__).parents[1]
 ACTIONS = ("tapFromRight", "tapFromLeft", "draw", "push")
@@ -294,10 +310,6 @@ def test_the_robots_stick_wedges_read_as_a_curled_hand(real_run):
     stick's 0.54 against the 0 of 20 draws it made, and why silhouettes like the robot's
     put a stick's draw selection near 0.54 whatever it measured (issue 7;
     benchmarks/oracle_views.py)."""
-    from icub_aff_sim.dataset import shape_views
-    from icub_aff_sim.evaluation import view_selection
-    from icub_aff_sim.learning import learning_data, load_views, object_views, trained_network
-    from icub_aff_sim.vocabulary import NETWORK_DESCRIPTORS
 
     data = learning_data(real_run, write_cache=False)
     net = trained_network(real_run, "hand_100", data.hand, None)
