@@ -1,5 +1,6 @@
-"""The robot's own silhouettes through our pipeline: what issue 7's downstream must-shows
-would read if our tool views were exactly the real iCub's.
+"""The robot's own tool silhouettes, swapped in for ours, through issue 7's downstream checks.
+
+What those must-shows would read if our tool views were exactly the real iCub's.
 
 Issue 7 asks for tool silhouettes like the robot's (means within one published sd) and,
 on the same run, a hand-trained (HT) network whose strict draw selection of each tool is
