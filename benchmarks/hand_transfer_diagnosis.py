@@ -34,9 +34,7 @@ from icub_aff_sim.dataset import shape_views
 from icub_aff_sim.evaluation import _argmax_credit, criterion_met
 from icub_aff_sim.learning import learning_data, object_views, run_name, transfer_runs
 from icub_aff_sim.network import N_FEATURES, AffordanceNetwork
-from icub_aff_sim.vocabulary import DESCRIPTORS, TOOLS, Action
-
-NAMES = [d for d in DESCRIPTORS if d != "convexity_defects"]  # the network's 12
+from icub_aff_sim.vocabulary import NETWORK_DESCRIPTORS, TOOLS, Action
 
 
 def _cells(net: AffordanceNetwork, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -101,7 +99,7 @@ def _report(label: str, net: AffordanceNetwork, sim_hands: dict, real) -> None:
         print("    views (component 1, 2; cell): " + "  ".join(
             f"{sign * c[0]:+.1f},{c[1]:+.1f};{k}" for c, k in zip(comps, cells, strict=True)))
         contrib = _contributions(net, h, sign).mean(0)
-        print("    mean term of component 1: " + " ".join(f"{n} {x:+.1f}" for n, x in zip(NAMES, contrib, strict=True)))
+        print("    mean term of component 1: " + " ".join(f"{n} {x:+.1f}" for n, x in zip(NETWORK_DESCRIPTORS, contrib, strict=True)))
 
 
 def main() -> None:

@@ -72,12 +72,12 @@ def _per_view(run: Path, seed: int, who: str) -> None:
     per = view_selection(net, table, objects, "draw")
     print(f"  {who}: {int((per >= 0.5).sum())} of {len(per)} stick views selected "
           "for draw by most object views")
-    col = {d: NETWORK_DESCRIPTORS.index(d) for d in NETWORK_DESCRIPTORS}
+    col = NETWORK_DESCRIPTORS.index
     for i, share in enumerate(per):
         row = table[i]
-        along = row[col["nu30"]] if row[col["nu20"]] > row[col["nu02"]] else row[col["nu03"]]
-        print(f"    view {i:2d}: draw {share:.2f}   squareness {row[col['squareness']]:.2f}  "
-              f"eccentricity {row[col['eccentricity']]:.2f}  third moment along it {along:+.3f}")
+        along = row[col("nu30")] if row[col("nu20")] > row[col("nu02")] else row[col("nu03")]
+        print(f"    view {i:2d}: draw {share:.2f}   squareness {row[col('squareness')]:.2f}  "
+              f"eccentricity {row[col('eccentricity')]:.2f}  third moment along it {along:+.3f}")
 
 
 def main() -> None:
