@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from icub_aff_sim import numerics
 from icub_aff_sim.cli import main
 from icub_aff_sim.dataset import read_trials
 from icub_aff_sim.imagination import fingerprint
@@ -95,9 +96,14 @@ def test_views_made_by_another_simulator_are_rendered_again(run):
 
 def test_golden_predicted_effect_bins(run, capsys):
     out, _ = run
-    code = main(["regress", str(out), "--golden", str(GOLDEN), "--tolerance", "1e-3"])
+    # pinned numerics: the trials are the golden run's bit for bit, so every prediction is
+    # compared strictly; elsewhere the trials differ by numerical noise, judged as such
+    strict = ["--tolerance", "1e-6"] if numerics.status().pinned else []
+    code = main(["regress", str(out), "--golden", str(GOLDEN), *strict])
     printed = capsys.readouterr()
     assert code == 0, printed.out + printed.err
+    if strict:
+        assert "trials identical" in printed.out or "match" in printed.out
 
 
 def test_regress_lists_changed_predictions(run, tmp_path, capsys):
@@ -111,7 +117,7 @@ def test_regress_lists_changed_predictions(run, tmp_path, capsys):
     golden["predictions"][first]["bins"] = [(b + 1) % 5 for b in golden["predictions"][first]["bins"]]
     tampered.write_text(json.dumps(golden))
     assert text != tampered.read_text()
-    assert main(["regress", str(out), "--golden", str(tampered)]) == 1
+    assert main(["regress", str(out), "--golden", str(tampered), "--tolerance", "1e-6"]) == 1
     assert first in capsys.readouterr().out
 
 

@@ -93,7 +93,7 @@
                     <inertial pos="-0.000574158 0.113511 -0.0075392" mass="1.50691" fullinertia="0.00680478 0.00634736 0.00478116 -1.60267e-05 7.28166e-05 0.000292091" />
                     <joint name="neck_yaw" class="neck" axis="0 1 0" range="-0.872665 0.872665" />
                     <geom class="visual" mesh="sim_sea_2-5_head_prt-binary" pos="0 -0.067153 -0.0295008" />
-                    <camera name="eye" pos="0.0364247 0.102175 0.0467002" quat="4.58897e-16 -2.61819e-16 1 2.11752e-16" fovy="57.4345" />
+                    <camera name="eye" pos="0.0364247 0.102175 0.0467002" quat="0 0 1 0" fovy="57.4345" />
                   </body>
                 </body>
               </body>
@@ -101,24 +101,24 @@
                 <inertial pos="-0.008985 -3.3e-05 -0.0088998" mass="0.114882" fullinertia="0.01 0.01 0.01 -1.77064e-08 3.55951e-06 6.57597e-08" />
                 <joint name="l_shoulder_pitch" class="arm" axis="0.965926 0 0.258819" range="-1.66679 0.174533" />
                 <geom class="visual" mesh="sim_sea_2-5_l_shoulder_1_prt-binary" pos="-0.120257 0 -0.032223" />
-                <body name="l_shoulder_2" pos="-0.013671 0 0.0085204" quat="0.707107 0.183013 2.77556e-17 -0.683013" gravcomp="1">
+                <body name="l_shoulder_2" pos="-0.013671 0 0.0085204" quat="0.707107 0.183013 0 -0.683013" gravcomp="1">
                   <inertial pos="0.0214746 0.000268958 -0.0194107" mass="0.238162" fullinertia="0.01 0.01 0.01 1.19701e-07 -1.29687e-05 1.20112e-06" />
-                  <joint name="l_shoulder_roll" class="arm" axis="-0.258819 2.02852e-17 0.965926" range="0 2.80649" />
+                  <joint name="l_shoulder_roll" class="arm" axis="-0.258819 0 0.965926" range="0 2.80649" />
                   <geom class="visual" mesh="sim_sea_2-5_l_shoulder_2_prt-binary" pos="-0.106587 1.10801e-07 -0.0407434" />
                   <body name="l_shoulder_3" pos="0.0253143 1.11636e-07 -0.00540062" quat="0.991445 -0.126079 9.78946e-09 -0.0337826" gravcomp="1">
                     <inertial pos="0.0267984 -1.6e-05 0.0146957" mass="0.35913" fullinertia="0.01 0.01 0.01 -2.22441e-07 -4.95846e-05 1.07538e-07" />
-                    <joint name="l_shoulder_yaw" class="arm" axis="0.965926 2.22045e-16 0.258819" range="-0.645772 1.39626" />
+                    <joint name="l_shoulder_yaw" class="arm" axis="0.965926 0 0.258819" range="-0.645772 1.39626" />
                     <geom class="visual" mesh="sim_sea_2-5_l_upper_arm_prt-binary" pos="-0.131901 0 -0.0353428" />
-                    <body name="l_upper_arm" pos="0.0509301 0 0.0291758" quat="2.24739e-16 0.608761 -1.72448e-16 0.793353" gravcomp="1">
+                    <body name="l_upper_arm" pos="0.0509301 0 0.0291758" quat="0 0.608761 0 0.793353" gravcomp="1">
                       <inertial pos="-0.006121 -0.000189 0.0293684" mass="0.746799" fullinertia="0.000509731 0.00067086 0.000601202 -6.90767e-07 1.20048e-05 3.11833e-06" />
-                      <geom class="visual" mesh="sim_sea_2-5_l_elbow_prt-binary" pos="-0.015 0 -0.1933" quat="4.00899e-16 -0.608761 -3.0762e-16 -0.793353" />
-                      <body name="l_elbow_1" pos="0 0.0339999 0.07926" quat="4.85789e-17 -0.608761 -3.72759e-17 -0.793353" gravcomp="1">
+                      <geom class="visual" mesh="sim_sea_2-5_l_elbow_prt-binary" pos="-0.015 0 -0.1933" quat="0 -0.608761 0 -0.793353" />
+                      <body name="l_elbow_1" pos="0 0.0339999 0.07926" quat="0 -0.608761 0 -0.793353" gravcomp="1">
                         <inertial pos="0.00673913 0.0303019 -0.00465769" mass="0.267903" fullinertia="0.01 0.01 0.01 -7.37159e-06 1.04505e-05 3.9319e-06" />
-                        <joint name="l_elbow" class="arm" axis="2.22045e-16 -1 0" range="0.261799 1.85005" />
+                        <joint name="l_elbow" class="arm" axis="0 -1 0" range="0.261799 1.85005" />
                         <geom class="visual" mesh="sim_sea_2-5_l_elbow_prosup_prt-binary" pos="-0.25939 0.0339999 -0.0850326" />
                         <body name="l_forearm" pos="0.0384624 0.0339999 -0.00522317" gravcomp="1">
                           <inertial pos="0.0404512 -0.000686 0.00532363" mass="0.636185" fullinertia="0.000371447 0.000674229 0.000557115 4.34562e-06 -0.000105871 4.05222e-06" />
-                          <joint name="l_wrist_prosup" class="arm" axis="0.965926 2.22045e-16 0.258819" range="-1.0472 1.0472" />
+                          <joint name="l_wrist_prosup" class="arm" axis="0.965926 0 0.258819" range="-1.0472 1.0472" />
                           <geom class="visual" mesh="sim_sea_2-5_l_forearm_prt-binary" pos="-0.296887 0 -0.0795506" />
                           <geom class="collision" mesh="sim_sea_2-5_l_forearm_prt-binary" pos="-0.296887 0 -0.0795506" />
                           <body name="l_wrist_1" pos="0.103428 7e-06 0.0254875" gravcomp="1">
@@ -128,12 +128,12 @@
                             <geom class="collision" mesh="sim_sea_2-5_l_wrist_pitch_prt-binary" pos="-0.400315 -7e-06 -0.105038" />
                             <body name="l_hand" pos="-0.000634106 -0.0194999 0.00236652" gravcomp="1">
                               <inertial pos="0.064768 0.0056304 0.0226602" mass="0.247806" fullinertia="0.01 0.01 0.01 2.96453e-06 -3.68906e-05 2.06885e-05" />
-                              <joint name="l_wrist_yaw" class="arm" axis="-2.22045e-16 1 0" range="-0.349066 0.436332" />
+                              <joint name="l_wrist_yaw" class="arm" axis="0 1 0" range="-0.349066 0.436332" />
                               <body name="l_hand_palm_link" pos="0.08606 -0.00109 0.02214" quat="0.698401 -0.698401 -0.110616 -0.110616" gravcomp="1">
                                 <inertial pos="-0.0278032 0.00764863 0.00279504" mass="0.100139" fullinertia="0.01 0.01 0.01 2.94756e-06 -1.5326e-06 -6.15953e-07" />
                                 <geom class="visual" mesh="sim_l_hand_palm_naked_prt" />
                                 <geom class="collision" mesh="sim_l_hand_palm_naked_prt" />
-                                <body name="l_hand_index_proximal_link" pos="-0.0196675 -0.0127212 0.006" quat="6.11741e-17 0.999048 -0.0436194 -2.67092e-18" gravcomp="1">
+                                <body name="l_hand_index_proximal_link" pos="-0.0196675 -0.0127212 0.006" quat="0 0.999048 -0.0436194 0" gravcomp="1">
                                   <inertial pos="0.0121721 0.00675112 -0.00219942" mass="0.010775" fullinertia="7.70763e-07 1.42328e-06 1.74226e-06 -3.23285e-07 -2.32188e-07 1.17928e-08" />
                                   <joint name="l_hand_index_adduction_joint" class="finger" axis="0 0 1" range="0 0.174533" />
                                   <geom class="visual" mesh="sim_l_hand_metacarpus_index_prt" pos="0.00571342 0.00919252 0.007" />
@@ -187,7 +187,7 @@
                                     </body>
                                   </body>
                                 </body>
-                                <body name="l_hand_medium_medial_link" pos="0.015 0.008 0.0045" quat="6.12323e-17 1 0 0" gravcomp="1">
+                                <body name="l_hand_medium_medial_link" pos="0.015 0.008 0.0045" quat="0 1 0 0" gravcomp="1">
                                   <inertial pos="0.0146927 0.008 -0.00419762" mass="0.0132526" fullinertia="6.0879e-07 1.36966e-06 1.46503e-06 2.74695e-11 -1.03755e-08 -6.73326e-12" />
                                   <joint name="l_hand_medium_proximal_joint" class="finger" axis="0 -1 0" range="0 1.65806" />
                                   <geom class="visual" mesh="sim_l_hand_prox_medium_finger_prt" pos="-0.00325 0.008 0.0045" />
@@ -199,7 +199,7 @@
                                     <geom class="collision" mesh="sim_l_hand_distal_medium_finger_prt" pos="-0.003 0 0.003" />
                                   </body>
                                 </body>
-                                <site name="palm" pos="-0.0296254 -0.000745062 -0.0044668" quat="0.999657 8.55468e-17 -3.33258e-19 0.026177" />
+                                <site name="palm" pos="-0.0296254 -0.000745062 -0.0044668" quat="0.999657 0 0 0.026177" />
                                 <site name="tool_mount" pos="-0.005 0 -0.022" quat="0.707107 -0.707107 0 0" />
                               </body>
                             </body>

@@ -115,11 +115,13 @@ def icub_urdf_for_mujoco(robot: str, discard_visual: bool = True) -> str:
     return text
 
 
-def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...], data: tuple[str, ...] = ()) -> str:
+def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...], data: tuple[str, ...] = (),
+                numerics: bool = False) -> str:
     """A digest of the code of this package's ``modules`` (names under icub_aff_sim), its
     package ``data`` files (names under icub_aff_sim/data), every MJCF file under
-    :func:`assets_dir` and the installed versions of ``dists``: what a stage's results
-    depend on beyond its config. 16 hex digits."""
+    :func:`assets_dir`, the installed versions of ``dists`` and, with ``numerics``, the
+    process's numeric kernels and platform (numerics.NumericsStatus.identity): what a
+    stage's results depend on beyond its config. 16 hex digits."""
     import hashlib
     from importlib import metadata
 
@@ -134,4 +136,8 @@ def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...], data: tuple[st
             h.update(f"{dist} {metadata.version(dist)}\0".encode())
         except metadata.PackageNotFoundError:
             h.update(f"{dist} none\0".encode())
+    if numerics:
+        from .numerics import status
+
+        h.update(f"numerics {status().identity()}\0".encode())
     return h.hexdigest()[:16]

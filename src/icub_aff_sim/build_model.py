@@ -83,9 +83,12 @@ JOINT_CLASSES: dict[str, tuple[str, ...]] = {
 
 
 def _fmt(values, digits: int = 6) -> str:
+    """Numbers at ``digits`` significant digits; rounding residue (|v| < 1e-12, e.g. the
+    zero components of a quaternion, whose last bits follow the CPU's libm) as 0, so the
+    generated files are the same on every machine."""
     out = []
     for v in np.atleast_1d(np.asarray(values, dtype=float)):
-        s = f"{v:.{digits}g}"
+        s = f"{0.0 if abs(v) < 1e-12 else v:.{digits}g}"
         if s in ("-0", "-0.0"):
             s = "0"
         out.append(s)

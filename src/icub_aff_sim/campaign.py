@@ -45,7 +45,7 @@ from .dataset import (
     trials_table,
     write_trajectories_part,
 )
-from .errors import ConfigError, DatasetError, Interrupted
+from .errors import ConfigError, DatasetError, Interrupted, SimulationError
 from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from .trial import TrialRunner, TrialSpec
 from .vocabulary import manipulator
@@ -309,7 +309,9 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
             _init_worker(noise, record, family_dir)  # Ray handles its workers' signals
 
         def ready(self):
-            return True
+            from .numerics import status
+
+            return status().identity()
 
         def run(self, batch):
             return [_run_one(s) for s in batch]
@@ -321,8 +323,16 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     idle: list = []
     last_alive = time.monotonic()
 
+    from .numerics import pinned_variables, status
+
+    # Ray starts its worker processes with these variables, so they compute with the
+    # driver's numerics; a node whose numerics still differ (another CPU architecture, a
+    # libc) is refused below rather than mixed into the run.
+    numerics = status().identity()
+    options = {"runtime_env": {"env_vars": pinned_variables()}} if status().pinned else {}
+
     def start_actor() -> None:
-        actor = Worker.remote(noise, record, family_dir)
+        actor = Worker.options(**options).remote(noise, record, family_dir)
         starting[actor.ready.remote()] = actor
 
     def kill(actor) -> None:
@@ -367,10 +377,15 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
                 if ref in starting:
                     actor = starting.pop(ref)
                     try:
-                        ray.get(ref)
+                        theirs = ray.get(ref)
                     except lost_errors:
                         lose(None)  # never came up: ask for another
                         continue
+                    if theirs != numerics:
+                        raise SimulationError(
+                            f"a Ray worker computes with other numerics ({theirs}) than this "
+                            f"driver ({numerics}): its trials would differ in the last bits; "
+                            "run the campaign on nodes of one architecture and libc")
                     idle.append(actor)
                     continue
                 actor, batch = busy.pop(ref)

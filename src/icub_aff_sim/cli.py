@@ -517,36 +517,71 @@ def _cmd_select(args: argparse.Namespace) -> int:
 
 
 def _cmd_regress(args: argparse.Namespace) -> int:
-    """Compare predicted effect bins and posteriors with a golden file.
+    """Compare predicted effect bins and the effects behind them with a golden file.
 
     Predict the effect bins and view-averaged posteriors of every manipulator x object
     of the run's trials x every action, with the networks trained on all hand rows and
-    on all tool rows, and compare them with FILE: every changed prediction is listed and
-    the exit status is 1 if any changed beyond the tolerance. --update rewrites FILE
-    instead.
+    on all tool rows, summarise each cell's effects and keep each trial's, and compare
+    them with FILE. Trials that differ from the golden run's by numerical noise only
+    (another CPU's kernels, a 1e-9 m nudge: contacts amplify it) are told from a
+    simulator change by pairing each trial with its golden one: noise moves trials in no
+    preferred direction, and moves few of the trials the golden file's noise probe found
+    stable; predictions that moved within that noise are listed but not counted. Exit
+    status 1 if anything changed. --tolerance compares the predictions strictly,
+    whatever the trials. --update rewrites FILE instead, with its noise probe (a campaign
+    run's ok trials simulated once more with the object nudged by 1e-9 m).
 
-    example: icub-aff-sim regress runs/smoke --golden tests/data/smoke_golden.json
+    example: icub-aff-sim regress runs/paper --golden tests/data/paper_golden.json
     """
     from .regression import compare_golden, read_golden, regression_predictions, write_golden
     from .rundir import check_output_file
 
-    if not args.tolerance >= 0:
+    if args.tolerance is not None and not args.tolerance >= 0:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
     if args.update:
         check_output_file(args.golden, "--golden")
-    current = regression_predictions(args.run, **_overrides(args))
+    if args.workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    golden = None if args.update else read_golden(args.golden)
+    probe = None
+    if args.update:
+        from .progress import Progress
+        from .regression import noise_probe
+
+        bar: list[Progress] = []
+
+        def advance(done: int, total: int) -> None:  # "regress: noise probe 120/475 ..."
+            if not bar:
+                bar.append(Progress(total, "regress: noise probe", unit="trial"))
+            bar[0].update(done - bar[0].done)
+
+        probe = noise_probe(args.run, args.workers, progress=advance)
+        if bar:
+            bar[0].close()
+    current = regression_predictions(args.run, probe=probe, **_overrides(args))
     n = len(current["predictions"])
     if args.update:
         write_golden(args.golden, current)
-        print(f"wrote {args.golden}: {n} predictions")
+        stable = "" if probe is None else (
+            f"; noise probe: {sum(v < 1e-9 for v in probe.values())} of {len(probe)} trials "
+            "do not amplify numerical noise")
+        print(f"wrote {args.golden}: {n} predictions, {len(current['effects'])} cells' "
+              f"effects{stable}")
         return 0
-    changes = compare_golden(current, read_golden(args.golden), args.tolerance)
-    if changes:
-        print(f"{len(changes)} changes against {args.golden} (tolerance {args.tolerance:g}):")
-        for c in changes:
+    report = compare_golden(current, golden, args.tolerance)
+    mode = "strict" if args.tolerance is not None else "noise-aware"
+    if report.changes:
+        print(f"{len(report.changes)} changes against {args.golden} ({mode}):")
+        for c in report.changes:
             print(f"  {c}")
         return 1
-    print(f"all {n} predictions match {args.golden} (tolerance {args.tolerance:g})")
+    if report.noise:
+        print(f"no change against {args.golden}: {report.noise[0]}")
+        for c in report.noise[1:]:
+            print(f"  noise: {c}")
+        return 0
+    print(f"all {n} predictions match {args.golden} ({mode}"
+          f"{', trials identical' if report.trials_identical else ''})")
     return 0
 
 
@@ -587,8 +622,12 @@ def _add_learning_commands(sub) -> None:
     p = _command(sub, "regress", _cmd_regress, run=True)
     p.add_argument("--golden", type=Path, required=True, metavar="FILE", help="golden JSON file")
     p.add_argument("--update", action="store_true", help="rewrite the golden file")
-    p.add_argument("--tolerance", type=float, default=1e-6,
-                   help="largest accepted change of a posterior probability (default 1e-6)")
+    p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
+                   help="with --update: worker processes of the noise probe (default: all CPUs)")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="compare the predictions strictly: the largest accepted change of a "
+                   "posterior probability (e.g. 1e-6); without it, predictions that moved "
+                   "only because the trials differ by numerical noise are not counted")
     _add_data_options(p)
 
 
@@ -688,6 +727,41 @@ def _cmd_view(args: argparse.Namespace) -> int:
     os._exit(0)
 
 
+def _cmd_numerics(args: argparse.Namespace) -> int:
+    """Show the numeric kernels trials are computed with here, or the variables that pin them.
+
+    Trials are the same bit for bit on every x86-64 CPU when OpenBLAS runs its Sandybridge
+    kernels on one thread, glibc's libm its plain (not FMA) variants and NumPy its
+    baseline loops. The command line pins them by itself; a Python program that runs
+    trials must be started with the variables --env prints (they act when a process
+    starts). Exit status 1 when this process is not pinned (beyond x86-64: always).
+
+    example: eval "$(icub-aff-sim numerics --env)" && python my_campaign.py
+    """
+    import json
+    import shlex
+
+    from .numerics import pinned_variables, status, unpinned_note
+
+    if args.env:
+        for key, value in pinned_variables().items():
+            print(f"export {key}={shlex.quote(value)}")
+        return 0
+    s = status()
+    if args.json:
+        print(json.dumps({**s.as_dict(), "identity": s.identity()}, indent=2))
+    else:
+        print(f"machine {s.machine}, {s.libc}")
+        print(f"BLAS: {'; '.join(s.blas) or 'none found'}")
+        print(f"NumPy dispatch above its baseline: {' '.join(s.numpy_dispatch) or 'none'}")
+        print(f"libm: {s.libm} variants")
+        print(f"pinned: {'yes' if s.pinned else 'no'} ({s.identity()})")
+        note = unpinned_note()
+        if note:
+            print(note)
+    return 0 if s.pinned else 1
+
+
 def _add_replay_commands(sub) -> None:
     p = _command(sub, "replay", _cmd_replay, run=True)
     p.add_argument("trial_id", metavar="TRIAL_ID", help="e.g. rake-pear-draw-000")
@@ -781,6 +855,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_learning_commands(sub)
     _add_transfer_command(sub)
     _add_replay_commands(sub)
+    p = _command(sub, "numerics", _cmd_numerics)
+    p.add_argument("--env", action="store_true",
+                   help="print the pinned variables as shell export lines")
+    p.add_argument("--json", action="store_true", help="print the measured state as JSON")
     return parser
 
 
@@ -796,6 +874,13 @@ def _use_run_family(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line; run as a program (``argv`` None) it first makes sure its process
+    computes with the pinned numeric kernels (numerics.reexec_pinned), so its trials are
+    the same on every x86-64 CPU."""
+    if argv is None:
+        from .numerics import reexec_pinned
+
+        reexec_pinned()
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -713,11 +713,12 @@ _VIEW_MODULES = ("imagination", "eye", "features", "scene", "props", "postures",
 
 def fingerprint() -> str:
     """What decides the views beyond a config (:func:`assets.fingerprint` of
-    :data:`_VIEW_MODULES`): a run's views are rendered again when it changes, so a
+    :data:`_VIEW_MODULES` and the process's numerics): a run's views are rendered again when it changes, so a
     simulator change is never hidden behind views made before it."""
     from .assets import fingerprint as digest
 
-    return digest(_VIEW_MODULES, ("mujoco", "icub-models"), data=(TOOL_TOWARD_EYE_POSES_FILE,))
+    return digest(_VIEW_MODULES, ("mujoco", "icub-models"), data=(TOOL_TOWARD_EYE_POSES_FILE,),
+                  numerics=True)
 
 
 def write_imagination(result: Imagination, out_dir) -> None:

@@ -32,6 +32,7 @@ from .control import (
 )
 from .dataset import TrialStatus
 from .errors import IcubAffSimError, UnsafeActionError
+from .numerics import note_unpinned
 from .postures import ARM_HOME_DEG, FINGER_JOINTS, FINGER_LIMITS_DEG, hand_posture
 from .scene import TABLE_X, TABLE_Y, TABLE_Z, Scene, build_scene
 from .vocabulary import manipulator
@@ -66,16 +67,18 @@ EXTENSION_RESOLUTION = 0.002
 #: The package's modules whose code decides a trial's physics (campaign scheduling and
 #: the readers are not among them: they change no trial).
 SIMULATOR_MODULES = ("trial", "scene", "props", "control", "actions", "postures", "vocabulary",
-                     "family")
+                     "family", "numerics")
 
 
 def simulator_fingerprint() -> str:
     """What simulates the trials beyond a config (:func:`assets.fingerprint` of
-    :data:`SIMULATOR_MODULES`, the MJCF files, MuJoCo, mink and icub-models): recorded in
+    :data:`SIMULATOR_MODULES`, the MJCF files, MuJoCo, mink, icub-models, NumPy, DAQP and
+    the process's numerics, numerics.NumericsStatus.identity): recorded in
     a run's manifest, so trials of two simulators are never mixed in one run."""
     from .assets import fingerprint
 
-    return fingerprint(SIMULATOR_MODULES, ("mujoco", "mink", "icub-models"))
+    return fingerprint(SIMULATOR_MODULES, ("mujoco", "mink", "icub-models", "numpy", "daqp"),
+                       numerics=True)
 
 
 def _unreachable_reason(point, err) -> str:
@@ -330,6 +333,7 @@ class TrialRunner:
     """Runs trials, reusing one compiled scene per (manipulator, object) in this process."""
 
     def __init__(self, noise: NoiseConfig | None = None):
+        note_unpinned()  # a process not started with the pinned numerics: say so, once
         self.noise = noise or NoiseConfig()
         self._scenes: dict[tuple[str, str], tuple[Scene, CartesianController, dict]] = {}
         # per scene: its controller and the object's nominal parameters and geoms

@@ -1,0 +1,127 @@
+"""The pinned numeric kernels: the same trials whatever the CPU's own kernels would be."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from icub_aff_sim import numerics
+from icub_aff_sim.dataset import read_trials
+
+x86_only = pytest.mark.skipif(not numerics.is_x86_64(), reason="the pinned kernels are x86-64's")
+
+# One trial of each kind of manipulator and four actions: a curled hand, a straight hand,
+# two tools; the paper config's noise.
+CONFIG = """
+[experiment]
+name = "kernels"
+seed = 2017
+[campaign]
+manipulators = ["bent", "hook"]
+objects = ["pear"]
+actions = ["tapFromRight", "push"]
+repetitions = 1
+[noise]
+vision_sd = [0.014, 0.035]
+tracking_sd = [0.007, 0.006]
+finger_sd = 7.0
+grasp_yaw_sd = 8.0
+"""
+PINNED_KEYS = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "NPY_DISABLE_CPU_FEATURES",
+               "GLIBC_TUNABLES", numerics.MARKER, numerics.NOTED)
+
+
+def _collect(tmp_path: Path, name: str, **env) -> tuple[list[dict], str]:
+    """The CLI's trials and simulator fingerprint in a fresh process started with ``env``
+    on top of a clean environment (none of the pinned variables)."""
+    config = tmp_path / "kernels.toml"
+    config.write_text(CONFIG)
+    base = {k: v for k, v in os.environ.items() if k not in PINNED_KEYS}
+    out = tmp_path / name
+    subprocess.run([sys.executable, "-c", "import sys; from icub_aff_sim.cli import main; "
+                    "sys.exit(main())", "collect", "--config", str(config), "--out", str(out),
+                    "--workers", "1", "--quiet"], env={**base, **env}, check=True,
+                   capture_output=True)
+    rows = read_trials(out).drop_columns(["sim_time"]).to_pylist()
+    return rows, json.loads((out / "manifest.json").read_text())["simulator"]
+
+
+@x86_only
+def test_the_command_line_gives_the_same_trials_under_any_blas_kernel(tmp_path):
+    default, fp_default = _collect(tmp_path, "default")
+    nehalem, fp_nehalem = _collect(tmp_path, "nehalem", OPENBLAS_CORETYPE="Nehalem",
+                                   NPY_DISABLE_CPU_FEATURES="X86_V3")
+    assert len(default) == 4 and [r["status"] for r in default].count("ok") >= 3
+    assert nehalem == default  # every column, bit for bit
+    assert fp_nehalem == fp_default
+    # the same kernel choice without the pin is another machine: other bits, other
+    # fingerprint (this is what the pin removes; 45 of 48 paper trials move)
+    native, fp_native = _collect(tmp_path, "native", OPENBLAS_CORETYPE="Nehalem",
+                                 ICUB_AFF_SIM_NUMERICS="native")
+    assert fp_native != fp_default
+    assert [r["trial_id"] for r in native] == [r["trial_id"] for r in default]
+    assert any(a["dx"] != b["dx"] for a, b in zip(native, default, strict=True))
+
+
+@x86_only
+def test_the_suite_itself_runs_pinned():
+    s = numerics.status()
+    assert s.pinned, s.problems()
+    assert s.libm == "plain" and s.numpy_dispatch == ()
+    assert all(" Sandybridge" in b for b in s.blas)
+    assert s.identity().startswith("x86_64 glibc") and "pinned:Sandybridge" in s.identity()
+
+
+def test_the_pinned_environment_keeps_other_glibc_tunables():
+    env = numerics.pinned_environment({"GLIBC_TUNABLES": "glibc.malloc.arena_max=2:"
+                                       "glibc.cpu.hwcaps=-AVX512F", "HOME": "/h"})
+    if not numerics.is_x86_64():
+        assert "OPENBLAS_CORETYPE" not in env
+        return
+    assert env["GLIBC_TUNABLES"] == "glibc.malloc.arena_max=2:glibc.cpu.hwcaps=-AVX512F,-FMA,-FMA4"
+    assert env["OPENBLAS_CORETYPE"] == "Sandybridge" and env["OPENBLAS_NUM_THREADS"] == "1"
+    assert env["HOME"] == "/h"
+    again = numerics.pinned_environment(env)
+    assert again == env  # idempotent: a pinned process is not started once more
+    assert numerics.pinned_environment({numerics.MARKER: "native"}) == {numerics.MARKER: "native"}
+
+
+@x86_only
+def test_a_library_user_who_did_not_pin_is_told_once(tmp_path):
+    base = {k: v for k, v in os.environ.items() if k not in PINNED_KEYS}
+    code = ("import warnings, numpy; warnings.simplefilter('always')\n"
+            "from icub_aff_sim.trial import TrialRunner\n"
+            "from icub_aff_sim import numerics\n"
+            "with warnings.catch_warnings(record=True) as w:\n"
+            "    TrialRunner(); TrialRunner()\n"
+            "print(sum(issubclass(x.category, numerics.NumericsWarning) for x in w))\n"
+            "print(numerics.status().libm, numerics.status().pinned)\n")
+    out = subprocess.run([sys.executable, "-c", code], env=base, capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out[0] == "1"  # once, not per runner
+    assert out[2] == "False"
+    cpu = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").exists() else ""
+    if re.search(r"\bfma\b", cpu) and re.search(r"\bavx2\b", cpu):
+        assert out[1] == "fma"  # the probes see glibc's FMA variants on such a CPU
+    pinned = subprocess.run([sys.executable, "-c", code], env=numerics.pinned_environment(base),
+                            capture_output=True, text=True, check=True).stdout.split()
+    assert pinned == ["0", "plain", "True"]
+
+
+def test_numerics_command_prints_the_variables(capsys):
+    from icub_aff_sim.cli import main
+
+    assert main(["numerics", "--env"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    if numerics.is_x86_64():
+        assert "export OPENBLAS_CORETYPE=Sandybridge" in lines
+        assert "export GLIBC_TUNABLES=glibc.cpu.hwcaps=-FMA,-FMA4" in lines or any(
+            line.startswith("export GLIBC_TUNABLES=") and "-FMA,-FMA4" in line for line in lines)
+    code = main(["numerics", "--json"])
+    state = json.loads(capsys.readouterr().out)
+    assert code == (0 if state["pinned"] else 1)
+    assert state["machine"] and state["identity"]
