@@ -10,22 +10,14 @@ from pathlib import Path
 
 import pytest
 
+from configs import campaign_toml
 from icub_aff_sim.campaign import run_campaign, trial_seed, trial_specs
 from icub_aff_sim.cli import main
 from icub_aff_sim.config import config_from_table, load_config, parse_config
 from icub_aff_sim.dataset import read_trials
 from icub_aff_sim.trial import simulator_fingerprint
 
-TINY = """
-[experiment]
-name = "tiny"
-seed = 3
-[campaign]
-manipulators = ["straight", "rake"]
-objects = ["ylego"]
-actions = ["tapFromLeft", "draw"]
-repetitions = 1
-"""
+TINY = campaign_toml("tiny", 3, ["straight", "rake"], ["ylego"], ["tapFromLeft", "draw"])
 
 
 @pytest.fixture(scope="module")

@@ -9,28 +9,16 @@ from pathlib import Path
 
 import pytest
 
+from configs import campaign_toml
 from icub_aff_sim import numerics
 from icub_aff_sim.dataset import read_trials
 
 x86_only = pytest.mark.skipif(not numerics.is_x86_64(), reason="the pinned kernels are x86-64's")
 
-# One trial of each kind of manipulator and four actions: a curled hand, a straight hand,
-# two tools; the paper config's noise.
-CONFIG = """
-[experiment]
-name = "kernels"
-seed = 2017
-[campaign]
-manipulators = ["bent", "hook"]
-objects = ["pear"]
-actions = ["tapFromRight", "push"]
-repetitions = 1
-[noise]
-vision_sd = [0.014, 0.035]
-tracking_sd = [0.007, 0.006]
-finger_sd = 7.0
-grasp_yaw_sd = 8.0
-"""
+# Four trials: a curled hand and a tool, a tap and a push each, with the robot's noise.
+CONFIG = campaign_toml("kernels", 2017, ["bent", "hook"], ["pear"], ["tapFromRight", "push"],
+                       extra="[noise]\nvision_sd = [0.014, 0.035]\ntracking_sd = [0.007, 0.006]\n"
+                       "finger_sd = 7.0\ngrasp_yaw_sd = 8.0\n")
 PINNED_KEYS = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "NPY_DISABLE_CPU_FEATURES",
                "GLIBC_TUNABLES", numerics.MARKER, numerics.NOTED)
 
