@@ -1,8 +1,16 @@
 """`regress` tells a simulator change from numerical noise (golden files with effects)."""
 
 import numpy as np
+import pytest
 
-from icub_aff_sim.regression import CELL_Z, GOLDEN_FORMAT_VERSION, GROUP_Z, compare_golden
+from icub_aff_sim.errors import DatasetError
+from icub_aff_sim.regression import (
+    CELL_Z,
+    GOLDEN_FORMAT_VERSION,
+    GROUP_Z,
+    compare_golden,
+    read_golden,
+)
 
 MANIPULATORS = ("straight", "bent", "arched", "stick", "rake", "hook")
 OBJECTS = ("pear", "ylego")
@@ -147,3 +155,18 @@ def test_paired_stable_trials_moved_by_a_heavier_object_are_a_change():
     assert any(c.startswith("effects of object pear") and "do not amplify" in c
                for c in report.changes)
     assert not any("object ylego" in c for c in report.changes)
+
+
+@pytest.mark.parametrize("text, says", [
+    ('{"predictions": {}, "effects": []}', "'effects' is not an object"),
+    ('{"predictions": {}, "effects": {"a/b/c": {"n": 1, "mean": [0]}}}', "effects 'a/b/c'"),
+    ('{"predictions": {}, "trials": {"t": 5}}', "trial 't'"),
+    ('{"predictions": {}, "trials": {"t": [1, 2, 3, "x"]}}', "trial 't'"),
+    ('{"predictions": [], "trials": {}}', "'predictions' is not an object"),
+])
+def test_a_damaged_golden_file_is_refused_with_what_to_do(tmp_path, text, says):
+    path = tmp_path / "golden.json"
+    path.write_text(text)
+    with pytest.raises(DatasetError, match="rewrite it with --update") as err:
+        read_golden(path)
+    assert says in str(err.value)

@@ -186,10 +186,16 @@ class _NudgedRunner:
 _PROBE: _NudgedRunner | None = None
 
 
-def _probe_worker(noise, family_dir: str | None) -> None:
+def _probe_worker(noise, family_dir: str | None, pool: bool = False) -> None:
+    """One process's nudged runner; in a pool process Ctrl-C is the driver's to handle."""
     global _PROBE
+    import signal
+
     from .campaign import _init_worker
 
+    if pool:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _init_worker(noise, False, family_dir)  # one BLAS thread, the run's tool family
     _PROBE = _NudgedRunner(noise)
 
@@ -241,7 +247,7 @@ def noise_probe(run_dir: Path, workers: int = 1, progress=None) -> dict[str, flo
             take(_probe_batch(batch))
         return out
     with mp.get_context("spawn").Pool(workers, initializer=_probe_worker,
-                                      initargs=(config.noise, family)) as pool:
+                                      initargs=(config.noise, family, True)) as pool:
         for rows in pool.imap_unordered(_probe_batch, batches):
             take(rows)
     return out
@@ -480,7 +486,36 @@ def read_golden(path: Path) -> dict:
         raise DatasetError(f"golden file {path} is not readable JSON: {exc}") from None
     if not isinstance(data, dict) or "predictions" not in data:
         raise DatasetError(f"{path} is not a golden file of `icub-aff-sim regress`")
+    problem = _golden_problem(data)
+    if problem:
+        raise DatasetError(f"golden file {path} is damaged ({problem}): rewrite it with --update")
     return data
+
+
+def _numbers(v, n: tuple[int, ...]) -> bool:
+    return (isinstance(v, list) and len(v) in n
+            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v))
+
+
+def _golden_problem(data: dict) -> str | None:
+    """What is malformed in a parsed golden file's effects and trials, or None."""
+    effects, trials = data.get("effects"), data.get("trials")
+    if effects is not None:
+        if not isinstance(effects, dict):
+            return "'effects' is not an object"
+        for key, cell in effects.items():
+            if not (isinstance(cell, dict) and isinstance(cell.get("n"), int)
+                    and _numbers(cell.get("mean"), (2,)) and _numbers(cell.get("sd"), (2,))):
+                return f"effects {key!r} is not {{n, mean: [dx, dy], sd: [dx, dy]}}"
+    if trials is not None:
+        if not isinstance(trials, dict):
+            return "'trials' is not an object"
+        for key, row in trials.items():
+            if not _numbers(row, (4, 5)):
+                return f"trial {key!r} is not [init_x, init_y, dx, dy(, probe)]"
+    if not isinstance(data["predictions"], dict):
+        return "'predictions' is not an object"
+    return None
 
 
 __all__ = [
