@@ -113,3 +113,25 @@ def test_numerics_command_prints_the_variables(capsys):
     state = json.loads(capsys.readouterr().out)
     assert code == (0 if state["pinned"] else 1)
     assert state["machine"] and state["identity"]
+
+
+def test_beyond_x86_64_nothing_is_pinned_and_one_line_says_so(monkeypatch, capsys):
+    from icub_aff_sim import cli
+
+    arm = numerics.NumericsStatus("aarch64", "glibc 2.36", ("openblas 0.3.31 NEOVERSEN1",), (),
+                                  "unknown")
+    monkeypatch.setattr(numerics, "is_x86_64", lambda: False)
+    monkeypatch.setattr(numerics, "status", lambda: arm)
+    monkeypatch.setenv(numerics.NOTED, "")  # not yet said (and restored afterwards)
+    monkeypatch.setenv(numerics.MARKER, "")
+    assert numerics.pinned_environment({"HOME": "/h"}) == {"HOME": "/h"}
+    assert numerics.reexec_pinned(["python", "-c", "pass"]) is None  # no exec: nothing to pin
+    assert not arm.pinned and arm.problems() == ["a aarch64 machine (the pinned kernels are "
+                                                 "x86-64's)"]
+    assert "aarch64" in arm.identity() and "pinned" not in arm.identity()
+    cli._note_numerics("collect")
+    cli._note_numerics("collect")  # once per run: the workers inherit the flag
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1
+    assert err[0].startswith("icub-aff-sim collect: numerics: aarch64: trials are the same run "
+                             "to run on this machine, not bit for bit those of x86-64 machines")

@@ -873,6 +873,22 @@ def _use_run_family(args: argparse.Namespace) -> None:
         use_run_family(run)
 
 
+#: Commands that simulate trials or render views: told when this process's numerics are
+#: not the pinned ones (beyond x86-64, or ICUB_AFF_SIM_NUMERICS=native).
+SIMULATING = ("collect", "reproduce", "replay", "imagine", "regress")
+
+
+def _note_numerics(command: str) -> None:
+    """One line on stderr when trials here may differ from other machines' in the last
+    bits; the workers of this run inherit the flag that keeps them quiet."""
+    from .numerics import NOTED, unpinned_note
+
+    note = None if os.environ.get(NOTED) else unpinned_note()
+    if note:
+        print(f"icub-aff-sim {command}: {note}", file=sys.stderr)
+    os.environ[NOTED] = "1"
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command line; run as a program (``argv`` None) it first makes sure its process
     computes with the pinned numeric kernels (numerics.reexec_pinned), so its trials are
@@ -884,6 +900,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if args.command in SIMULATING:
+            _note_numerics(args.command)
         _use_run_family(args)
         return args.func(args)
     except Interrupted as exc:  # saved what it had: say so, and how to resume
