@@ -166,7 +166,7 @@ UNPINNED_EFFECT_TOLERANCE = 0.17
 def test_zero_new_noise_gives_the_noise_free_trials_bit_for_bit():
     golden = json.loads((DATA / "trials_before_noise.json").read_text())["rows"]
     runner = TrialRunner(QUIET)
-    pinned = numerics.status().pinned
+    pinned = numerics.status().tested  # pinned, with the MuJoCo the rows were made with
     for row in golden:
         s = TrialSpec(row["trial_id"], row["manipulator"], row["object"], row["action"],
                       row["repetition"], row["seed"])

@@ -135,3 +135,12 @@ def test_beyond_x86_64_nothing_is_pinned_and_one_line_says_so(monkeypatch, capsy
     assert len(err) == 1
     assert err[0].startswith("icub-aff-sim collect: numerics: aarch64: trials are the same run "
                              "to run on this machine, not bit for bit those of x86-64 machines")
+
+
+def test_the_tested_mujoco_is_the_locked_one():
+    lock = (Path(__file__).parents[1] / "requirements" / "test.lock").read_text()
+    assert f"\nmujoco=={numerics.TESTED_MUJOCO}\n" in lock  # a lock refresh must update both
+    other = numerics.NumericsStatus("x86_64", "glibc 2.36", ("openblas 0.3.31 Sandybridge",), (),
+                                    "plain", "4.0.2")
+    assert other.pinned and not other.tested
+    assert "MuJoCo 4.0.2, not the tested 4.0.1" in other.build_note()

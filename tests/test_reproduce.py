@@ -96,9 +96,10 @@ def test_views_made_by_another_simulator_are_rendered_again(run):
 
 def test_golden_predicted_effect_bins(run, capsys):
     out, _ = run
-    # pinned numerics: the trials are the golden run's bit for bit, so every prediction is
-    # compared strictly; elsewhere the trials differ by numerical noise, judged as such
-    strict = ["--tolerance", "1e-6"] if numerics.status().pinned else []
+    # pinned numerics and the tested MuJoCo: the trials are the golden run's bit for bit,
+    # so every prediction is compared strictly; elsewhere the trials differ by numerical
+    # noise, judged as such
+    strict = ["--tolerance", "1e-6"] if numerics.status().tested else []
     code = main(["regress", str(out), "--golden", str(GOLDEN), *strict])
     printed = capsys.readouterr()
     assert code == 0, printed.out + printed.err

@@ -45,6 +45,9 @@ OPENBLAS_CORETYPE = "Sandybridge"
 NUMPY_DISABLED = "X86_V3,X86_V4,AVX512_ICL,AVX512_SPR"
 #: glibc CPU features whose libm variants are not taken (FMA3 and AMD's FMA4).
 GLIBC_HWCAPS_OFF = ("-FMA", "-FMA4")
+#: The MuJoCo release the stored trials (tests/data) and the lock were made with; another
+#: build may round differently, so trials are then compared within a tolerance.
+TESTED_MUJOCO = "4.0.1"
 #: Set in a pinned environment; ``native`` there leaves the process as it was started.
 MARKER = "ICUB_AFF_SIM_NUMERICS"
 #: Set once the unpinned note was printed, so workers of the same run stay quiet.
@@ -137,6 +140,13 @@ class NumericsStatus:
     blas: tuple[str, ...]  #: per BLAS library: "openblas 0.3.31 Sandybridge x1"
     numpy_dispatch: tuple[str, ...]  #: NumPy's active dispatch targets above its baseline
     libm: str  #: "plain", "fma", or "unknown" (a libm whose probes match neither)
+    mujoco: str = TESTED_MUJOCO  #: the MuJoCo release loaded
+
+    @property
+    def tested(self) -> bool:
+        """Pinned, with the MuJoCo release the stored trials were made with: trials equal
+        the stored ones bit for bit."""
+        return self.pinned and self.mujoco == TESTED_MUJOCO
 
     @property
     def pinned(self) -> bool:
@@ -157,6 +167,13 @@ class NumericsStatus:
             out.append(f"libm's {self.libm} variants")
         return out
 
+    def build_note(self) -> str | None:
+        """One phrase when MuJoCo is another release than the tested one, else None."""
+        if self.mujoco == TESTED_MUJOCO:
+            return None
+        return (f"MuJoCo {self.mujoco}, not the tested {TESTED_MUJOCO}: trials may differ from "
+                "the stored ones in the last bits")
+
     def identity(self) -> str:
         """What a run's trials depend on here, for its fingerprint: the same on every
         pinned x86-64 machine with this glibc."""
@@ -168,7 +185,7 @@ class NumericsStatus:
     def as_dict(self) -> dict:
         return {"machine": self.machine, "libc": self.libc, "blas": list(self.blas),
                 "numpy_dispatch": list(self.numpy_dispatch), "libm": self.libm,
-                "pinned": self.pinned}
+                "mujoco": self.mujoco, "pinned": self.pinned, "tested": self.tested}
 
 
 def _libm_variant() -> str:
@@ -195,21 +212,29 @@ def _blas_kernels() -> tuple[str, ...]:
 def status() -> NumericsStatus:
     """Measure this process's numerics (imports NumPy; the BLAS thread count is the
     process's, before any threadpool limit)."""
+    from importlib import metadata
+
     import numpy  # noqa: F401  (loads the BLAS libraries threadpoolctl reports)
     from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     lib, ver = platform.libc_ver()
     dispatch = tuple(f for f in __cpu_dispatch__ if __cpu_features__.get(f))
     blas = tuple(b.rsplit(" x", 1)[0] for b in _blas_kernels())
+    try:
+        mujoco = metadata.version("mujoco")
+    except metadata.PackageNotFoundError:
+        mujoco = "none"
     return NumericsStatus(platform.machine().lower(), f"{lib or 'libc'} {ver or '?'}",
-                          blas, dispatch, _libm_variant())
+                          blas, dispatch, _libm_variant(), mujoco)
 
 
 def unpinned_note() -> str | None:
     """One line saying why this process's trials may differ from other machines', or None."""
     s = status()
-    if s.pinned or os.environ.get(MARKER) == "native":
+    if os.environ.get(MARKER) == "native":
         return None
+    if s.pinned:
+        return None if s.build_note() is None else f"numerics: {s.build_note()}"
     if not is_x86_64():
         return (f"numerics: {s.machine}: trials are the same run to run on this machine, not "
                 f"bit for bit those of x86-64 machines (pinned kernels are x86-64's)")
