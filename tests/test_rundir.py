@@ -81,6 +81,40 @@ def test_every_writer_on_a_locked_run_exits_2_with_the_holder(tmp_path, capsys):
         proc.wait()
 
 
+@pytest.mark.parametrize("kind", ["symlink", "hardlink", "folder", "loop"])
+def test_a_lock_that_is_not_a_file_of_the_run_is_never_written_through(tmp_path, capsys, kind):
+    outside = tmp_path / "precious.txt"
+    outside.write_text("keep me\n")
+    run = RunDir(tmp_path / "run")
+    run.trials_dir.mkdir(parents=True)
+    if kind == "symlink":
+        run.lock_path.symlink_to(outside)
+    elif kind == "hardlink":
+        os.link(outside, run.lock_path)
+    elif kind == "folder":
+        run.lock_path.mkdir()
+    else:
+        run.lock_path.symlink_to(run.lock_path.name)  # a link to itself
+    assert main(["evaluate", str(run.root)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and str(run.lock_path) in err and "run again" in err, err
+    assert outside.read_text() == "keep me\n"  # untouched, not truncated
+
+
+def test_deleting_the_lock_file_does_not_let_a_second_writer_in(tmp_path):
+    run = RunDir(tmp_path / "run")
+    proc = _holder(run.root)
+    try:
+        run.lock_path.unlink()  # the holder's lock file is gone ...
+        with pytest.raises(RunLockedError), run.lock("collect"):  # ... its lock on the run is not
+            pass
+    finally:
+        proc.kill()
+        proc.wait()
+    with run.lock("collect"):
+        pass
+
+
 @pytest.mark.parametrize(
     "text, message",
     [

@@ -461,6 +461,7 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
     trajectories: list[dict] = []
 
     def flush() -> None:
+        run.check_lock()  # a lock file removed under us: stop before writing beside another
         if trajectories:  # first: a trial row in RUN always has its trajectory
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
             write_trajectories_part(trajectories_table(trajectories),

@@ -126,14 +126,30 @@ def _upgrade_v1(raw: dict) -> dict:
 
 # --- the writer's lock -------------------------------------------------------------------
 
-#: Locks this process holds: resolved lock path -> [file object, depth].
+#: Locks this process holds: resolved lock path -> [file object, depth, folder fd, (dev, ino)].
 _HELD: dict[str, list] = {}
+#: errno values of a file system that cannot flock a folder (some network file systems).
+_NO_FOLDER_LOCK = (errno.EBADF, errno.EINVAL, errno.ENOLCK, errno.EOPNOTSUPP)
+
+
+def _read_nofollow(path: Path) -> str:
+    """The text of ``path`` if it is a regular file (never through a symbolic link)."""
+    import stat
+
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC | os.O_NONBLOCK)
+    except OSError:
+        return ""
+    with os.fdopen(fd, "rb") as f:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return ""
+        return f.read(4096).decode(errors="replace")
 
 
 def _holder(path: Path) -> str:
     try:
-        info = json.loads(path.read_text() or "{}")
-    except (OSError, ValueError):
+        info = json.loads(_read_nofollow(path) or "{}")
+    except ValueError:
         info = {}
     if not isinstance(info, dict) or "pid" not in info:
         return "another process (it left no pid)"
@@ -141,14 +157,49 @@ def _holder(path: Path) -> str:
     return f"pid {info['pid']} on {info.get('host', '?')}{what}"
 
 
+def _locked(path: Path, exc: OSError) -> RunLockedError:
+    return RunLockedError(f"{path.parent} is being written by {_holder(path)}; wait for it to "
+                          f"finish or stop it (its lock: {path})")
+
+
+def _open_lock_file(lock_path: Path) -> int:
+    """The lock file's descriptor, opened for writing only if it is a regular file of its
+    own inside the run: never through a symbolic link (which could point anywhere), a
+    hard link (another name of a file elsewhere) or onto a folder."""
+    import stat
+
+    try:
+        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+                     | os.O_NONBLOCK, 0o666)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise DatasetError(f"{lock_path} is a symbolic link: a run's lock is never followed "
+                               "out of the run; remove it (nothing holds it) and run again") from None
+        if exc.errno == errno.EISDIR:
+            raise DatasetError(f"{lock_path} is a folder, not a lock file: move it away and run "
+                               "again") from None
+        raise DatasetError(f"cannot open {lock_path}: {exc.strerror}") from None
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1:
+        os.close(fd)
+        what = "a hard link to another file" if stat.S_ISREG(st.st_mode) else "not a regular file"
+        raise DatasetError(f"{lock_path} is {what}: a run's lock is never written through it; "
+                           "remove it and run again")
+    os.set_blocking(fd, True)
+    return fd
+
+
 @contextmanager
 def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
     """Hold the exclusive lock at ``lock_path`` for the duration of the block.
 
+    Two locks: on the run's folder, which a second writer cannot remove while this one
+    holds it (deleting ``.lock`` defeats no one), and on the lock file, which says who
+    holds it; :func:`check_lock` tells a writer whose lock file was removed or replaced.
     Yields None, or the description of a stale holder it took over. Raises
     RunLockedError at once if a live process holds it.
     """
-    key = str(lock_path.resolve())
+    key = str(lock_path.parent.resolve() / lock_path.name)
     if key in _HELD:
         _HELD[key][1] += 1
         try:
@@ -157,15 +208,35 @@ def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
             _HELD[key][1] -= 1
         return
     lock_path.parent.mkdir(parents=True, exist_ok=True)
-    f = open(lock_path, "a+")  # noqa: SIM115 (held across the block)
+    try:
+        folder_fd: int | None = os.open(lock_path.parent, os.O_RDONLY | os.O_DIRECTORY
+                                        | os.O_CLOEXEC)
+    except OSError as exc:
+        raise DatasetError(f"cannot open {lock_path.parent}: {exc.strerror}") from None
+    try:
+        fcntl.flock(folder_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        os.close(folder_fd)
+        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise _locked(lock_path, exc) from None
+        if exc.errno not in _NO_FOLDER_LOCK:
+            raise DatasetError(f"cannot lock {lock_path.parent}: {exc.strerror}") from None
+        folder_fd = None  # the lock file alone, re-checked at each flush
+    try:
+        fd = _open_lock_file(lock_path)
+    except BaseException:
+        if folder_fd is not None:
+            os.close(folder_fd)
+        raise
+    f = os.fdopen(fd, "r+")
     try:
         fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as exc:
         f.close()
+        if folder_fd is not None:
+            os.close(folder_fd)
         if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise RunLockedError(f"{lock_path.parent} is being written by {_holder(lock_path)}; "
-                                 "wait for it to finish or stop it (its lock: "
-                                 f"{lock_path})") from None
+            raise _locked(lock_path, exc) from None
         raise DatasetError(f"cannot lock {lock_path}: {exc.strerror}") from None
     f.seek(0)
     previous = f.read().strip()
@@ -174,7 +245,8 @@ def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
     f.truncate()
     f.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "command": command}))
     f.flush()
-    _HELD[key] = [f, 1]
+    st = os.fstat(f.fileno())
+    _HELD[key] = [f, 1, folder_fd, (st.st_dev, st.st_ino)]
     try:
         yield stale
     finally:
@@ -184,6 +256,27 @@ def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
         f.flush()
         fcntl.flock(f.fileno(), fcntl.LOCK_UN)
         f.close()
+        if folder_fd is not None:
+            os.close(folder_fd)
+
+
+def check_lock(lock_path: Path) -> None:
+    """Raise DatasetError if the lock this process holds at ``lock_path`` was removed or
+    replaced (another writer could then take a new one) on a file system where the run's
+    folder cannot be locked; a no-op when it holds none, or holds the folder's lock."""
+    key = str(lock_path.parent.resolve() / lock_path.name)
+    held = _HELD.get(key)
+    if held is None or held[2] is not None:  # the folder's lock still keeps others out
+        return
+    try:
+        st = os.stat(lock_path, follow_symlinks=False)
+        same = (st.st_dev, st.st_ino) == held[3]
+    except OSError:
+        same = False
+    if not same:
+        raise DatasetError(f"{lock_path} was removed or replaced while this process held it: "
+                           "another writer may be using the run; stopped here (what was "
+                           "written before is saved: check who writes the run, then rerun)")
 
 
 # --- the run directory ---------------------------------------------------------------------
@@ -417,6 +510,10 @@ class RunDir:
         with writer_lock(self.lock_path, command) as stale:
             yield stale
 
+    def check_lock(self) -> None:
+        """Stop if this process's lock on the run was removed or replaced (see check_lock)."""
+        check_lock(self.lock_path)
+
     # trials
     def trials(self) -> pa.Table:
         """The trials table, read once and kept current by write_trials_part."""
@@ -468,4 +565,4 @@ def check_output_file(path: Path, flag: str = "--out") -> None:
 
 __all__ = ["FORMAT_VERSION", "Manifest", "RunDir", "RunLockedError", "ToolsDir", "ViewsDir", "as_run",
            "check_output_dir",
-           "check_output_file", "writer_lock"]
+           "check_lock", "check_output_file", "writer_lock"]
