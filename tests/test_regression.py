@@ -163,6 +163,10 @@ def test_paired_stable_trials_moved_by_a_heavier_object_are_a_change():
     ('{"predictions": {}, "trials": {"t": 5}}', "trial 't'"),
     ('{"predictions": {}, "trials": {"t": [1, 2, 3, "x"]}}', "trial 't'"),
     ('{"predictions": [], "trials": {}}', "'predictions' is not an object"),
+    ('{"predictions": {}, "settings": null}', "'settings' is not an object"),
+    ('{"predictions": {"q": {"bins": [1, 2]}}}', "prediction 'q'"),
+    ('{"predictions": {"q": {"bins": [1], "posterior": []}}}', "prediction 'q'"),
+    ('{"predictions": {"q": null}}', "prediction 'q'"),
 ])
 def test_a_damaged_golden_file_is_refused_with_what_to_do(tmp_path, text, says):
     path = tmp_path / "golden.json"

@@ -515,6 +515,13 @@ def _golden_problem(data: dict) -> str | None:
                 return f"trial {key!r} is not [init_x, init_y, dx, dy(, probe)]"
     if not isinstance(data["predictions"], dict):
         return "'predictions' is not an object"
+    if not isinstance(data.get("settings", {}), dict):
+        return "'settings' is not an object"
+    for key, p in data["predictions"].items():
+        post = p.get("posterior") if isinstance(p, dict) else None
+        if not (isinstance(p, dict) and _numbers(p.get("bins"), (2,)) and isinstance(post, list)
+                and len(post) == 5 and all(_numbers(r, (5,)) for r in post)):
+            return f"prediction {key!r} is not {{bins: [x, y], posterior: 5 x 5}}"
     return None
 
 
