@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -217,3 +218,41 @@ def test_one_selector_of_ok_trials():
     assert ok_trials(t).column("trial_id").to_pylist() == ["a", "d"]
     assert [s.value for s in NOT_ATTEMPTED] == ["unsafe", "unreachable"]
     assert {s.value for s in TrialStatus} == {"ok", "unsafe", "unreachable", "unstable", "error"}
+
+
+@pytest.mark.parametrize("inside", ["report", "models", "trials/part-link.parquet", "views"])
+def test_a_writer_never_writes_through_a_link_inside_the_run(tmp_path, capsys, inside):
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    (outside / "keep.txt").write_text("keep me\n")
+    run = RunDir(tmp_path / "run")
+    run.trials_dir.mkdir(parents=True)
+    link = run.root / inside
+    link.parent.mkdir(parents=True, exist_ok=True)
+    link.symlink_to(outside / "keep.txt" if inside.endswith(".parquet") else outside)
+    assert main(["evaluate", str(run.root)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and f"{link} is a symbolic link" in err, err
+    assert sorted(p.name for p in outside.iterdir()) == ["keep.txt"]
+    assert (outside / "keep.txt").read_text() == "keep me\n"
+
+
+@pytest.mark.parametrize("argv, inside", [
+    (["predict", "{run}", "--manipulator", "rake", "--object", "pear", "--action", "draw"],
+     "models"),
+    (["plot-effects", "{run}"], "report"),
+])
+def test_commands_that_cache_or_draw_into_a_run_never_write_through_a_link(
+        tmp_path, capsys, argv, inside):
+    run = tmp_path / "run"
+    assert main(["import-published", str(write_synthetic_published(tmp_path / "pub", reps=1)),
+                 "--out", str(run)]) == 0
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    shutil.rmtree(run / inside, ignore_errors=True)
+    (run / inside).symlink_to(outside)
+    capsys.readouterr()
+    assert main([a.replace("{run}", str(run)) for a in argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and f"{run / inside} is a symbolic link" in err, err
+    assert list(outside.iterdir()) == []

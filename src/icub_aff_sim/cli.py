@@ -200,7 +200,7 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
     from .rundir import check_output_file
 
     run = _run(args.run)
-    out = args.out or run.effects_figure
+    out = args.out or run.writable(run.effects_figure)
     check_output_file(out)
     trials = run.trials()
     ok = ok_trials(trials).to_pylist()

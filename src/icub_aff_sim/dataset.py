@@ -284,7 +284,8 @@ def write_affordances(table: pa.Table, run_dir: Path, metadata: dict[str, str] |
     (how the table was made: noise, seed, a fingerprint of the trials and views)."""
     from .rundir import as_run
 
-    path = as_run(run_dir).affordances
+    run = as_run(run_dir)
+    path = run.writable(run.affordances)
     if metadata:
         table = table.replace_schema_metadata({k: str(v) for k, v in metadata.items()})
     _atomic(path, lambda tmp: pq.write_table(table, tmp))

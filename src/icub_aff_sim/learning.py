@@ -260,7 +260,7 @@ def trained_network(run_dir: Path | RunDir, name: str, rows: AffordanceRows,
         if cached.training_fingerprint == wanted:
             return cached
     net.fit(*rows.arrays())
-    net.save(path)
+    net.save(as_run(run_dir).writable(path))
     return net
 
 

@@ -508,7 +508,36 @@ class RunDir:
         self.check_writable()
         self.root.mkdir(parents=True, exist_ok=True)
         with writer_lock(self.lock_path, command) as stale:
+            self._refuse_links()
             yield stale
+
+    def writable(self, path: Path) -> Path:
+        """``path`` inside the run, checked for writing by a command that does not hold
+        the lock (a cached model, a figure): no part of it below the run's root is a
+        symbolic link."""
+        path = Path(path)
+        try:
+            parts = path.relative_to(self.root).parts
+        except ValueError:
+            return path  # not inside the run: the caller's own --out
+        at = self.root
+        for part in parts:
+            at = at / part
+            if at.is_symlink():
+                raise DatasetError(f"{at} is a symbolic link: a run's files are never written "
+                                   "through links; replace it with the folder or file itself")
+        return path
+
+    def _refuse_links(self) -> None:
+        """A writer never writes through a symbolic link inside the run (one could point
+        anywhere on a shared file system): refuse a run that holds one, before writing."""
+        for folder, dirs, files in os.walk(self.root, followlinks=False):
+            for name in sorted(dirs + files):
+                path = Path(folder) / name
+                if path.is_symlink():
+                    raise DatasetError(f"{path} is a symbolic link: a run's files are never "
+                                       "written through links; replace it with the folder or "
+                                       "file itself (or copy the run) and run again")
 
     def check_lock(self) -> None:
         """Stop if this process's lock on the run was removed or replaced (see check_lock)."""
