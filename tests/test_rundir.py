@@ -256,3 +256,26 @@ def test_commands_that_cache_or_draw_into_a_run_never_write_through_a_link(
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and f"{run / inside} is a symbolic link" in err, err
     assert list(outside.iterdir()) == []
+
+
+def test_where_a_folder_cannot_be_locked_a_removed_lock_file_stops_the_writer(tmp_path,
+                                                                               monkeypatch):
+    import errno
+    import fcntl
+
+    from icub_aff_sim import rundir
+
+    real = fcntl.flock
+
+    def no_folder_locks(fd, op):  # as some network file systems answer for a folder
+        if os.path.isdir(f"/proc/self/fd/{fd}"):
+            raise OSError(errno.ENOLCK, "No locks available")
+        return real(fd, op)
+
+    monkeypatch.setattr(rundir.fcntl, "flock", no_folder_locks)
+    run = RunDir(tmp_path / "run")
+    with run.lock("collect"):
+        run.check_lock()  # its own lock file: fine
+        run.lock_path.unlink()
+        with pytest.raises(DatasetError, match="was removed or replaced while this process held"):
+            run.check_lock()
