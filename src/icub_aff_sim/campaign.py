@@ -37,7 +37,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config import ExperimentConfig, NoiseConfig
+from .config import ExperimentConfig, NoiseConfig, check_workers
 from .dataset import (
     NOT_ATTEMPTED,
     recorded_trial_ids,
@@ -50,9 +50,27 @@ from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSI
 from .trial import TrialRunner, TrialSpec
 from .vocabulary import manipulator
 
+
+def _env_number(name: str, default: float, kind: type, maximum: float) -> float:
+    """The number in environment variable ``name`` (``default`` when unset): of ``kind``,
+    finite, above 0 and at most ``maximum``, else one line naming the variable."""
+    text = os.environ.get(name)
+    if text is None:
+        return default
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not 0 < value <= maximum:  # NaN fails the comparison
+        what = "an integer" if kind is int else "a number"
+        raise ConfigError(f"{name} must be {what} in (0, {maximum:g}], got {text!r}")
+    return value
+
+
 #: Results are flushed to a part file after this many trials or this many seconds
-#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9).
-FLUSH_EVERY = int(os.environ.get("ICUB_AFF_SIM_FLUSH_EVERY", "24"))
+#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9; at most
+#: 10,000: the buffered trials are lost to a crash).
+FLUSH_EVERY = _env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000)
 FLUSH_SECONDS = 20.0
 
 
@@ -265,7 +283,7 @@ RAY_BATCH = 4
 #: A batch lost this many times (its actor died each time) stops the campaign.
 RAY_MAX_ATTEMPTS = 4
 #: Seconds without any live actor (all lost, none could be placed) before giving up.
-RAY_NO_WORKER_SECONDS = float(os.environ.get("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", "300"))
+RAY_NO_WORKER_SECONDS = _env_number("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", 300.0, float, 86_400)
 
 
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
@@ -418,6 +436,15 @@ class CampaignSummary:
     seconds: float
 
 
+def check_campaign_options(workers: int, executor: str = "local", limit: int | None = None) -> None:
+    """Refuse a bad --workers, --executor or --limit (before a run is locked or written)."""
+    if executor not in EXECUTORS:
+        raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
+    check_workers(workers)
+    if limit is not None and limit < 0:
+        raise ConfigError(f"--limit must be 0 or more, got {limit}")
+
+
 def run_campaign(
     config: ExperimentConfig,
     run_dir: RunDir | Path,
@@ -428,12 +455,7 @@ def run_campaign(
     record: bool = False,
 ) -> CampaignSummary:
     """Run every trial of ``config`` not yet in ``run_dir``; see the module docstring."""
-    if executor not in EXECUTORS:
-        raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
-    if workers < 1:
-        raise ConfigError(f"--workers must be at least 1, got {workers}")
-    if limit is not None and limit < 0:
-        raise ConfigError(f"--limit must be 0 or more, got {limit}")
+    check_campaign_options(workers, executor, limit)
     run = _rundir(run_dir)
     with run.lock("collect"):
         return _run_campaign(config, run, workers, executor, limit, progress, record)

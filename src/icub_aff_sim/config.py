@@ -188,6 +188,30 @@ class ExperimentConfig:
         return out
 
 
+#: Trials of one campaign at most: 1,000,000 trials take about 3 days on 2 cores at ~4
+#: trials/s (the paper's 2,016 take 9 minutes), and a campaign's trial list is held in memory.
+MAX_TRIALS = 1_000_000
+#: Views per shape at most: a view takes ~0.15 s to render and describe, so 1,000 views of
+#: the 10 shapes of the paper take about half an hour (the published lists have 12-15).
+MAX_VIEWS = 1_000
+#: Equal-frequency bins per PCA component at most (the paper: 2, the median split).
+MAX_BINS = 20
+#: Parent configurations of the network at most (bins ** (2 components)): the network
+#: keeps dense counts over them, for each action and 5 x 5 effect cells; 20 bins of the
+#: paper's 2 components give 160,000 (~130 MB), 12 components of 2 bins 16.8 million (13 GB).
+MAX_PARENT_CONFIGS = 20**4
+#: Seeds at most: TOML integers are 64-bit, and numpy seeds are non-negative.
+MAX_SEED = 2**63 - 1
+#: Where [noise] regions may place an object, root frame [m]: the table top
+#: (scene.TABLE_X, scene.TABLE_Y; not imported here, so configs load without MuJoCo).
+TABLE_LIMITS: dict[str, tuple[float, float]] = {"x": (-1.25, -0.05), "y": (-1.00, 0.40)}
+#: What the friction and mass factors may be: beyond 10x the object is another object.
+SCALE_LIMITS = (0.01, 10.0)
+
+#: Worker processes at most: each holds its own MuJoCo scene (~200 MB), so 64 of them
+#: need ~13 GB; more than the machine's cores only queue.
+MAX_WORKERS = 64
+
 _SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning", "tool_family"}
 #: [noise] keys in degrees, and keys that are a (hand, tool) pair in metres
 _DEGREE_KEYS = {"finger_sd", "grasp_yaw_sd", "grasp_tilt_sd", "grasp_roll_sd"}
@@ -200,25 +224,56 @@ def _keys(where: str, table: dict, allowed: set[str]) -> None:
         raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
 
 
-def _section(source: str, name: str, table, settings: type) -> str:
-    """Check that config section [name] is a table whose keys are fields of the dataclass
-    ``settings``; returns how messages name it."""
+def _kind(value) -> str:
+    """How a message names the TOML type of ``value``."""
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int):
+        return "an integer"
+    if isinstance(value, float):
+        return "a float"
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, list):
+        return "an array"
+    return f"a {type(value).__name__}"  # dates and times
+
+
+def _shown(value) -> str:
+    """``value`` as a message shows it: TOML's booleans as TOML writes them."""
+    if isinstance(value, bool):
+        return f"{str(value).lower()} (a boolean)"
+    return repr(value)
+
+
+def _table(source: str, name: str, table, allowed: set[str]) -> str:
+    """Check that config section [name] is a table whose keys are among ``allowed``;
+    returns how messages name it."""
     where = f"{source} [{name}]"
     if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table")
-    _keys(where, table, {f.name for f in fields(settings)})
+        raise ConfigError(f"{where} must be a table (a TOML section), got {_kind(table)}")
+    _keys(where, table, allowed)
     return where
 
 
-def _int(where: str, value, minimum: int, maximum: int | None = None, why: str = "") -> int:
+def _section(source: str, name: str, table, settings: type) -> str:
+    """:func:`_table` with the fields of the dataclass ``settings`` as its keys."""
+    return _table(source, name, table, {f.name for f in fields(settings)})
+
+
+def _int(where: str, value, minimum: int, maximum: int, why: str) -> int:
     """An integer within [minimum, maximum]; ``why`` says what bounds the maximum."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{where} must be an integer, got {value!r}")
+        raise ConfigError(f"{where} must be an integer, got {_shown(value)}")
     if value < minimum:
         raise ConfigError(f"{where} must be at least {minimum}, got {value}")
-    if maximum is not None and value > maximum:
-        raise ConfigError(f"{where} must be at most {maximum} ({why}), got {value}")
+    if value > maximum:
+        raise ConfigError(f"{where} must be at most {maximum:,} ({why}), got {value:,}")
     return value
+
+
+def _seed(where: str, value) -> int:
+    return _int(where, value, 0, MAX_SEED, "a 64-bit integer")
 
 
 def _names(where: str, value, check) -> tuple[str, ...]:
@@ -231,10 +286,26 @@ def _names(where: str, value, check) -> tuple[str, ...]:
     return tuple(value)
 
 
-def _range(where: str, value, lo: float = 0.0) -> tuple[float, ...]:
+def _range(where: str, value) -> tuple[float, ...]:
+    """A list of finite numbers (TOML's ``nan`` and ``inf`` are refused)."""
     if not isinstance(value, list) or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
-        raise ConfigError(f"{where} must be a list of numbers")
+        raise ConfigError(f"{where} must be a list of numbers, got {value!r}")
+    if not all(math.isfinite(v) for v in value):
+        raise ConfigError(f"{where} must be finite numbers, got {value!r}")
     return tuple(float(v) for v in value)
+
+
+def campaign_size(campaign: CampaignConfig, family: ToolFamilyConfig | None) -> int:
+    """How many trials a campaign has (campaign.trial_specs, counted without listing them)."""
+    def reps(is_tool: bool) -> int:
+        if is_tool and campaign.tool_repetitions is not None:
+            return campaign.tool_repetitions
+        return campaign.repetitions
+
+    per_rep = len(campaign.objects) * len(campaign.actions)
+    listed = sum(reps(manipulator(m).is_tool) for m in campaign.manipulators)
+    generated = family.count * reps(True) if family is not None else 0
+    return per_rep * (listed + generated)
 
 
 def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
@@ -253,94 +324,134 @@ def config_from_table(raw: dict, source: str = "<config>") -> ExperimentConfig:
         raise ConfigError(f"{source} must be a table of sections")
     _keys(source, raw, _SECTIONS)
     exp = raw.get("experiment", {})
-    _keys(f"{source} [experiment]", exp, {"name", "seed"})
+    _table(source, "experiment", exp, {"name", "seed"})
     name = exp.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{source} [experiment] name must be a non-empty string")
-    seed = _int(f"{source} [experiment] seed", exp.get("seed", 0), 0)
-
-    img = raw.get("imagination", {})
-    _keys(f"{source} [imagination]", img, {"views", "size"})
-    views = img.get("views", 12)
-    if views != "published":  # the published view list of each shape (imagination.view_plan)
-        if isinstance(views, str):
-            raise ConfigError(f"{source} [imagination] views must be a count or \"published\", "
-                              f"got {views!r}")
-        views = _int(f"{source} [imagination] views", views, 1)
-    size_text = img.get("size", "320x240")
-    try:
-        w, h = (int(v) for v in str(size_text).lower().split("x"))
-    except ValueError:
-        raise ConfigError(f"{source} [imagination] size must be WIDTHxHEIGHT, got {size_text!r}") from None
-    if not (16 <= w <= 4096 and 16 <= h <= 4096):
-        raise ConfigError(f"{source} [imagination] size must be within 16..4096 px each way, "
-                          f"got {size_text!r}")
+    seed = _seed(f"{source} [experiment] seed", exp.get("seed", 0))
+    views, size = _imagination(source, raw.get("imagination", {}))
 
     if "campaign" not in raw:
         raise ConfigError(f"{source} has no [campaign] section")
     camp = raw["campaign"]
-    _keys(f"{source} [campaign]", camp, {"manipulators", "objects", "actions", "repetitions",
-                                         "tool_repetitions"})
+    where = _table(source, "campaign", camp, {"manipulators", "objects", "actions", "repetitions",
+                                              "tool_repetitions"})
     for key in ("manipulators", "objects", "actions", "repetitions"):
         if key not in camp:
-            raise ConfigError(f"{source} [campaign] lacks {key}")
-    campaign = CampaignConfig(
-        manipulators=_names(f"{source} [campaign] manipulators", camp["manipulators"], manipulator),
-        objects=_names(f"{source} [campaign] objects", camp["objects"], object_kind),
-        actions=_names(f"{source} [campaign] actions", camp["actions"], Action.parse),
-        repetitions=_int(f"{source} [campaign] repetitions", camp["repetitions"], 1),
-    )
+            raise ConfigError(f"{where} lacks {key}")
+    too_many = (f"a campaign has at most {MAX_TRIALS:,} trials, about 3 days on 2 cores; split "
+                "a larger one into configs of distinct [experiment] seeds")
     tool_reps = None
     if "tool_repetitions" in camp:
-        tool_reps = _int(f"{source} [campaign] tool_repetitions", camp["tool_repetitions"], 1)
+        tool_reps = _int(f"{where} tool_repetitions", camp["tool_repetitions"], 1, MAX_TRIALS,
+                         too_many)
+    actions = _names(f"{where} actions", camp["actions"], Action.parse)
     campaign = CampaignConfig(
-        campaign.manipulators, campaign.objects,
-        tuple(Action.parse(a).label for a in campaign.actions), campaign.repetitions, tool_reps,
+        manipulators=_names(f"{where} manipulators", camp["manipulators"], manipulator),
+        objects=_names(f"{where} objects", camp["objects"], object_kind),
+        actions=tuple(Action.parse(a).label for a in actions),
+        repetitions=_int(f"{where} repetitions", camp["repetitions"], 1, MAX_TRIALS, too_many),
+        tool_repetitions=tool_reps,
     )
     family = parse_tool_family(raw["tool_family"], source) if "tool_family" in raw else None
+    trials = campaign_size(campaign, family)
+    if trials > MAX_TRIALS:
+        raise ConfigError(f"{where} has {trials:,} trials, more than {MAX_TRIALS:,} (about 3 "
+                          "days on 2 cores): lower repetitions, or split it into several "
+                          "configs of distinct [experiment] seeds, each collected into its own run")
+    return ExperimentConfig(name=name, seed=seed, campaign=campaign,
+                            noise=parse_noise(raw.get("noise", {}), source),
+                            learning=parse_learning(raw.get("learning", {}), source),
+                            views=views, image_size=size, source=source, tool_family=family)
 
-    noise_raw = raw.get("noise", {})
-    allowed = {f.name for f in fields(NoiseConfig)}
-    _keys(f"{source} [noise]", noise_raw, allowed)
-    kwargs = {}
-    for key, value in noise_raw.items():
-        where = f"{source} [noise] {key}"
+
+def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:
+    """The views and image size of an ``[imagination]`` table."""
+    where = _table(source, "imagination", img, {"views", "size"})
+    views = img.get("views", 12)
+    if views != "published":  # the published view list of each shape (imagination.view_plan)
+        if isinstance(views, str):
+            raise ConfigError(f"{where} views must be a count or \"published\", got {views!r}")
+        views = _int(f"{where} views", views, 1, MAX_VIEWS,
+                     "each view is rendered; the published lists have 12-15")
+    size_text = img.get("size", "320x240")
+    if not isinstance(size_text, str):
+        raise ConfigError(f"{where} size must be a string WIDTHxHEIGHT such as \"320x240\", "
+                          f"got {size_text!r}")
+    try:
+        w, h = (int(v) for v in size_text.lower().split("x"))
+    except ValueError:
+        raise ConfigError(f"{where} size must be WIDTHxHEIGHT, got {size_text!r}") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise ConfigError(f"{where} size must be within 16..4096 px each way, got {size_text!r}")
+    return views, (w, h)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _fraction(where: str, value) -> float:
+    """A number in [0, 1)."""
+    if not _is_number(value) or not 0 <= value < 1:  # NaN fails the comparison
+        raise ConfigError(f"{where} must be a number in [0, 1), got {_shown(value)}")
+    return float(value)
+
+
+def parse_noise(table, source: str = "<config>") -> NoiseConfig:
+    """Validate a ``[noise]`` table; missing keys take the defaults."""
+    where = _section(source, "noise", table, NoiseConfig)
+    kwargs: dict = {}
+    for key, value in table.items():
+        at = f"{where} {key}"
         if key == "yaw":
             if not isinstance(value, bool):
-                raise ConfigError(f"{where} must be true or false")
+                raise ConfigError(f"{at} must be true or false, got {_shown(value)}")
             kwargs[key] = value
         elif key == "grasp_compliance":
-            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value <= 10:
-                raise ConfigError(f"{where} must be a number in [0, 10] rad/(N m), got {value!r}")
-            kwargs[key] = float(value)
+            kwargs[key] = _number(at, value, 0.0, 10.0, closed_hi=True, unit=" rad/(N m)")
         elif key in ("offset_sd", "timing_jitter", "grasp_slide_sd", "grasp_slide_mean",
                      "tool_roll_extra"):
-            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 1:
-                raise ConfigError(f"{where} must be a number in [0, 1), got {value!r}")
-            kwargs[key] = float(value)
+            kwargs[key] = _fraction(at, value)
         elif key in _DEGREE_KEYS:
-            if not isinstance(value, int | float) or isinstance(value, bool) or not 0 <= value < 45:
-                raise ConfigError(f"{where} must be a number of degrees in [0, 45), got {value!r}")
+            if not _is_number(value) or not 0 <= value < 45:  # NaN fails the comparison
+                raise ConfigError(f"{at} must be a number of degrees in [0, 45), "
+                                  f"got {_shown(value)}")
             kwargs[key] = float(value)
         elif key in _PAIR_KEYS:
-            if not (isinstance(value, list) and len(value) == 2 and all(
-                    isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 1 for v in value)):
-                raise ConfigError(f"{where} must be [hand, tool]: two numbers in [0, 1) m, got {value!r}")
+            if not (isinstance(value, list) and len(value) == 2
+                    and all(_is_number(v) and 0 <= v < 1 for v in value)):
+                raise ConfigError(f"{at} must be [hand, tool]: two numbers in [0, 1) m, "
+                                  f"got {value!r}")
             kwargs[key] = tuple(float(v) for v in value)
         else:
-            vals = _range(where, value)
-            n = 4 if key.endswith("region") else 2
-            if len(vals) != n:
-                raise ConfigError(f"{where} must have {n} numbers, got {len(vals)}")
-            pairs = [vals[i : i + 2] for i in range(0, n, 2)]
-            if any(a > b for a, b in pairs):
-                raise ConfigError(f"{where}: each range must be [low, high], got {list(vals)}")
-            if key.endswith("_range") and vals[0] <= 0:
-                raise ConfigError(f"{where}: scale factors must be positive, got {list(vals)}")
-            kwargs[key] = vals
-    return ExperimentConfig(name=name, seed=seed, campaign=campaign, noise=NoiseConfig(**kwargs),
-                            learning=parse_learning(raw.get("learning", {}), source),
-                            views=views, image_size=(w, h), source=source, tool_family=family)
+            kwargs[key] = _noise_range(at, key, value)
+    return NoiseConfig(**kwargs)
+
+
+def _noise_range(where: str, key: str, value) -> tuple[float, ...]:
+    """A placement region [x_min, x_max, y_min, y_max] on the table [m], or a range of
+    scale factors [low, high] within :data:`SCALE_LIMITS`."""
+    vals = _range(where, value)
+    region = key.endswith("region")
+    n = 4 if region else 2
+    if len(vals) != n:
+        raise ConfigError(f"{where} must have {n} numbers, got {len(vals)}")
+    pairs = [vals[i : i + 2] for i in range(0, n, 2)]
+    if any(a > b for a, b in pairs):
+        raise ConfigError(f"{where}: each range must be [low, high], got {list(vals)}")
+    if region:
+        for axis, (a, b) in zip(("x", "y"), pairs, strict=True):
+            lo, hi = TABLE_LIMITS[axis]
+            if a < lo or b > hi:
+                raise ConfigError(f"{where}: {axis} must lie on the table, within [{lo:g}, "
+                                  f"{hi:g}] m of the root frame, got [{a:g}, {b:g}]")
+    else:
+        lo, hi = SCALE_LIMITS
+        if vals[0] < lo or vals[1] > hi:
+            raise ConfigError(f"{where}: scale factors must lie within [{lo:g}, {hi:g}], "
+                              f"got {list(vals)}")
+    return vals
 
 
 def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig:
@@ -352,7 +463,7 @@ def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig
     if "count" in table:
         kwargs["count"] = _int(f"{where} count", table["count"], 1, 999, "names are <prefix>-NNN")
     if "seed" in table:
-        kwargs["seed"] = _int(f"{where} seed", table["seed"], 0)
+        kwargs["seed"] = _seed(f"{where} seed", table["seed"])
     if "prefix" in table:
         prefix = table["prefix"]
         if not isinstance(prefix, str) or not re.fullmatch(r"[a-z][a-z0-9]{0,11}", prefix):
@@ -373,8 +484,7 @@ def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig
     if "head_weights" in table:
         weights = _range(f"{where} head_weights", table["head_weights"])
         n = len(kwargs.get("heads", HEAD_KINDS))
-        if (len(weights) != n or not all(math.isfinite(w) and w >= 0 for w in weights)
-                or sum(weights) <= 0):
+        if len(weights) != n or not all(w >= 0 for w in weights) or sum(weights) <= 0:
             raise ConfigError(f"{where} head_weights must be {n} weights >= 0 (one per head "
                               f"kind of heads), not all 0, got {table['head_weights']!r}")
         kwargs["head_weights"] = weights
@@ -383,7 +493,7 @@ def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig
             continue
         vals = _range(f"{where} {key}", table[key])
         unit = "deg" if key == "head_angle" else "m"
-        if len(vals) != 2 or not all(math.isfinite(v) for v in vals) or vals[0] > vals[1]:
+        if len(vals) != 2 or vals[0] > vals[1]:
             raise ConfigError(f"{where} {key} must be a range [low, high] [{unit}], got "
                               f"{table[key]!r}")
         if vals[0] < lo or vals[1] > hi:
@@ -393,41 +503,69 @@ def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig
     return ToolFamilyConfig(**kwargs)
 
 
-def _number(where: str, value, lo: float, hi: float, closed_hi: bool = False) -> float:
+def _number(where: str, value, lo: float, hi: float, closed_hi: bool = False,
+            unit: str = "") -> float:
+    """A finite number in [lo, hi) (or [lo, hi]), of ``unit`` (" m", say)."""
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
     if not ok or not (lo <= value and (value <= hi if closed_hi else value < hi)):
-        raise ConfigError(f"{where} must be a number in [{lo:g}, {hi:g}{']' if closed_hi else ')'}, "
-                          f"got {value!r}")
+        raise ConfigError(f"{where} must be a number in [{lo:g}, {hi:g}{']' if closed_hi else ')'}"
+                          f"{unit}, got {_shown(value)}")
     return float(value)
 
 
 def parse_learning(table: dict, source: str = "<config>") -> LearningConfig:
     """Validate a ``[learning]`` table; missing keys take the paper's values."""
     where = _section(source, "learning", table, LearningConfig)
-    kwargs: dict = {}
-    for key in ("hand_effect_noise", "tool_effect_noise"):
-        if key in table:
-            kwargs[key] = _number(f"{where} {key}", table[key], 0.0, 1.0)
-    if "seed" in table:
-        kwargs["seed"] = _int(f"{where} seed", table["seed"], 0)
-    if "train_fraction" in table:
-        value = _number(f"{where} train_fraction", table["train_fraction"], 0.0, 1.0)
-        if value == 0.0:
-            raise ConfigError(f"{where} train_fraction must be within (0, 1), got 0")
-        kwargs["train_fraction"] = value
-    if "components" in table:
-        kwargs["components"] = _int(f"{where} components", table["components"], 1, 12,
-                                    "the descriptors per block")
-    if "bins" in table:
-        kwargs["bins"] = _int(f"{where} bins", table["bins"], 2)
-    if "effect_edges" in table:
-        edges = _range(f"{where} effect_edges", table["effect_edges"])
-        if (len(edges) != 4 or not all(math.isfinite(e) for e in edges)
-                or any(b <= a for a, b in zip(edges, edges[1:], strict=False))):
-            raise ConfigError(f"{where} effect_edges must be 4 increasing numbers [m] (5 bins, "
-                              f"as the selection criteria need), got {list(edges)}")
-        kwargs["effect_edges"] = edges
-    return LearningConfig(**kwargs)
+    kwargs = {key: learning_value(f"{where} {key}", key, value) for key, value in table.items()}
+    settings = LearningConfig(**kwargs)
+    configs = settings.bins ** (2 * settings.components)
+    if configs > MAX_PARENT_CONFIGS:
+        raise ConfigError(f"{where} bins {settings.bins} and components {settings.components} "
+                          f"give {configs:,} parent configurations (bins ** (2 components)), "
+                          f"more than {MAX_PARENT_CONFIGS:,}, which the network's dense "
+                          "tables hold in memory: lower bins or components")
+    return settings
+
+
+def learning_value(where: str, key: str, value):
+    """One validated value of LearningConfig field ``key``; messages start with ``where``
+    (a config's key, or the command-line flag that overrides it)."""
+    if key in ("hand_effect_noise", "tool_effect_noise"):
+        return _number(where, value, 0.0, 1.0, unit=" m")
+    if key == "seed":
+        return _seed(where, value)
+    if key == "train_fraction":
+        fraction = _number(where, value, 0.0, 1.0)
+        if fraction == 0.0:
+            raise ConfigError(f"{where} must be within (0, 1), got 0")
+        return fraction
+    if key == "components":
+        return _int(where, value, 1, 12, "the descriptors per block")
+    if key == "bins":
+        return _int(where, value, 2, MAX_BINS,
+                    "each bin needs training rows in every parent configuration")
+    if key == "effect_edges":
+        edges = _range(where, value)
+        if len(edges) != 4 or any(b <= a for a, b in zip(edges, edges[1:], strict=False)):
+            raise ConfigError(f"{where} must be 4 increasing numbers [m] (5 bins, as the "
+                              f"selection criteria need), got {list(edges)}")
+        if not all(-1.0 < e < 1.0 for e in edges):
+            raise ConfigError(f"{where} must lie within (-1, 1) m (the table's size), "
+                              f"got {list(edges)}")
+        return edges
+    raise ConfigError(f"{where}: unknown learning setting")
+
+
+def check_workers(workers: int, flag: str = "--workers") -> int:
+    """A number of worker processes in 1..MAX_WORKERS, else ConfigError."""
+    if isinstance(workers, bool) or not isinstance(workers, int):
+        raise ConfigError(f"{flag} must be an integer, got {workers!r}")
+    if workers < 1:
+        raise ConfigError(f"{flag} must be at least 1, got {workers}")
+    if workers > MAX_WORKERS:
+        raise ConfigError(f"{flag} must be at most {MAX_WORKERS} (each worker holds its own "
+                          f"MuJoCo scene, ~200 MB), got {workers}")
+    return workers
 
 
 def load_config(path: str | Path) -> ExperimentConfig:
@@ -444,4 +582,6 @@ def load_config(path: str | Path) -> ExperimentConfig:
 
 
 __all__ = ["ExperimentConfig", "CampaignConfig", "LearningConfig", "ToolFamilyConfig", "load_config",
-           "parse_config", "parse_learning", "parse_tool_family", "ACTION_NAMES", "HEAD_KINDS"]
+           "parse_config", "parse_learning", "learning_value", "parse_noise", "parse_tool_family", "campaign_size",
+           "ACTION_NAMES", "HEAD_KINDS", "MAX_TRIALS", "MAX_VIEWS", "MAX_BINS",
+           "MAX_PARENT_CONFIGS", "MAX_SEED", "MAX_WORKERS", "check_workers"]

@@ -120,6 +120,12 @@ def touches_border(mask: np.ndarray, margin: int = 1) -> bool:
     return any(np.count_nonzero(edge) for edge in edges)
 
 
+#: The widest median filter [px]: a third of the iCub camera image's 240 px height. A wider
+#: kernel erases every shape the camera frames, and its time grows with its size (a
+#: 100,001 px kernel takes minutes an image).
+MAX_SMOOTH = 81
+
+
 def load_mask(path: str | Path, threshold: int = 20, smooth: int = 5) -> np.ndarray:
     """A bool mask from a PNG/JPEG: grey level > ``threshold``, then a median filter.
 
@@ -130,8 +136,8 @@ def load_mask(path: str | Path, threshold: int = 20, smooth: int = 5) -> np.ndar
     """
     if not 0 <= threshold <= 254:
         raise FeatureError(f"threshold must be in 0..254, got {threshold}")
-    if smooth < 0:
-        raise FeatureError(f"smooth must be >= 0 px, got {smooth}")
+    if not 0 <= smooth <= MAX_SMOOTH:
+        raise FeatureError(f"smooth must be within 0..{MAX_SMOOTH} px, got {smooth}")
     if Path(path).is_dir():
         raise FeatureError(f"cannot read image {path}: is a directory")
     if not Path(path).is_file():

@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 
 from . import eye, features
+from .config import MAX_VIEWS
 from .errors import ConfigError, FeatureError, RenderError
 from .postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS
 from .scene import EYE_CAMERA, ROBOT, TABLE_Z, Scene, build_scene
@@ -334,13 +335,16 @@ def published_view_count(shape: str) -> int:
 
 
 def check_views(n_views: int | str) -> int | str:
-    """``n_views`` if it is a count >= 1 or ``"published"``, else ConfigError."""
+    """``n_views`` if it is a count in 1..MAX_VIEWS or ``"published"``, else ConfigError."""
     if n_views == PUBLISHED:
         return n_views
     if isinstance(n_views, bool) or not isinstance(n_views, int):
         raise ConfigError(f"views must be a count or {PUBLISHED!r}, got {n_views!r}")
     if n_views < 1:
         raise ConfigError(f"--views must be at least 1, got {n_views}")
+    if n_views > MAX_VIEWS:
+        raise ConfigError(f"--views must be at most {MAX_VIEWS:,} per shape (each is rendered "
+                          f"and described, ~0.15 s a view), got {n_views:,}")
     return n_views
 
 
