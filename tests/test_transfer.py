@@ -392,4 +392,4 @@ def test_evaluate_reads_the_runs_learning_settings_and_records_overrides(pair, t
     assert evaluate_run(plain)["settings"]["from"].startswith("the paper's values")
     assert main(["evaluate", str(b), "--train-fraction", "1.5"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "train_fraction must be a number in [0, 1)" in err
+    assert "\n" not in err and "--train-fraction must be a number in [0, 1), got 1.5" in err

@@ -12,11 +12,14 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .config import MAX_WORKERS
 from .errors import ConfigError, IcubAffSimError, Interrupted
 from .vocabulary import DESCRIPTORS, MANIPULATORS, OBJECTS, SHAPES
 
 EXIT_ERROR = 2
 EXIT_PARTIAL = 3
+#: --workers by default: every CPU, within the bound of config.MAX_WORKERS
+DEFAULT_WORKERS = min(MAX_WORKERS, max(1, os.cpu_count() or 1))
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -52,9 +55,13 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     example: icub-aff-sim imagine straight arched bent stick rake hook pear ylego lemon
     wball --out runs/imagination
     """
-    from .imagination import imagine, write_imagination
+    from .config import MAX_SEED
+    from .imagination import check_views, imagine, write_imagination
     from .rundir import check_output_dir
 
+    check_views(args.views)
+    if not 0 <= args.seed <= MAX_SEED:
+        raise ConfigError(f"--seed must be within 0..{MAX_SEED} (64 bits), got {args.seed}")
     check_output_dir(args.out)
 
     summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
@@ -86,12 +93,14 @@ def _cmd_describe(args: argparse.Namespace) -> int:
     """
     import csv
 
-    from .features import describe_image
+    from .features import MAX_SMOOTH, describe_image
 
     if not 0 <= args.threshold <= 254:
         raise ConfigError(f"--threshold must be within 0..254, got {args.threshold}")
-    if args.smooth < 0:
-        raise ConfigError(f"--smooth must be 0 (off) or a kernel size in px, got {args.smooth}")
+    if not 0 <= args.smooth <= MAX_SMOOTH:
+        raise ConfigError(f"--smooth must be 0 (off) or a kernel size in px of at most "
+                          f"{MAX_SMOOTH} (a third of a 240 px image: wider erases the shape), "
+                          f"got {args.smooth}")
     from .errors import FeatureError
 
     writer = csv.writer(sys.stdout, lineterminator="\n")
@@ -122,10 +131,11 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim reproduce --config experiments/paper.toml --out runs/paper
     """
-    from .config import load_config
+    from .config import check_workers, load_config
     from .rundir import RunDir, check_output_dir
 
     load_config(args.config)  # config errors first, then the lock, then the heavy imports
+    check_workers(args.workers)
     check_output_dir(args.out)
     if args.real is not None:
         from .published import check_real_path
@@ -154,10 +164,13 @@ def _cmd_collect(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim collect --config experiments/paper.toml --out runs/paper --workers 2
     """
-    from .config import load_config
+    from .config import check_workers, load_config
     from .rundir import RunDir, check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
+    check_workers(args.workers)  # and every option's, before the lock file is made
+    if args.limit is not None and args.limit < 0:
+        raise ConfigError(f"--limit must be 0 or more, got {args.limit}")
     check_output_dir(args.out)
     # the lock before the simulator's imports: a second collect is refused at once
     with RunDir(args.out).lock("collect"):
@@ -348,10 +361,22 @@ def _noise(text: str) -> float:
     return value
 
 
+#: The flag of each learning setting a command-line option overrides.
+_LEARNING_FLAGS = {"hand_effect_noise": "--hand-noise", "tool_effect_noise": "--tool-noise",
+                   "seed": "--seed", "train_fraction": "--train-fraction"}
+
+
 def _overrides(args: argparse.Namespace) -> dict:
-    """The learning settings the data options (_add_data_options) override (None: not)."""
-    return {"hand_effect_noise": args.hand_noise, "tool_effect_noise": args.tool_noise,
-            "seed": args.seed}
+    """The learning settings the data options (_add_data_options) override (None: not),
+    each validated in one line naming its flag before the command touches the run."""
+    from .config import learning_value
+
+    given = {"hand_effect_noise": args.hand_noise, "tool_effect_noise": args.tool_noise,
+             "seed": args.seed}
+    for key, value in given.items():
+        if value is not None:
+            learning_value(_LEARNING_FLAGS[key], key, value)
+    return given
 
 
 def _print_result(args: argparse.Namespace, result: dict, text, path: Path) -> int:
@@ -413,12 +438,16 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     example: icub-aff-sim evaluate runs/real --json
     """
 
+    from .config import learning_value
     from .learning import evaluate_run
     from .report import metrics_text, write_metrics
 
+    overrides = _overrides(args)
+    if args.train_fraction is not None:
+        learning_value("--train-fraction", "train_fraction", args.train_fraction)
     run = _run(args.run)
     with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
-        metrics = evaluate_run(run, train_fraction=args.train_fraction, **_overrides(args))
+        metrics = evaluate_run(run, train_fraction=args.train_fraction, **overrides)
         path = write_metrics(run, metrics)
     return _print_result(args, metrics, metrics_text, path)
 
@@ -533,15 +562,17 @@ def _cmd_regress(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim regress runs/paper --golden tests/data/paper_golden.json
     """
+    from .config import check_workers
     from .regression import compare_golden, read_golden, regression_predictions, write_golden
     from .rundir import check_output_file
 
-    if args.tolerance is not None and not args.tolerance >= 0:
-        raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
+    if args.tolerance is not None and not 0 <= args.tolerance <= 1:  # NaN fails too
+        raise ConfigError(f"--tolerance must be within [0, 1] (a change of a probability), "
+                          f"got {args.tolerance}")
+    check_workers(args.workers)
+    overrides = _overrides(args)  # before the noise probe's minutes of work
     if args.update:
         check_output_file(args.golden, "--golden")
-    if args.workers < 1:
-        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
     golden = None if args.update else read_golden(args.golden)
     probe = None
     if args.update:
@@ -558,7 +589,7 @@ def _cmd_regress(args: argparse.Namespace) -> int:
         probe = noise_probe(args.run, args.workers, progress=advance)
         if bar:
             bar[0].close()
-    current = regression_predictions(args.run, probe=probe, **_overrides(args))
+    current = regression_predictions(args.run, probe=probe, **overrides)
     n = len(current["predictions"])
     if args.update:
         write_golden(args.golden, current)
@@ -622,8 +653,8 @@ def _add_learning_commands(sub) -> None:
     p = _command(sub, "regress", _cmd_regress, run=True)
     p.add_argument("--golden", type=Path, required=True, metavar="FILE", help="golden JSON file")
     p.add_argument("--update", action="store_true", help="rewrite the golden file")
-    p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
-                   help="with --update: worker processes of the noise probe (default: all CPUs)")
+    p.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
+                   help="with --update: worker processes of the noise probe (default: all CPUs, at most 64)")
     p.add_argument("--tolerance", type=float, default=None,
                    help="compare the predictions strictly: the largest accepted change of a "
                    "posterior probability (e.g. 1e-6); without it, predictions that moved "
@@ -712,7 +743,13 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim view --manipulator rake --object pear
     """
+    import math
+
     from .replay import view
+
+    if args.seconds is not None and not (math.isfinite(args.seconds) and args.seconds > 0):
+        raise ConfigError(f"--seconds must be a time > 0 s (or left out: until the window "
+                          f"closes), got {args.seconds}")
 
     def opened():
         print(f"viewer open: {args.manipulator}" + (f" and {args.object}" if args.object else "")
@@ -811,8 +848,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(sub, "collect", _cmd_collect)
     p.add_argument("--config", type=Path, required=True, help="experiment config (TOML)")
     p.add_argument("--out", type=Path, required=True, help="run directory")
-    p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
-                   help="worker processes or Ray actors (default: all CPUs)")
+    p.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
+                   help="worker processes or Ray actors (default: all CPUs, at most 64)")
     p.add_argument("--executor", choices=("local", "ray"), default="local",
                    help="local processes (default) or Ray tasks (pip install -e '.[ray]')")
     p.add_argument("--limit", type=int, default=None, help="run at most N of the remaining trials")
@@ -844,8 +881,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", type=Path, default=Path("experiments/paper.toml"),
                    help="experiment config (default experiments/paper.toml)")
     p.add_argument("--out", type=Path, required=True, help="run directory")
-    p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
-                   help="worker processes for the campaign (default: all CPUs)")
+    p.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
+                   help="worker processes for the campaign (default: all CPUs, at most 64)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--real", type=Path, default=None, metavar="PATH",
                    help="the real robot's data (a published-format folder, imported into "
