@@ -270,11 +270,21 @@ def test_the_library_checks_the_same_limits(tmp_path):
 @pytest.mark.parametrize(("value", "said"), [("0", "'0'"), ("nan", "'nan'"), ("x", "'x'"),
                                              ("100000", "'100000'")])
 def test_environment_numbers_are_checked(value, said, monkeypatch):
-    from icub_aff_sim.campaign import _env_number
+    from icub_aff_sim.config import env_number
 
     monkeypatch.setenv("ICUB_AFF_SIM_FLUSH_EVERY", value)
     with pytest.raises(ConfigError, match=re.escape(
             f"ICUB_AFF_SIM_FLUSH_EVERY must be an integer in (0, 10000], got {said}")):
-        _env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000)
+        env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000)
     monkeypatch.setenv("ICUB_AFF_SIM_FLUSH_EVERY", "12")
-    assert _env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000) == 12
+    assert env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000) == 12
+
+
+def test_collect_checks_the_flush_count_before_the_run_exists(tmp_path, capsys, monkeypatch):
+    (tmp_path / "c.toml").write_text(BASE)
+    monkeypatch.setenv("ICUB_AFF_SIM_FLUSH_EVERY", "-5")
+    argv = ["collect", "--config", str(tmp_path / "c.toml"), "--out", str(tmp_path / "RUN")]
+    assert main(argv) == 2
+    assert ("ICUB_AFF_SIM_FLUSH_EVERY must be an integer in (0, 10000], got '-5'"
+            in capsys.readouterr().err)
+    assert not (tmp_path / "RUN").exists()  # not even a .lock

@@ -37,7 +37,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config import ExperimentConfig, NoiseConfig, check_workers
+from .config import ExperimentConfig, NoiseConfig, check_workers, env_number, flush_every
 from .dataset import (
     NOT_ATTEMPTED,
     recorded_trial_ids,
@@ -50,27 +50,9 @@ from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSI
 from .trial import TrialRunner, TrialSpec
 from .vocabulary import manipulator
 
-
-def _env_number(name: str, default: float, kind: type, maximum: float) -> float:
-    """The number in environment variable ``name`` (``default`` when unset): of ``kind``,
-    finite, above 0 and at most ``maximum``, else one line naming the variable."""
-    text = os.environ.get(name)
-    if text is None:
-        return default
-    try:
-        value = kind(text)
-    except ValueError:
-        value = None
-    if value is None or not 0 < value <= maximum:  # NaN fails the comparison
-        what = "an integer" if kind is int else "a number"
-        raise ConfigError(f"{name} must be {what} in (0, {maximum:g}], got {text!r}")
-    return value
-
-
 #: Results are flushed to a part file after this many trials or this many seconds
-#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9; at most
-#: 10,000: the buffered trials are lost to a crash).
-FLUSH_EVERY = _env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000)
+#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9: config.flush_every).
+FLUSH_EVERY = flush_every()
 FLUSH_SECONDS = 20.0
 
 
@@ -283,7 +265,7 @@ RAY_BATCH = 4
 #: A batch lost this many times (its actor died each time) stops the campaign.
 RAY_MAX_ATTEMPTS = 4
 #: Seconds without any live actor (all lost, none could be placed) before giving up.
-RAY_NO_WORKER_SECONDS = _env_number("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", 300.0, float, 86_400)
+RAY_NO_WORKER_SECONDS = env_number("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", 300.0, float, 86_400)
 
 
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,

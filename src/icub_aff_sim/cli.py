@@ -164,11 +164,12 @@ def _cmd_collect(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim collect --config experiments/paper.toml --out runs/paper --workers 2
     """
-    from .config import check_workers, load_config
+    from .config import check_workers, flush_every, load_config
     from .rundir import RunDir, check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
     check_workers(args.workers)  # and every option's, before the lock file is made
+    flush_every()
     if args.limit is not None and args.limit < 0:
         raise ConfigError(f"--limit must be 0 or more, got {args.limit}")
     check_output_dir(args.out)

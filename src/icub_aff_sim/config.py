@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
@@ -568,6 +569,28 @@ def check_workers(workers: int, flag: str = "--workers") -> int:
     return workers
 
 
+def env_number(name: str, default: float, kind: type, maximum: float) -> float:
+    """The number in environment variable ``name`` (``default`` when unset): of ``kind``,
+    finite, above 0 and at most ``maximum``, else one line naming the variable."""
+    text = os.environ.get(name)
+    if text is None:
+        return default
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not 0 < value <= maximum:  # NaN fails the comparison
+        what = "an integer" if kind is int else "a number"
+        raise ConfigError(f"{name} must be {what} in (0, {maximum:g}], got {text!r}")
+    return value
+
+
+def flush_every() -> int:
+    """Trials a campaign buffers before it writes a part file: 24, or
+    ICUB_AFF_SIM_FLUSH_EVERY (at most 10,000: the buffered trials are lost to a crash)."""
+    return env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000)
+
+
 def load_config(path: str | Path) -> ExperimentConfig:
     """Read and validate an experiment config file."""
     path = Path(path)
@@ -584,4 +607,5 @@ def load_config(path: str | Path) -> ExperimentConfig:
 __all__ = ["ExperimentConfig", "CampaignConfig", "LearningConfig", "ToolFamilyConfig", "load_config",
            "parse_config", "parse_learning", "learning_value", "parse_noise", "parse_tool_family", "campaign_size",
            "ACTION_NAMES", "HEAD_KINDS", "MAX_TRIALS", "MAX_VIEWS", "MAX_BINS",
-           "MAX_PARENT_CONFIGS", "MAX_SEED", "MAX_WORKERS", "check_workers"]
+           "MAX_PARENT_CONFIGS", "MAX_SEED", "MAX_WORKERS", "check_workers", "env_number",
+           "flush_every"]
