@@ -37,7 +37,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from .config import ExperimentConfig, NoiseConfig
+from .config import ExperimentConfig, NoiseConfig, check_workers, env_number, flush_every
 from .dataset import (
     NOT_ATTEMPTED,
     recorded_trial_ids,
@@ -51,8 +51,8 @@ from .trial import TrialRunner, TrialSpec
 from .vocabulary import manipulator
 
 #: Results are flushed to a part file after this many trials or this many seconds
-#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9).
-FLUSH_EVERY = int(os.environ.get("ICUB_AFF_SIM_FLUSH_EVERY", "24"))
+#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9: config.flush_every).
+FLUSH_EVERY = flush_every()
 FLUSH_SECONDS = 20.0
 
 
@@ -265,7 +265,7 @@ RAY_BATCH = 4
 #: A batch lost this many times (its actor died each time) stops the campaign.
 RAY_MAX_ATTEMPTS = 4
 #: Seconds without any live actor (all lost, none could be placed) before giving up.
-RAY_NO_WORKER_SECONDS = float(os.environ.get("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", "300"))
+RAY_NO_WORKER_SECONDS = env_number("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", 300.0, float, 86_400)
 
 
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
@@ -418,6 +418,15 @@ class CampaignSummary:
     seconds: float
 
 
+def check_campaign_options(workers: int, executor: str = "local", limit: int | None = None) -> None:
+    """Refuse a bad --workers, --executor or --limit (before a run is locked or written)."""
+    if executor not in EXECUTORS:
+        raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
+    check_workers(workers)
+    if limit is not None and limit < 0:
+        raise ConfigError(f"--limit must be 0 or more, got {limit}")
+
+
 def run_campaign(
     config: ExperimentConfig,
     run_dir: RunDir | Path,
@@ -428,12 +437,7 @@ def run_campaign(
     record: bool = False,
 ) -> CampaignSummary:
     """Run every trial of ``config`` not yet in ``run_dir``; see the module docstring."""
-    if executor not in EXECUTORS:
-        raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
-    if workers < 1:
-        raise ConfigError(f"--workers must be at least 1, got {workers}")
-    if limit is not None and limit < 0:
-        raise ConfigError(f"--limit must be 0 or more, got {limit}")
+    check_campaign_options(workers, executor, limit)
     run = _rundir(run_dir)
     with run.lock("collect"):
         return _run_campaign(config, run, workers, executor, limit, progress, record)
