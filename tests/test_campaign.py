@@ -155,7 +155,7 @@ def test_corrupt_part_file_is_named(tiny, tmp_path):
     run_campaign(tiny, tmp_path, workers=1, limit=1, progress=False)
     part = next((tmp_path / "trials").glob("part-*.parquet"))
     part.write_bytes(b"not parquet")
-    with pytest.raises(Exception, match="corrupt trials file .*part-"):
+    with pytest.raises(Exception, match="part-.*parquet is damaged .*move it out of"):
         read_trials(tmp_path)
 
 

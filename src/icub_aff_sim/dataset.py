@@ -131,14 +131,16 @@ def read_trials(run_dir: Path) -> pa.Table:
     return as_run(run_dir).trials()
 
 
-def _read_table(path: Path, columns: Sequence[str], what: str, unreadable: str = "") -> pa.Table:
+def _read_table(path: Path, columns: Sequence[str], what: str, unreadable: str = "",
+                damaged: str = "") -> pa.Table:
     """A Parquet table (or one part file of one); a file that cannot be read
     (``unreadable``, by default "corrupt <what> file"), or one without ``columns``, is
-    refused with its name."""
+    refused with its name. ``damaged``: what to do with a file that is not Parquet (cut
+    short by a crash, overwritten), said instead."""
     try:
         t = pq.read_table(path)
     except (OSError, pa.ArrowInvalid) as exc:
-        raise DatasetError(f"{unreadable or f'corrupt {what} file'} {path}: {exc}") from None
+        raise _unreadable(path, exc, unreadable or f"corrupt {what} file", damaged) from None
     missing = [c for c in columns if c not in t.column_names]
     if missing:
         article = "an" if what[0] in "aeiou" else "a"
@@ -146,12 +148,35 @@ def _read_table(path: Path, columns: Sequence[str], what: str, unreadable: str =
     return t
 
 
+def _unreadable(path: Path, exc: Exception, unreadable: str, damaged: str = "") -> DatasetError:
+    """The error for a Parquet file that cannot be read: an OS error as it is; a file that
+    is not Parquet (cut short by a crash, overwritten) with ``damaged``, what to do."""
+    if not damaged or (isinstance(exc, OSError) and exc.errno is not None):
+        return DatasetError(f"{unreadable} {path}: {exc}")
+    # Arrow's reason without the path it repeats: "Parquet magic bytes not found in footer"
+    reason = str(exc).replace(f"'{path}'", "").replace(str(path), "")
+    reason = reason.rsplit(": ", 1)[-1].split(". ")[0].strip().rstrip(".")
+    return DatasetError(f"{path} is damaged (cut short, or not Parquet: {reason}): {damaged}")
+
+
+def _damaged_part(part: Path, what: str) -> str:
+    """What to do with a damaged part file of a run's trials or trajectories."""
+    if Path(part).name == "part-published.parquet":
+        return "import the published folder again into a new --out (icub-aff-sim import-published)"
+    return (f"move it out of {Path(part).parent} and run the same `icub-aff-sim collect` "
+            f"again: its {what} will be run again")
+
+
+_TRAJECTORIES = "trials (with --record)"
+
+
 def read_trial_parts(parts: Sequence[Path], extra: Sequence[pa.Table] = ()) -> pa.Table:
     """The trials table from part files (and tables already read), sorted by trial_id,
-    one row per trial id. A corrupt or foreign part file is refused with its name."""
+    one row per trial id. A corrupt or foreign part file is refused with its name (and,
+    when it is not Parquet at all, what to do with it)."""
     tables = list(extra)
     for part in parts:
-        t = _read_table(part, TRIAL_COLUMNS, "trials")
+        t = _read_table(part, TRIAL_COLUMNS, "trials", damaged=_damaged_part(part, "trials"))
         tables.append(t.select(list(TRIAL_COLUMNS)).cast(TRIAL_SCHEMA))
     if not tables:
         return TRIAL_SCHEMA.empty_table()
@@ -358,7 +383,8 @@ def read_trajectories(run_dir: Path, trial_ids: Sequence[str] | None = None) -> 
     parts = as_run(run_dir).trajectory_parts()
     tables, seen = [], set()
     for part in parts:
-        t = _read_table(part, TRAJECTORY_COLUMNS, "trajectories")
+        t = _read_table(part, TRAJECTORY_COLUMNS, "trajectories",
+                        damaged=_damaged_part(part, _TRAJECTORIES))
         ids = np.asarray(t.column("trial_id").to_pylist(), dtype=object)
         new = set(ids.tolist()) - seen
         wanted = new if trial_ids is None else new & set(trial_ids)
@@ -381,5 +407,6 @@ def recorded_trial_ids(run_dir: Path) -> set[str]:
         try:
             ids |= set(pq.read_table(part, columns=["trial_id"]).column("trial_id").to_pylist())
         except (OSError, pa.ArrowInvalid) as exc:
-            raise DatasetError(f"corrupt trajectories file {part}: {exc}") from None
+            raise _unreadable(part, exc, "corrupt trajectories file",
+                              _damaged_part(part, _TRAJECTORIES)) from None
     return ids
