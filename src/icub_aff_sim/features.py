@@ -157,4 +157,31 @@ def describe_image(path: str | Path, threshold: int = 20, smooth: int = 5) -> di
         raise FeatureError(f"{path}: the foreground ({share:.0f}% of the pixels) reaches all four "
                            "borders, so its outline is the image frame, not a shape (an inverted or "
                            "unsegmented image? foreground must be brighter than --threshold)")
-    return describe(mask)
+    try:
+        return describe(mask)
+    except FeatureError:
+        why = _vanished_under(path, threshold, smooth) if smooth > 1 else None
+        if why is None:
+            raise
+        raise FeatureError(why) from None
+
+
+def _vanished_under(path: str | Path, threshold: int, smooth: int) -> str | None:
+    """Why a shape has no descriptors when the median filter alone erased it (parts
+    thinner than about half the kernel go), with the largest of a few smaller kernels
+    that keeps it: None when it has none without the filter either."""
+
+    def kept(kernel: int) -> bool:
+        try:
+            describe(load_mask(path, threshold, kernel))
+        except FeatureError:
+            return False
+        return True
+
+    if not kept(0):
+        return None
+    kernel = smooth | 1  # load_mask's odd kernel
+    smaller = next((k for k in range(kernel - 2, 2, -2)[:8] if kept(k)), 0)
+    what = f"a smaller --smooth, such as {smaller}, or 0 (off)" if smaller else "--smooth 0 (off)"
+    return (f"{path}: the shape vanished under --smooth {smooth} (the median filter erases "
+            f"parts thinner than about {kernel // 2 + 1} px): give {what}")
