@@ -125,7 +125,7 @@ def test_select_ranks_the_rake_first_for_draw(run, capsys):
         (["select", "{run}", "--action", "draw", "--object", "cup"], "unknown object 'cup'"),
         (["evaluate", "{missing}"], "does not exist"),
         (["regress", "{run}", "--golden", "{missing}/golden.json"], "create it with --update"),
-        (["import-published", "{missing}", "--out", "{missing}/run"], "is not a directory"),
+        (["import-published", "{missing}", "--out", "{missing}/run"], "does not exist"),
     ],
 )
 def test_errors_are_one_line_and_exit_2(run, tmp_path, capsys, argv, message):

@@ -265,7 +265,7 @@ def test_a_folder_without_published_files_is_refused(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(DatasetError, match="holds none of the published files"):
         import_published(tmp_path / "empty", tmp_path / "run")
-    with pytest.raises(DatasetError, match="is not a directory"):
+    with pytest.raises(DatasetError, match="nowhere does not exist"):
         import_published(tmp_path / "nowhere", tmp_path / "run")
 
 

@@ -156,5 +156,5 @@ def test_reproduce_refuses_a_bad_real_path_before_any_work(tmp_path, capsys):
     assert main(["reproduce", "--config", str(ROOT / "experiments" / "smoke.toml"), "--out",
                  str(out), "--real", str(tmp_path / "nothing"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "--real" in err and "neither a run directory" in err
+    assert "\n" not in err and "--real" in err and "nothing does not exist" in err
     assert not out.exists()

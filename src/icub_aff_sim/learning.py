@@ -109,10 +109,8 @@ def learning_data(run_dir: Path | RunDir, hand_effect_noise: float = HAND_EFFECT
     (hand rows with uniform effect noise of half-width ``hand_effect_noise`` [m], tool
     rows with ``tool_effect_noise``, none in the paper) and writes it (unless ``write_cache`` is off: a run
     only read, such as the test run of a transfer, is left as it is)."""
-    run = as_run(run_dir)
+    run = as_run(run_dir).require_run()
     run_dir = run.root
-    if not run_dir.is_dir():
-        raise DatasetError(f"run directory {run_dir} does not exist")
     trials = run.trials()
     views = load_views(run)
     ok = ok_trials(trials)
@@ -471,16 +469,6 @@ def _effect_cells(a: LearningData, b: LearningData, edges: tuple[float, ...]) ->
     return out
 
 
-def _refuse_published_folder(path: Path) -> None:
-    from .published import PUBLISHED_FILES
-
-    path = Path(path)
-    if path.is_dir() and not RunDir(path).trials_dir.exists() and any(
-            (path / f).exists() for f in PUBLISHED_FILES):
-        raise DatasetError(f"{path} is a published-format folder, not a run: import it first "
-                           f"(icub-aff-sim import-published {path} --out RUN)")
-
-
 def transfer_runs(train_run: Path | RunDir, test_run: Path | RunDir, *,
                   settings: LearningConfig | None = None, network_args: dict | None = None,
                   **overrides) -> dict:
@@ -500,7 +488,7 @@ def transfer_runs(train_run: Path | RunDir, test_run: Path | RunDir, *,
     them: keys of LearningConfig), for both runs' rows."""
     start = time.perf_counter()
     for run in (train_run, test_run):
-        _refuse_published_folder(run)
+        as_run(run).require_run()  # a file, a published-format folder: one line
     cfg, origin, network_args = _learning_and_network(train_run, settings, network_args,
                                                       overrides)
     a = run_learning_data(train_run, cfg)

@@ -283,7 +283,8 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
     src_dir = Path(src_dir)
     run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
     if not src_dir.is_dir():
-        raise DatasetError(f"{src_dir} is not a directory (expected the published dataset folder "
+        what = "is a file, not a folder" if src_dir.exists() else "does not exist"
+        raise DatasetError(f"{src_dir} {what} (expected the published dataset folder "
                            f"with {HAND_DESC} and {HAND_EFF})")
     summary = ImportSummary(run.root)
     pairs = {}
@@ -453,6 +454,10 @@ def real_source(path: Path) -> str:
         return "run"
     if path.is_dir() and any((path / f).exists() for f in PUBLISHED_FILES):
         return "published"
+    if not path.is_dir():
+        what = "is a file" if path.exists() else "does not exist"
+        raise DatasetError(f"--real {path} {what}: give a run directory (trials/, "
+                           f"views/views.parquet) or a published-format folder ({HAND_DESC}, ...)")
     raise DatasetError(f"--real {path} is neither a run directory (trials/, "
                        f"views/views.parquet) nor a published-format folder ({HAND_DESC}, ...)")
 

@@ -422,14 +422,22 @@ class RunDir:
     def is_run(self) -> bool:
         return self.trials_dir.is_dir() or self.manifest_path.exists()
 
-    def require_run(self) -> RunDir:
-        """Refuse a path that is not a run directory (with what to do instead)."""
+    def require_run(self, flag: str = "") -> RunDir:
+        """Refuse a path that is not a run directory (with what to do instead); ``flag``
+        names the option that gave it (``--train``), if any."""
+        from .published import PUBLISHED_FILES
+
+        given = f"{flag} {self.root}" if flag else str(self.root)
         if not self.root.exists():
-            raise DatasetError(f"run directory {self.root} does not exist")
+            raise DatasetError(f"{given} does not exist: give a run directory (one that "
+                               "`icub-aff-sim collect` or `import-published` wrote)")
         if not self.root.is_dir():
-            raise DatasetError(f"{self.root} is not a run directory (it is a file)")
+            raise DatasetError(f"{given} is a file, not a run directory")
         if not self.trials_dir.is_dir():
-            raise DatasetError(f"{self.root} is not a run directory (no trials/ folder); run "
+            if any((self.root / f).exists() for f in PUBLISHED_FILES):
+                raise DatasetError(f"{given} is a published-format folder, not a run: import it "
+                                   f"first (icub-aff-sim import-published {self.root} --out RUN)")
+            raise DatasetError(f"{given} is not a run directory (no trials/ folder); run "
                                "`icub-aff-sim collect` first")
         if self.manifest_path.exists():
             self.manifest()  # version checked on every open
