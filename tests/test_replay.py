@@ -119,7 +119,7 @@ def test_replay_reports_a_mismatch_with_both_positions(recorded, tmp_path, capsy
     (["replay", "{run}", "rake-ylego-draw-000", "--out", "x.avi"], "must end in .mp4 or .gif"),
     (["replay", "{run}", "rake-ylego-draw-000", "--camera", "nose", "--out", "n.gif"],
      "unknown camera 'nose'; known: side, eye"),
-    (["replay", "/nonexistent", "rake-ylego-draw-000"], "is not a run directory"),
+    (["replay", "/nonexistent", "rake-ylego-draw-000"], "/nonexistent does not exist"),
 ])
 def test_replay_errors_are_one_line(recorded, argv, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -29,6 +29,26 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
+class _PathArg(argparse.Action):
+    """Stores a path argument as a Path; a blank one is noted and refused by main() in
+    one line, before any work: Path("") is ".", the current folder, which a run or an
+    output would then be written into."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = values if isinstance(values, list) else [values]
+        if any(isinstance(v, str) and not v.strip() for v in given) and not hasattr(namespace, "blank_path"):
+            namespace.blank_path = option_string or self.metavar or self.dest.upper()
+        paths = [v if v is None else Path(v) for v in given]
+        setattr(namespace, self.dest, paths if isinstance(values, list) else paths[0])
+
+
+def _refuse_blank_path(args: argparse.Namespace) -> None:
+    flag = getattr(args, "blank_path", None)
+    if flag is not None:
+        raise ConfigError(f"{flag} is empty: give a path (an empty one would mean the current "
+                          "folder)")
+
+
 def _views(text: str) -> int | str:
     if text == "published":
         return text
@@ -56,6 +76,8 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     from .rundir import check_output_dir
 
     check_output_dir(args.out)
+    if args.run is not None:
+        _require_tools(args.run)
 
     summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
                       progress=not args.quiet)
@@ -71,6 +93,14 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
         print(f"  (listed in {args.out}/view_errors.csv)", file=sys.stderr)
         return EXIT_PARTIAL
     return 0
+
+
+def _require_tools(path: Path) -> None:
+    """imagine --run: a run whose generated tools can be named (else it would be ignored)."""
+    run = _run(path, "--run")
+    if not run.tools_dir.is_dir():
+        raise ConfigError(f"--run {path} has no generated tools ({run.tools_dir}; a campaign "
+                          "with [tool_family] makes them): give such a run, or leave --run out")
 
 
 def _cmd_describe(args: argparse.Namespace) -> int:
@@ -111,6 +141,15 @@ def _cmd_describe(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_counts(args: argparse.Namespace) -> None:
+    """--workers and --limit, checked before a run's folder or lock is created."""
+    if args.workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    limit = getattr(args, "limit", None)
+    if limit is not None and limit < 0:
+        raise ConfigError(f"--limit must be 0 or more, got {limit}")
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     """Run the whole experiment into a run directory and write a report.
 
@@ -126,6 +165,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .rundir import RunDir, check_output_dir
 
     load_config(args.config)  # config errors first, then the lock, then the heavy imports
+    _check_counts(args)
     check_output_dir(args.out)
     if args.real is not None:
         from .published import check_real_path
@@ -158,6 +198,7 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     from .rundir import RunDir, check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
+    _check_counts(args)
     check_output_dir(args.out)
     # the lock before the simulator's imports: a second collect is refused at once
     with RunDir(args.out).lock("collect"):
@@ -175,15 +216,12 @@ def _cmd_collect(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run(path: Path):
-    """The RunDir at ``path``, refused in one line if it is not a run (manifest checked)."""
+def _run(path: Path, flag: str = ""):
+    """The RunDir at ``path``, refused in one line if it is not a run (manifest checked);
+    ``flag`` names the option that gave it."""
     from .rundir import RunDir
 
-    return RunDir(path).require_run()
-
-
-def _trials(run: Path):
-    return _run(run).trials()
+    return RunDir(path).require_run(flag)
 
 
 def _cmd_plot_effects(args: argparse.Namespace) -> int:
@@ -240,28 +278,37 @@ def _cmd_fidelity(args: argparse.Namespace) -> int:
 
     if args.run is None and args.views is None:
         raise ConfigError("give a run directory, --views RUN_OR_VIEWS_DIR, or both")
-    if args.run is not None:
-        trials = _trials(args.run)
-        print(format_fidelity(fidelity(trials), include_missing=args.all))
+    if args.real_views is not None and args.views is None:
+        raise ConfigError("--real-views compares the hands of --views: give --views too")
+    for path, flag in ((args.views, "--views"), (args.real_views, "--real-views")):
+        if path is not None:
+            _views_table_in(path, flag)  # every input checked before anything is printed
+    run = None if args.run is None else _run(args.run)
+    if run is not None:
+        print(format_fidelity(fidelity(run.trials()), include_missing=args.all))
     if args.views is not None:
         if args.run is not None:
             print()
         print(_view_fidelity_text(args.views))
-    if getattr(args, "real_views", None) is not None:
-        if args.views is None:
-            raise ConfigError("--real-views compares the hands of --views: give --views too")
+    if args.real_views is not None:
         print()
         print(_hand_distances_text(args.views, args.real_views))
     return 0
 
 
-def _views_table_in(path: Path) -> Path:
+def _views_table_in(path: Path, flag: str = "--views") -> Path:
     """The views table of PATH: a run's, or that of a folder imagine wrote."""
     from .rundir import ViewsDir
 
-    table = ViewsDir.of(Path(path)).table
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"{flag} {path} does not exist: give a run or a folder `icub-aff-sim "
+                          "imagine` wrote")
+    if not path.is_dir():
+        raise ConfigError(f"{flag} {path} is a file, not a run or views directory")
+    table = ViewsDir.of(path).table
     if not table.exists():
-        raise ConfigError(f"{path} holds no views.parquet (nor views/views.parquet); run "
+        raise ConfigError(f"{flag} {path} holds no views.parquet (nor views/views.parquet); run "
                           "`icub-aff-sim imagine ... --out DIR` first")
     return table
 
@@ -272,7 +319,7 @@ def _hand_distances_text(views: Path, real_views: Path) -> str:
     from .fidelity import format_hand_view_distances, hand_view_distances
 
     rows = hand_view_distances(read_views(_views_table_in(views)),
-                               read_views(_views_table_in(real_views)))
+                               read_views(_views_table_in(real_views, "--real-views")))
     if not rows:
         raise ConfigError(f"{views} and {real_views} have no hand posture in common")
     return format_hand_view_distances(rows)
@@ -380,7 +427,7 @@ def _command(sub, name: str, func, run: bool = False, more: str = "") -> argpars
                        description=" ".join([*paragraphs[1:-1], more]).strip() or None,
                        epilog=paragraphs[-1])
     if run:
-        p.add_argument("run", type=Path, help="run directory")
+        p.add_argument("run", action=_PathArg, help="run directory")
     p.set_defaults(func=func)
     return p
 
@@ -413,10 +460,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     example: icub-aff-sim evaluate runs/real --json
     """
 
-    from .learning import evaluate_run
+    from .learning import evaluate_run, learning_settings
     from .report import metrics_text, write_metrics
 
     run = _run(args.run)
+    # the settings checked before the lock: a bad value leaves nothing behind
+    learning_settings(run, train_fraction=args.train_fraction, **_overrides(args))
     with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
         metrics = evaluate_run(run, train_fraction=args.train_fraction, **_overrides(args))
         path = write_metrics(run, metrics)
@@ -426,11 +475,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _query_network(args: argparse.Namespace):
     from .learning import choose_training, learning_settings, run_learning_data, trained_network
 
-    cfg, _ = learning_settings(args.run, **_overrides(args))
-    data = run_learning_data(args.run, cfg)
+    run = _run(args.run)
+    cfg, _ = learning_settings(run, **_overrides(args))
+    data = run_learning_data(run, cfg)
     kind = choose_training(data, args.train)
     name = f"{kind}_100"
-    return data, name, trained_network(args.run, name, getattr(data, kind), cfg.network_args())
+    return data, name, trained_network(run, name, getattr(data, kind), cfg.network_args())
 
 
 def _cmd_predict(args: argparse.Namespace) -> int:
@@ -538,10 +588,10 @@ def _cmd_regress(args: argparse.Namespace) -> int:
 
     if args.tolerance is not None and not args.tolerance >= 0:
         raise ConfigError(f"--tolerance must be >= 0, got {args.tolerance}")
+    _check_counts(args)
+    run = _run(args.run)
     if args.update:
         check_output_file(args.golden, "--golden")
-    if args.workers < 1:
-        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
     golden = None if args.update else read_golden(args.golden)
     probe = None
     if args.update:
@@ -555,10 +605,10 @@ def _cmd_regress(args: argparse.Namespace) -> int:
                 bar.append(Progress(total, "regress: noise probe", unit="trial"))
             bar[0].update(done - bar[0].done)
 
-        probe = noise_probe(args.run, args.workers, progress=advance)
+        probe = noise_probe(run, args.workers, progress=advance)
         if bar:
             bar[0].close()
-    current = regression_predictions(args.run, probe=probe, **_overrides(args))
+    current = regression_predictions(run, probe=probe, **_overrides(args))
     n = len(current["predictions"])
     if args.update:
         write_golden(args.golden, current)
@@ -589,11 +639,11 @@ def _add_learning_commands(sub) -> None:
     from .vocabulary import ACTION_NAMES
 
     p = _command(sub, "import-published", _cmd_import_published)
-    p.add_argument("dir", type=Path, metavar="DIR", help="the published dataset folder")
-    p.add_argument("--out", type=Path, required=True, help="run directory to write")
+    p.add_argument("dir", action=_PathArg, metavar="DIR", help="the published dataset folder")
+    p.add_argument("--out", action=_PathArg, required=True, help="run directory to write")
 
     p = _command(sub, "export-published", _cmd_export_published, run=True)
-    p.add_argument("--out", type=Path, default=None, help="folder (default RUN/published)")
+    p.add_argument("--out", action=_PathArg, default=None, help="folder (default RUN/published)")
     p.add_argument("--force", action="store_true", help="overwrite published files in --out")
 
     p = _command(sub, "evaluate", _cmd_evaluate, run=True)
@@ -620,7 +670,7 @@ def _add_learning_commands(sub) -> None:
     _add_data_options(p)
 
     p = _command(sub, "regress", _cmd_regress, run=True)
-    p.add_argument("--golden", type=Path, required=True, metavar="FILE", help="golden JSON file")
+    p.add_argument("--golden", action=_PathArg, required=True, metavar="FILE", help="golden JSON file")
     p.add_argument("--update", action="store_true", help="rewrite the golden file")
     p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
                    help="with --update: worker processes of the noise probe (default: all CPUs)")
@@ -652,7 +702,8 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
     from .learning import transfer_path, transfer_runs
     from .report import transfer_text
 
-    result = transfer_runs(args.train, args.test, **_overrides(args))
+    train, test = _run(args.train, "--train"), _run(args.test, "--test")
+    result = transfer_runs(train, test, **_overrides(args))
     path = transfer_path(args.train, args.test)
     atomic_write_json(path, result)
     return _print_result(args, result, transfer_text, path)
@@ -660,8 +711,8 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
 
 def _add_transfer_command(sub) -> None:
     p = _command(sub, "transfer", _cmd_transfer)
-    p.add_argument("--train", type=Path, required=True, metavar="RUN_A", help="run to train on")
-    p.add_argument("--test", type=Path, required=True, metavar="RUN_B", help="run to test on "
+    p.add_argument("--train", action=_PathArg, required=True, metavar="RUN_A", help="run to train on")
+    p.add_argument("--test", action=_PathArg, required=True, metavar="RUN_B", help="run to test on "
                    "(an imported published dataset, say: icub-aff-sim import-published)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     _add_data_options(p)
@@ -691,10 +742,13 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4
     """
-    from .replay import check_video_path, replay_trial
+    from .replay import check_video_path, replay_trial, run_config, stored_trial
 
+    run = _run(args.run)
+    run_config(run)  # an imported run, a config that does not match its hash
+    stored_trial(run, args.trial_id)  # an empty or unknown id, before the --out it names
     out = check_video_path(args.out or Path(f"{args.trial_id}.mp4"))
-    s = replay_trial(args.run, args.trial_id, out, camera=args.camera, size=args.size,
+    s = replay_trial(run, args.trial_id, out, camera=args.camera, size=args.size,
                      fps=args.fps, overlay=not args.no_overlay)
     phases = ", ".join(f"{k} {v}" for k, v in s.phases.items())
     print(f"wrote {s.path}: {s.frames} frames {s.size[0]}x{s.size[1]} at {args.fps:g} fps "
@@ -765,7 +819,7 @@ def _cmd_numerics(args: argparse.Namespace) -> int:
 def _add_replay_commands(sub) -> None:
     p = _command(sub, "replay", _cmd_replay, run=True)
     p.add_argument("trial_id", metavar="TRIAL_ID", help="e.g. rake-pear-draw-000")
-    p.add_argument("--out", type=Path, default=None,
+    p.add_argument("--out", action=_PathArg, default=None,
                    help="FILE.mp4 or FILE.gif (default ./TRIAL_ID.mp4)")
     p.add_argument("--camera", default="side", help="side (default), eye or a scene camera name")
     p.add_argument("--size", type=_size, default=(320, 240), help="frame size WxH (default 320x240)")
@@ -796,21 +850,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--views", type=_views, default="published",
                    help="viewpoints per shape, or 'published' (default): the published arm "
                    "perturbations of each hand posture (15, 15, 13), 12-13 per tool and object")
-    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--out", action=_PathArg, required=True, help="output folder")
     p.add_argument("--size", type=_size, default=(320, 240), help="image size WxH (default 320x240)")
     p.add_argument("--seed", type=int, default=0, help="seed of the viewpoint order (default 0)")
-    p.add_argument("--run", type=Path, default=None,
+    p.add_argument("--run", action=_PathArg, default=None,
                    help="a run whose generated tools (RUN/assets/tools, [tool_family]) may be named")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = _command(sub, "describe", _cmd_describe)
-    p.add_argument("images", nargs="+", type=Path, metavar="IMAGE")
+    p.add_argument("images", nargs="+", action=_PathArg, metavar="IMAGE")
     p.add_argument("--threshold", type=int, default=20, help="foreground if brighter (default 20)")
     p.add_argument("--smooth", type=int, default=5, help="median filter size in px, 0 = off (default 5)")
 
     p = _command(sub, "collect", _cmd_collect)
-    p.add_argument("--config", type=Path, required=True, help="experiment config (TOML)")
-    p.add_argument("--out", type=Path, required=True, help="run directory")
+    p.add_argument("--config", action=_PathArg, required=True, help="experiment config (TOML)")
+    p.add_argument("--out", action=_PathArg, required=True, help="run directory")
     p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
                    help="worker processes or Ray actors (default: all CPUs)")
     p.add_argument("--executor", choices=("local", "ray"), default="local",
@@ -823,12 +877,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = _command(sub, "plot-effects", _cmd_plot_effects, run=True)
-    p.add_argument("--out", type=Path, default=None, help="PNG path (default RUN/report/effects.png)")
+    p.add_argument("--out", action=_PathArg, default=None, help="PNG path (default RUN/report/effects.png)")
     p.add_argument("--paths", action="store_true",
                    help="draw each trial's object path from RUN/trajectories (collect --record)")
 
     p = _command(sub, "fidelity", _cmd_fidelity)
-    p.add_argument("run", type=Path, nargs="?", default=None, help="run directory")
+    p.add_argument("run", action=_PathArg, nargs="?", default=None, help="run directory")
     p.add_argument("--all", action="store_true", help="also list real cells the run has no trial for")
     views_help = {
         "--views": "also (or only) compare the views' descriptor means with the published means "
@@ -838,16 +892,16 @@ def build_parser() -> argparse.ArgumentParser:
         "imported real run) in all 12 descriptors the network reads, in the real hand views' "
         "pooled sd"}
     for flag, text in views_help.items():
-        p.add_argument(flag, type=Path, default=None, metavar="RUN_OR_VIEWS_DIR", help=text)
+        p.add_argument(flag, action=_PathArg, default=None, metavar="RUN_OR_VIEWS_DIR", help=text)
 
     p = _command(sub, "reproduce", _cmd_reproduce)
-    p.add_argument("--config", type=Path, default=Path("experiments/paper.toml"),
+    p.add_argument("--config", action=_PathArg, default=Path("experiments/paper.toml"),
                    help="experiment config (default experiments/paper.toml)")
-    p.add_argument("--out", type=Path, required=True, help="run directory")
+    p.add_argument("--out", action=_PathArg, required=True, help="run directory")
     p.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1),
                    help="worker processes for the campaign (default: all CPUs)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
-    p.add_argument("--real", type=Path, default=None, metavar="PATH",
+    p.add_argument("--real", action=_PathArg, default=None, metavar="PATH",
                    help="the real robot's data (a published-format folder, imported into "
                    "OUT/real, or an imported run): adds the transfer from this simulated run to "
                    "it, section 'From simulation to the real robot' of report.md")
@@ -900,6 +954,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _refuse_blank_path(args)
         if args.command in SIMULATING:
             _note_numerics(args.command)
         _use_run_family(args)

@@ -88,6 +88,10 @@ def run_config(run_dir: Path) -> ExperimentConfig:
 
     run = as_run(run_dir)
     path = run.manifest_path
+    if path.is_file() and getattr(run.manifest(), "kind", None) == "published":
+        raise DatasetError(f"{run_dir} is an imported run (import-published: the real robot's "
+                           "trials): it has no simulation to replay; replay a trial of a run "
+                           "`icub-aff-sim collect` made")
     try:
         manifest = json.loads(path.read_text())
         if run.config_path.is_file():
@@ -112,15 +116,21 @@ def stored_trial(run_dir: Path, trial_id: str) -> dict:
 
     from .rundir import as_run
 
-    table = as_run(run_dir).trials()
-    rows = table.filter(pc.equal(table["trial_id"], trial_id)).to_pylist()
+    run = as_run(run_dir)
+    table = run.trials()
+    rows = table.filter(pc.equal(table["trial_id"], trial_id)).to_pylist() if trial_id else []
     if not rows:
         import difflib
 
         ids = table.column("trial_id").to_pylist()
-        near = difflib.get_close_matches(trial_id, ids, n=3)
-        hint = f"; did you mean {', '.join(near)}?" if near else f" ({len(ids)} trials there)"
-        raise ConfigError(f"{run_dir} has no trial {trial_id!r}{hint}")
+        near = difflib.get_close_matches(trial_id, ids, n=3) if trial_id.strip() else []
+        if near:
+            raise ConfigError(f"{run_dir} has no trial {trial_id!r}; did you mean {', '.join(near)}?")
+        what = "the trial id is empty" if not trial_id.strip() else f"{run_dir} has no trial {trial_id!r}"
+        such = f", such as {ids[0]}" if ids else ""
+        raise ConfigError(f"{what}: give one of the {len(ids)} trial ids of {run_dir}{such} "
+                          f"(MANIPULATOR-OBJECT-ACTION-NNN; all of them: the trial_id column of "
+                          f"{run.trials_dir}/part-*.parquet)")
     return rows[0]
 
 
