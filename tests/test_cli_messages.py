@@ -108,7 +108,7 @@ BEFORE_WORK = {
                                       "--update", "--workers", "0"],
                                      ["--workers must be at least 1"]),
     "evaluate --train-fraction 2": (["evaluate", "{run}", "--train-fraction", "2"],
-                                    ["train_fraction", "got 2.0"]),
+                                    ["--train-fraction", "got 2.0"]),
     # argument combinations and inputs checked before anything is printed
     "fidelity --real-views without --views": (["fidelity", "{run}", "--real-views", "{run}"],
                                               ["--real-views", "give --views too"]),

@@ -503,8 +503,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _query_network(args: argparse.Namespace):
     from .learning import choose_training, learning_settings, run_learning_data, trained_network
 
+    overrides = _overrides(args)  # the options' values first, then the run
     run = _run(args.run)
-    cfg, _ = learning_settings(run, **_overrides(args))
+    cfg, _ = learning_settings(run, **overrides)
     data = run_learning_data(run, cfg)
     kind = choose_training(data, args.train)
     name = f"{kind}_100"
@@ -734,8 +735,9 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
     from .learning import transfer_path, transfer_runs
     from .report import transfer_text
 
+    overrides = _overrides(args)  # the options' values first, then the runs
     train, test = _run(args.train, "--train"), _run(args.test, "--test")
-    result = transfer_runs(train, test, **_overrides(args))
+    result = transfer_runs(train, test, **overrides)
     path = transfer_path(args.train, args.test)
     atomic_write_json(path, result)
     return _print_result(args, result, transfer_text, path)
