@@ -56,6 +56,8 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     from .rundir import check_output_dir
 
     check_output_dir(args.out)
+    for shape in dict.fromkeys(args.shapes):  # a folder per shape, checked before rendering
+        check_output_dir(args.out / shape)
 
     summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
                       progress=not args.quiet)
@@ -913,6 +915,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"icub-aff-sim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a file operation the system refused where none was expected
+        from .atomic import describe_os_error
+
+        print(f"icub-aff-sim {args.command}: error: {describe_os_error(exc)}", file=sys.stderr)
+        return EXIT_ERROR
 
 
 __all__ = ["main", "build_parser", "MANIPULATORS", "OBJECTS"]

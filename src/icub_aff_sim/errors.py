@@ -44,6 +44,25 @@ class DatasetError(IcubAffSimError):
     """A data file is malformed, of the wrong version, or belongs to another run."""
 
 
+class WriteError(DatasetError):
+    """A file or folder could not be written: a full disk, a read-only file system, no
+    permission, a folder where a file belongs, a symbolic link loop.
+
+    ``path`` is what was being written, ``errno`` the system's error number (None when
+    the library that wrote gave none), ``reason`` and ``hint`` the message's two halves.
+    """
+
+    def __init__(self, path, reason: str, hint: str, errno: int | None = None):
+        super().__init__(f"cannot write {path}: {reason}; {hint}")
+        self.path, self.reason, self.hint, self.errno = path, reason, hint, errno
+
+    @property
+    def disk_full(self) -> bool:
+        import errno
+
+        return self.errno in (errno.ENOSPC, errno.EDQUOT)
+
+
 class ModelError(IcubAffSimError):
     """A saved network is tampered with, of the wrong version, or not trained."""
 

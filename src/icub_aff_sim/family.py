@@ -312,10 +312,10 @@ def family_table(family: ToolFamily) -> bytes:
 
 def write_family(family: ToolFamily, run_dir: Path) -> Path:
     """RUN/assets/tools/<name>.xml for every tool, and family.csv; returns the folder."""
-    from .atomic import atomic_write_bytes
+    from .atomic import atomic_write_bytes, make_dirs
 
     tools = as_run(run_dir).tools
-    tools.root.mkdir(parents=True, exist_ok=True)
+    make_dirs(tools.root)
     for t in family.tools:
         atomic_write_bytes(tools.model(t.name), family.xml(t).encode())
     atomic_write_bytes(tools.table, family_table(family))

@@ -728,7 +728,7 @@ def write_imagination(result: Imagination, out_dir) -> None:
     """
     from pathlib import Path
 
-    from .atomic import atomic_write_bytes
+    from .atomic import atomic_write_bytes, make_dirs, writing
     from .dataset import views_table, write_views
     from .report import contact_sheet
     from .rundir import ViewsDir
@@ -737,7 +737,7 @@ def write_imagination(result: Imagination, out_dir) -> None:
     sheet: dict[str, list] = {}
     for rv in result.views:
         png_path = out.png(rv.shape, rv.view)
-        png_path.parent.mkdir(parents=True, exist_ok=True)
+        make_dirs(png_path.parent)
         _, png = cv2.imencode(".png", rv.mask.astype(np.uint8) * 255)
         atomic_write_bytes(png_path, png.tobytes())
         sheet.setdefault(rv.shape, []).append(None if rv.error else rv.mask)
@@ -747,7 +747,8 @@ def write_imagination(result: Imagination, out_dir) -> None:
         text = "shape,view,reason\n" + "".join(f"{s},{v},{r}\n" for s, v, r in result.failures)
         atomic_write_bytes(errors_csv, text.encode())
     else:
-        errors_csv.unlink(missing_ok=True)
+        with writing(errors_csv):  # a stale list of failures must not stay
+            errors_csv.unlink(missing_ok=True)
     contact_sheet(sheet, out.contact_sheet, crop=True)
 
 

@@ -241,9 +241,17 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
 
     A GIF stores consecutive equal frames once, for their summed duration (Pillow).
     """
+    from .atomic import writing
+
     path = check_video_path(path)
     if not frames:
         raise RenderError(f"no frames to write to {path}")
+    with writing(path):
+        _write_video(frames, path, fps)
+    return path
+
+
+def _write_video(frames: list[np.ndarray], path: Path, fps: float) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
@@ -284,7 +292,6 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return path
 
 
 def _umask() -> int:

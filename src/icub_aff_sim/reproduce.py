@@ -16,14 +16,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import __version__
-from .atomic import atomic_write_bytes, atomic_write_json
+from .atomic import atomic_write_bytes, atomic_write_json, make_dirs, writing
 from .campaign import prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
 from .dataset import ok_trials
 from .fidelity import fidelity, format_fidelity, spread_summary
 from .published import check_real_path
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
-from .rundir import RunDir
+from .rundir import RunDir, check_output_dir
 
 #: A draw succeeds when it brings the object at least this far toward the robot [m]:
 #: the lower edge of the two "toward the robot" effect bins of the strict criterion.
@@ -52,8 +52,10 @@ def _imagination(config: ExperimentConfig, run: RunDir, progress: bool) -> str:
         try:
             if json.loads(stamp_path.read_text()) == stamp:
                 return f"reused {len(shapes)} shapes x {config.views} views in {views_dir}"
-        except json.JSONDecodeError:
+        except (OSError, json.JSONDecodeError):  # unreadable: rendered again, and rewritten
             pass
+    for folder in (views_dir, *(views_dir / s for s in shapes)):  # before rendering
+        check_output_dir(folder)
     summary = imagine(shapes, config.views, size=config.image_size, seed=config.seed,
                       progress=progress)
     write_imagination(summary, views_dir)
@@ -162,8 +164,7 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
     """RUN/report/report.md with its figures; ``sections``: more Markdown lines, added
     after the draw table (the transfer to the real robot, say)."""
     run = out if isinstance(out, RunDir) else RunDir(out)
-    report = run.report_dir
-    report.mkdir(parents=True, exist_ok=True)
+    make_dirs(run.report_dir)
     trials = run.trials()
     counts = {}
     for s in trials.column("status").to_pylist():
@@ -172,7 +173,8 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
     effects_figure(ok_rows, run.effects_figure, title=f"{config.name}: {len(ok_rows)} ok trials")
     sheet = run.contact_sheet
     if sheet.exists():
-        shutil.copyfile(sheet, run.figure(sheet.name))
+        with writing(run.figure(sheet.name)):
+            shutil.copyfile(sheet, run.figure(sheet.name))
     success = draw_success(trials)
     fid = fidelity(trials)
     have = [r for r in fid if r.agree is not None]

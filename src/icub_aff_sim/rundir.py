@@ -36,7 +36,7 @@ from pathlib import Path
 import pyarrow as pa
 
 from . import __version__
-from .atomic import atomic_write_bytes, atomic_write_json
+from .atomic import atomic_write_bytes, atomic_write_json, make_dirs
 from .dataset import AFFORDANCES_FILE, read_trial_parts, write_trials_part
 from .errors import ConfigError, DatasetError
 
@@ -207,7 +207,7 @@ def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
         finally:
             _HELD[key][1] -= 1
         return
-    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    make_dirs(lock_path.parent)
     try:
         folder_fd: int | None = os.open(lock_path.parent, os.O_RDONLY | os.O_DIRECTORY
                                         | os.O_CLOEXEC)
@@ -460,9 +460,10 @@ class RunDir:
         files) is refused: runs are never mixed. ``what`` names the experiment for messages.
         """
         self.check_claim(manifest, what)
-        self.trials_dir.mkdir(parents=True, exist_ok=True)
+        # the manifest first: trials/ without one would be refused by every later claim
         if self._manifest_raw != manifest.as_json():  # new, upgraded or another package version
             self.write_manifest(manifest)
+        make_dirs(self.trials_dir)
 
     def check_claim(self, manifest: Manifest, what: str) -> Manifest | None:
         """Refuse, writing nothing, what :meth:`claim` would refuse; the old manifest."""
@@ -506,7 +507,7 @@ class RunDir:
     def lock(self, command: str = "") -> Iterator[str | None]:
         """Hold the writer's lock (see writer_lock); the root must be creatable."""
         self.check_writable()
-        self.root.mkdir(parents=True, exist_ok=True)
+        make_dirs(self.root)
         with writer_lock(self.lock_path, command) as stale:
             yield stale
 
@@ -542,6 +543,7 @@ def check_output_dir(path: Path, flag: str = "--out") -> None:
         raise ConfigError(f"{flag} {path} is a file, not a directory")
     probe = path
     while not probe.exists() and probe != probe.parent:
+        _check_link(probe, flag, path)
         probe = probe.parent
     if not probe.is_dir():
         raise ConfigError(f"{flag} {path} cannot be created: {probe} is a file")
@@ -551,6 +553,15 @@ def check_output_dir(path: Path, flag: str = "--out") -> None:
     except OSError as exc:
         what = "is not writable" if probe == path else f"cannot be created in {probe}"
         raise ConfigError(f"{flag} {path} {what}: {exc.strerror or exc}") from None
+
+
+def _check_link(probe: Path, flag: str, path: Path) -> None:
+    """Refuse ``probe`` (``path`` or a folder of it that does not exist) when it is a
+    symbolic link that leads nowhere: writing through it fails, or goes elsewhere."""
+    if probe.is_symlink():
+        what = f"{flag} {path}" if probe == path else f"{flag} {path}: {probe}"
+        raise ConfigError(f"{what} is a symbolic link that leads nowhere (a loop, or its target "
+                          "is missing): remove the link or choose another path")
 
 
 def check_output_file(path: Path, flag: str = "--out") -> None:
