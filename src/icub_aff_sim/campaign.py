@@ -45,7 +45,7 @@ from .dataset import (
     trials_table,
     write_trajectories_part,
 )
-from .errors import ConfigError, DatasetError, Interrupted, SimulationError
+from .errors import ConfigError, DatasetError, Interrupted, SimulationError, WriteError
 from .rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from .trial import TrialRunner, TrialSpec
 from .vocabulary import manipulator
@@ -458,22 +458,43 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
     last_flush = time.perf_counter()
     part_no = [len(run.trial_parts())]
 
-    trajectories: list[dict] = []
+    trajectories: dict[str, dict] = {}  # trial id -> its trajectory's columns
+    written = [0]  # trial rows this call wrote
+    refused: list[WriteError] = []  # a write the system refused: the campaign stops
+
+    def write(rows: list[dict], tracks: dict[str, dict]) -> None:
+        """``tracks`` as a trajectories part, first (a trial row in RUN always has its
+        trajectory), then ``rows`` as a trials part; each emptied once written."""
+        if tracks:
+            stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
+            write_trajectories_part(trajectories_table(list(tracks.values())),
+                                    run.trajectories_part(stamp))
+            tracks.clear()
+            if not rows:
+                part_no[0] += 1
+        if rows:
+            stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
+            run.write_trials_part(trials_table(sorted(rows, key=lambda r: r["trial_id"])), stamp)
+            part_no[0] += 1
+            written[0] += len(rows)
+            rows.clear()
 
     def flush() -> None:
+        if refused:  # what fitted is written; the rest is said when the campaign stops
+            return
         run.check_lock()  # a lock file removed under us: stop before writing beside another
-        if trajectories:  # first: a trial row in RUN always has its trajectory
-            stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
-            write_trajectories_part(trajectories_table(trajectories),
-                                    run.trajectories_part(stamp))
-            trajectories.clear()
-            if not buffer:
-                part_no[0] += 1
-        if buffer:
-            stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
-            run.write_trials_part(trials_table(sorted(buffer, key=lambda r: r["trial_id"])), stamp)
-            part_no[0] += 1
-            buffer.clear()
+        try:
+            write(buffer, trajectories)
+        except WriteError as exc:  # a full disk, say: one part per trial, as many as fit
+            refused.append(exc)
+            for row in sorted(buffer, key=lambda r: r["trial_id"]):
+                tid = row["trial_id"]
+                track = {tid: trajectories.pop(tid)} if tid in trajectories else {}
+                try:
+                    write([row], track)
+                except WriteError:
+                    return
+                buffer.remove(row)
 
     rerun = sum(s.trial_id in done for s in todo)  # run again to record them
     stored = ({r["trial_id"]: r for r in run.trials().to_pylist()} if rerun else {})
@@ -497,7 +518,7 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
                     differs.append(f"{row['trial_id']} ends at ({row['final_x']!r}, {row['final_y']!r}), "
                                    f"RUN says ({old['final_x']!r}, {old['final_y']!r})")
                 elif trajectory is not None:
-                    trajectories.append(trajectory)
+                    trajectories[row["trial_id"]] = trajectory
                 if row["trial_id"] not in done:
                     buffer.append(row)
                 counts[row["status"]] += 1
@@ -506,6 +527,8 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
                         or time.perf_counter() - last_flush > FLUSH_SECONDS):
                     flush()
                     last_flush = time.perf_counter()
+                    if refused:
+                        break
         except KeyboardInterrupt:
             stopped = signal.SIGINT
         except _Stop as stop:
@@ -516,6 +539,9 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
                 getattr(rows, "close", lambda: None)()  # stops the workers
                 flush()
                 bar.close()
+            if refused:  # raised here, in place of whatever stopped the loop
+                raise _refused(refused[0], len(done) + written[0], len(specs), len(buffer),
+                               run.root) from None
     if stopped is not None:
         have = len(done) + counts.total() - rerun
         name = signal.Signals(stopped).name
@@ -529,6 +555,17 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
             f"trajectories were not written: {differs[0]}" + (" ..." if len(differs) > 1 else ""))
     return CampaignSummary(len(specs), len(done), len(todo), counts,
                            time.perf_counter() - start)
+
+
+def _refused(exc: WriteError, saved: int, total: int, unsaved: int, root: Path) -> DatasetError:
+    """The campaign's one line when the system refused a write: what is saved, what is
+    not, and how to resume."""
+    rerun = "run the same command again"
+    resume = exc.hint if exc.hint.endswith(rerun) else f"{exc.hint}; then {rerun}"
+    lost = (f", {unsaved} finished trial{'s' if unsaved > 1 else ''} could not be written"
+            if unsaved else "")
+    return DatasetError(f"cannot write {exc.path}: {exc.reason}; {saved} of {total} trials are "
+                        f"saved in {root}{lost}: {resume} to resume")
 
 
 class _Stop(BaseException):
