@@ -694,8 +694,10 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4
     """
     from .replay import check_video_path, replay_trial
+    from .rundir import check_output_file
 
     out = check_video_path(args.out or Path(f"{args.trial_id}.mp4"))
+    check_output_file(out)  # before the clip is rendered
     s = replay_trial(args.run, args.trial_id, out, camera=args.camera, size=args.size,
                      fps=args.fps, overlay=not args.no_overlay)
     phases = ", ".join(f"{k} {v}" for k, v in s.phases.items())

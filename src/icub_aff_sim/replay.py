@@ -88,20 +88,22 @@ def run_config(run_dir: Path) -> ExperimentConfig:
 
     run = as_run(run_dir)
     path = run.manifest_path
+    manifest = run.manifest()  # the one reader of manifests: not an object, a version, ...
+    if manifest is None:
+        raise DatasetError(f"{run_dir} is not a run directory (no manifest.json)")
+    if manifest.config is None and not run.config_path.is_file():
+        raise DatasetError(f"{path} does not hold a simulated run's config (it has no 'config')")
     try:
-        manifest = json.loads(path.read_text())
         if run.config_path.is_file():
             config = parse_config(run.config_path.read_bytes().decode("utf-8"), str(run.config_path))
         else:
-            config = config_from_table(manifest["config"], str(path))
-    except FileNotFoundError:
-        raise DatasetError(f"{run_dir} is not a run directory (no manifest.json)") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
+            config = config_from_table(manifest.config, str(path))
+    except (OSError, UnicodeDecodeError, KeyError, TypeError) as exc:
         raise DatasetError(f"{path} does not hold a simulated run's config ({exc!r})") from None
-    if config.digest() != manifest.get("config_hash"):
+    if config.digest() != manifest.config_hash:
         raise DatasetError(
             f"{path}: the config does not match its hash ({config.digest()} != "
-            f"{manifest.get('config_hash')}); this run cannot be replayed by this version"
+            f"{manifest.config_hash}); this run cannot be replayed by this version"
         )
     return config
 
