@@ -893,6 +893,20 @@ def _note_numerics(command: str) -> None:
     os.environ[NOTED] = "1"
 
 
+#: MUJOCO_GL values both MuJoCo and dm_control accept (synonyms of egl, glfw, osmesa and
+#: of no rendering); either library raises at import on any other.
+MUJOCO_GL_VALUES = ("egl", "glfw", "osmesa", "", "on", "enable", "enabled", "true", "1",
+                    "off", "disable", "disabled", "false", "0")
+
+
+def _check_mujoco_gl() -> None:
+    value = os.environ.get("MUJOCO_GL")
+    if value is not None and value not in MUJOCO_GL_VALUES:
+        raise ConfigError(f"MUJOCO_GL={value!r} is not a rendering backend: set it to egl "
+                          "(headless, the default), glfw (a display) or osmesa (software "
+                          "rendering), or unset it")
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command line; run as a program (``argv`` None) it first makes sure its process
     computes with the pinned numeric kernels (numerics.reexec_pinned), so its trials are
@@ -904,6 +918,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _check_mujoco_gl()
         if args.command in SIMULATING:
             _note_numerics(args.command)
         _use_run_family(args)
