@@ -653,9 +653,13 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
     from .atomic import atomic_write_json
     from .learning import transfer_path, transfer_runs
     from .report import transfer_text
+    from .rundir import RunDir, check_output_dir, check_output_file
 
-    result = transfer_runs(args.train, args.test, **_overrides(args))
     path = transfer_path(args.train, args.test)
+    if RunDir(args.train).is_run():  # it keeps the result and the networks: checked first
+        check_output_file(path, "--train")
+        check_output_dir(RunDir(args.train).models_dir, "--train")
+    result = transfer_runs(args.train, args.test, **_overrides(args))
     atomic_write_json(path, result)
     return _print_result(args, result, transfer_text, path)
 
