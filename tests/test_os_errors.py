@@ -22,7 +22,8 @@ FULL = OSError(errno.ENOSPC, "No space left on device")
 
 def one_error_line(capsys, command: str) -> str:
     err = capsys.readouterr().err
-    lines = err.strip().splitlines()
+    lines = [line for line in err.strip().splitlines()  # beyond x86-64, a note on numerics
+             if not line.startswith(f"icub-aff-sim {command}: numerics:")]
     assert len(lines) == 1 and "Traceback" not in err, err
     assert lines[0].startswith(f"icub-aff-sim {command}: error: "), err
     return lines[0]
