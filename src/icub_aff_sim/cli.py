@@ -85,6 +85,8 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     check_output_dir(args.out)
     if args.run is not None:
         _require_tools(args.run)
+    for shape in dict.fromkeys(args.shapes):  # a folder per shape, checked before rendering
+        check_output_dir(args.out / shape)
 
     summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
                       progress=not args.quiet)
@@ -734,11 +736,15 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
     from .atomic import atomic_write_json
     from .learning import transfer_path, transfer_runs
     from .report import transfer_text
+    from .rundir import RunDir, check_output_dir, check_output_file
 
     overrides = _overrides(args)  # the options' values first, then the runs
     train, test = _run(args.train, "--train"), _run(args.test, "--test")
-    result = transfer_runs(train, test, **overrides)
     path = transfer_path(args.train, args.test)
+    if RunDir(args.train).is_run():  # it keeps the result and the networks: checked first
+        check_output_file(path, "--train")
+        check_output_dir(RunDir(args.train).models_dir, "--train")
+    result = transfer_runs(train, test, **overrides)
     atomic_write_json(path, result)
     return _print_result(args, result, transfer_text, path)
 
@@ -777,11 +783,13 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4
     """
     from .replay import check_video_path, replay_trial, run_config, stored_trial
+    from .rundir import check_output_file
 
     run = _run(args.run)
     run_config(run)  # an imported run, a config that does not match its hash
     stored_trial(run, args.trial_id)  # an empty or unknown id, before the --out it names
     out = check_video_path(args.out or Path(f"{args.trial_id}.mp4"))
+    check_output_file(out)  # before the clip is rendered
     s = replay_trial(run, args.trial_id, out, camera=args.camera, size=args.size,
                      fps=args.fps, overlay=not args.no_overlay)
     phases = ", ".join(f"{k} {v}" for k, v in s.phases.items())
@@ -983,6 +991,20 @@ def _note_numerics(command: str) -> None:
     os.environ[NOTED] = "1"
 
 
+#: MUJOCO_GL values both MuJoCo and dm_control accept (synonyms of egl, glfw, osmesa and
+#: of no rendering); either library raises at import on any other.
+MUJOCO_GL_VALUES = ("egl", "glfw", "osmesa", "", "on", "enable", "enabled", "true", "1",
+                    "off", "disable", "disabled", "false", "0")
+
+
+def _check_mujoco_gl() -> None:
+    value = os.environ.get("MUJOCO_GL")
+    if value is not None and value not in MUJOCO_GL_VALUES:
+        raise ConfigError(f"MUJOCO_GL={value!r} is not a rendering backend: set it to egl "
+                          "(headless, the default), glfw (a display) or osmesa (software "
+                          "rendering), or unset it")
+
+
 def main(argv: list[str] | None = None) -> int:
     """The command line; run as a program (``argv`` None) it first makes sure its process
     computes with the pinned numeric kernels (numerics.reexec_pinned), so its trials are
@@ -995,6 +1017,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         _refuse_blank_path(args)
+        _check_mujoco_gl()
         if args.command in SIMULATING:
             _note_numerics(args.command)
         _use_run_family(args)
@@ -1008,6 +1031,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"icub-aff-sim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:  # a file operation the system refused where none was expected
+        from .atomic import describe_os_error
+
+        print(f"icub-aff-sim {args.command}: error: {describe_os_error(exc)}", file=sys.stderr)
+        return EXIT_ERROR
 
 
 __all__ = ["main", "build_parser", "MANIPULATORS", "OBJECTS"]

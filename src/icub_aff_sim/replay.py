@@ -88,24 +88,26 @@ def run_config(run_dir: Path) -> ExperimentConfig:
 
     run = as_run(run_dir)
     path = run.manifest_path
-    if path.is_file() and getattr(run.manifest(), "kind", None) == "published":
+    manifest = run.manifest()  # the one reader of manifests: not an object, a version, ...
+    if manifest is None:
+        raise DatasetError(f"{run_dir} is not a run directory (no manifest.json)")
+    if manifest.kind == "published":
         raise DatasetError(f"{run_dir} is an imported run (import-published: the real robot's "
                            "trials): it has no simulation to replay; replay a trial of a run "
                            "`icub-aff-sim collect` made")
+    if manifest.config is None and not run.config_path.is_file():
+        raise DatasetError(f"{path} does not hold a simulated run's config (it has no 'config')")
     try:
-        manifest = json.loads(path.read_text())
         if run.config_path.is_file():
             config = parse_config(run.config_path.read_bytes().decode("utf-8"), str(run.config_path))
         else:
-            config = config_from_table(manifest["config"], str(path))
-    except FileNotFoundError:
-        raise DatasetError(f"{run_dir} is not a run directory (no manifest.json)") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError) as exc:
+            config = config_from_table(manifest.config, str(path))
+    except (OSError, UnicodeDecodeError, KeyError, TypeError) as exc:
         raise DatasetError(f"{path} does not hold a simulated run's config ({exc!r})") from None
-    if config.digest() != manifest.get("config_hash"):
+    if config.digest() != manifest.config_hash:
         raise DatasetError(
             f"{path}: the config does not match its hash ({config.digest()} != "
-            f"{manifest.get('config_hash')}); this run cannot be replayed by this version"
+            f"{manifest.config_hash}); this run cannot be replayed by this version"
         )
     return config
 
@@ -251,9 +253,17 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
 
     A GIF stores consecutive equal frames once, for their summed duration (Pillow).
     """
+    from .atomic import writing
+
     path = check_video_path(path)
     if not frames:
         raise RenderError(f"no frames to write to {path}")
+    with writing(path):
+        _write_video(frames, path, fps)
+    return path
+
+
+def _write_video(frames: list[np.ndarray], path: Path, fps: float) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
@@ -294,7 +304,6 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> Path:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    return path
 
 
 def _umask() -> int:
