@@ -191,10 +191,13 @@ def test_an_unexpected_os_error_is_one_line(monkeypatch, capsys):
 
 @pytest.fixture
 def manifest_run(tmp_path):
-    """A folder that looks like a run (its manifest and trials are never reached)."""
+    """A folder that looks like a campaign run (its config and trials are never reached)."""
+    from icub_aff_sim.rundir import Manifest
+
     run = tmp_path / "run"
     (run / "trials").mkdir(parents=True)
-    (run / "manifest.json").write_text(json.dumps({"format_version": 2}))
+    manifest = Manifest(kind="campaign", experiment="x", config_hash="0" * 16, trials=1)
+    (run / "manifest.json").write_text(json.dumps(manifest.as_json()))
     return run
 
 
@@ -212,6 +215,9 @@ def test_replay_refuses_an_unwritable_out_before_rendering(out, message, manifes
     (tmp_path / "file").write_text("x")
     (tmp_path / "loop").symlink_to("loop")
     refuse_work(monkeypatch, replay, "replay_trial")
+    # the run and its trial pass their own checks here: this is about --out alone
+    monkeypatch.setattr(replay, "run_config", lambda run: None)
+    monkeypatch.setattr(replay, "stored_trial", lambda run, trial_id: None)
     out = out.format(tmp=tmp_path)
     assert main(["replay", str(manifest_run), "rake-ylego-draw-000", "--out", out]) == 2
     line = one_error_line(capsys, "replay")
@@ -272,6 +278,7 @@ def test_transfer_refuses_a_train_run_it_cannot_write_before_training(damage, me
     else:
         (run / damage.split()[0]).write_text("x")
     refuse_work(monkeypatch, learning, "transfer_runs")
+    (tmp_path / "test" / "trials").mkdir(parents=True)
     assert main(["transfer", "--train", str(run), "--test", str(tmp_path / "test")]) == 2
     assert message.format(run=run) in one_error_line(capsys, "transfer")
 
