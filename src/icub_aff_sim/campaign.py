@@ -13,7 +13,9 @@
 - Results go to ``RUN/trials/part-*.parquet``, written atomically by this process alone
   every few trials; a campaign killed at any moment (even ``kill -9``) loses at most the
   trials not yet written, and the same command finishes it: trials already in RUN are
-  skipped, so every trial id ends up in exactly one row.
+  skipped, so every trial id ends up in exactly one row. Ctrl-C, SIGTERM or SIGHUP
+  (signals.py) at any moment write the finished trials first, then end with one line
+  (Interrupted: how many trials RUN holds, and to run the command again).
 - With ``record``, each trial's per-step trajectory (trajectory.py, 25 Hz) goes to
   ``RUN/trajectories/part-*.parquet``, written just before the trial rows of the same
   trials, so a trial row always has its trajectory; a rerun with ``record`` also
@@ -30,13 +32,13 @@ import multiprocessing as mp
 import os
 import queue
 import signal
-import threading
 import time
 from collections import Counter, deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import signals
 from .config import ExperimentConfig, NoiseConfig
 from .dataset import (
     NOT_ATTEMPTED,
@@ -159,7 +161,8 @@ def _init_worker(noise: NoiseConfig, record: bool = False, family_dir: str | Non
 def _init_pool_worker(noise: NoiseConfig, record: bool = False,
                       family_dir: str | None = None) -> None:
     """A worker process: Ctrl-C is the driver's to handle (it stops the pool), and
-    SIGTERM ends the worker quietly (the default action, no traceback)."""
+    SIGTERM ends the worker quietly (the default action, no traceback), as SIGHUP does
+    unless the driver was started ignoring it (nohup: then the worker ignores it too)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _init_worker(noise, record, family_dir)
@@ -435,8 +438,23 @@ def run_campaign(
     if limit is not None and limit < 0:
         raise ConfigError(f"--limit must be 0 or more, got {limit}")
     run = _rundir(run_dir)
-    with run.lock("collect"):
+    with signals.said(lambda signum: interrupted(signum, config, run)), run.lock("collect"):
         return _run_campaign(config, run, workers, executor, limit, progress, record)
+
+
+def interrupted(signum: int, config: ExperimentConfig, run: RunDir, what: str = "") -> Interrupted:
+    """The stop's one line: the signal, ``what`` (the stage, said by reproduce), how many
+    of the config's trials are in RUN (read from its files: what is saved), and how to
+    resume."""
+    ids = [s.trial_id for s in trial_specs(config)]
+    try:
+        have = len(done_trial_ids(run) & set(ids))
+    except Exception:  # noqa: BLE001 (an unreadable part: said by the rerun, not here)
+        saved = f"the trials finished are in {run.root}"
+    else:
+        saved = f"{have} of {len(ids)} trials are in {run.root}, {len(ids) - have} remaining"
+    return Interrupted(f"interrupted by {signals.name(signum)}{what}: {saved}; run the same "
+                       "command again to resume", 128 + int(signum))
 
 
 def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor: str,
@@ -461,6 +479,10 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
     trajectories: list[dict] = []
 
     def flush() -> None:
+        with signals.shielded():  # a part written is a buffer cleared: no row twice or lost
+            _flush()
+
+    def _flush() -> None:
         run.check_lock()  # a lock file removed under us: stop before writing beside another
         if trajectories:  # first: a trial row in RUN always has its trajectory
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
@@ -487,41 +509,31 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
     extra = {} if folder is None else {"family_dir": str(folder)}
     rows = (execute(todo, config.noise, n_workers, record=True, **extra) if record
             else execute(todo, config.noise, n_workers, **extra))
-    stopped: int | None = None
-    with _signals_raise():
-        try:
-            for row in rows:
-                trajectory = row.pop("_trajectory", None)
-                old = stored.get(row["trial_id"])
-                if old is not None and (old["final_x"], old["final_y"]) != (row["final_x"], row["final_y"]):
-                    differs.append(f"{row['trial_id']} ends at ({row['final_x']!r}, {row['final_y']!r}), "
-                                   f"RUN says ({old['final_x']!r}, {old['final_y']!r})")
-                elif trajectory is not None:
-                    trajectories.append(trajectory)
-                if row["trial_id"] not in done:
-                    buffer.append(row)
-                counts[row["status"]] += 1
-                bar.update(1, counts)
-                if (max(len(buffer), len(trajectories)) >= FLUSH_EVERY
-                        or time.perf_counter() - last_flush > FLUSH_SECONDS):
-                    flush()
-                    last_flush = time.perf_counter()
-        except KeyboardInterrupt:
-            stopped = signal.SIGINT
-        except _Stop as stop:
-            stopped = stop.signum
-        finally:
-            # a second Ctrl-C or SIGTERM must not cut the writing of what we have
-            with _signals_ignored():
-                getattr(rows, "close", lambda: None)()  # stops the workers
+    try:
+        for row in rows:
+            signals.check()  # a stop whose exception a library swallowed ends here
+            trajectory = row.pop("_trajectory", None)
+            old = stored.get(row["trial_id"])
+            if old is not None and (old["final_x"], old["final_y"]) != (row["final_x"], row["final_y"]):
+                differs.append(f"{row['trial_id']} ends at ({row['final_x']!r}, {row['final_y']!r}), "
+                               f"RUN says ({old['final_x']!r}, {old['final_y']!r})")
+            elif trajectory is not None:
+                trajectories.append(trajectory)
+            if row["trial_id"] not in done:
+                buffer.append(row)
+            counts[row["status"]] += 1
+            bar.update(1, counts)
+            if (max(len(buffer), len(trajectories)) >= FLUSH_EVERY
+                    or time.perf_counter() - last_flush > FLUSH_SECONDS):
                 flush()
-                bar.close()
-    if stopped is not None:
-        have = len(done) + counts.total() - rerun
-        name = signal.Signals(stopped).name
-        raise Interrupted(f"interrupted by {name}: {have} of {len(specs)} trials are in {run.root}, "
-                          f"{len(specs) - have} remaining; run the same command again to resume",
-                          128 + int(stopped))
+                last_flush = time.perf_counter()
+    finally:
+        # whatever ended the loop (a stop, an error, the last trial), what we have is
+        # written; a signal meanwhile is raised after it (run_campaign says what is saved)
+        with signals.shielded():
+            getattr(rows, "close", lambda: None)()  # stops the workers
+            flush()
+            bar.close()
     if differs:
         raise DatasetError(
             f"{len(differs)} trials of {run.root} simulated again for their trajectories ended "
@@ -529,46 +541,3 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
             f"trajectories were not written: {differs[0]}" + (" ..." if len(differs) > 1 else ""))
     return CampaignSummary(len(specs), len(done), len(todo), counts,
                            time.perf_counter() - start)
-
-
-class _Stop(BaseException):
-    """SIGTERM, raised in the driver so that it can save what it has (like Ctrl-C)."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-
-def _raise_stop(signum, frame):
-    raise _Stop(signum)
-
-
-class _signals_raise:
-    """Within the block, SIGTERM raises _Stop in the driver (main thread only)."""
-
-    def __enter__(self):
-        self.old = None
-        if threading.current_thread() is threading.main_thread():
-            self.old = signal.signal(signal.SIGTERM, _raise_stop)
-        return self
-
-    def __exit__(self, *exc):
-        if self.old is not None:
-            signal.signal(signal.SIGTERM, self.old)
-        return False
-
-
-class _signals_ignored:
-    """Within the block, Ctrl-C and SIGTERM wait (main thread only)."""
-
-    def __enter__(self):
-        self.old = {}
-        if threading.current_thread() is threading.main_thread():
-            for s in (signal.SIGINT, signal.SIGTERM):
-                self.old[s] = signal.signal(s, signal.SIG_IGN)
-        return self
-
-    def __exit__(self, *exc):
-        for s, h in self.old.items():
-            signal.signal(s, h)
-        return False

@@ -892,27 +892,65 @@ def _note_numerics(command: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """The command line; run as a program (``argv`` None) it first makes sure its process
     computes with the pinned numeric kernels (numerics.reexec_pinned), so its trials are
-    the same on every x86-64 CPU."""
+    the same on every x86-64 CPU. Ctrl-C, SIGTERM and SIGHUP end every command with one
+    line and exit status 128 + the signal (signals.py), once it saved what it had."""
+    from . import signals
+
     if argv is None:
+        signals.block()  # until handled below: a stop while executing again is not lost
         from .numerics import reexec_pinned
 
         reexec_pinned()
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        if args.command in SIMULATING:
-            _note_numerics(args.command)
-        _use_run_family(args)
-        return args.func(args)
-    except Interrupted as exc:  # saved what it had: say so, and how to resume
-        print(f"icub-aff-sim {args.command}: {exc}", file=sys.stderr)
+    with signals.handling():
+        try:
+            signals.check()  # a signal held since the start
+            if args.command in SIMULATING:
+                _note_numerics(args.command)
+            _use_run_family(args)
+            return args.func(args)
+        except BaseException as exc:
+            with signals.shielded(raise_pending=False):  # stopping: a second signal waits
+                return _exit(args, exc)
+
+
+def _exit(args: argparse.Namespace, exc: BaseException) -> int:
+    """The exit status for ``exc``, after its one line on stderr (re-raised when it is
+    neither the package's error nor a stop: a bug, whose traceback is wanted)."""
+    from . import signals
+
+    command = args.command
+    if isinstance(exc, Interrupted):  # saved what it had: say so, and how to resume
+        print(f"icub-aff-sim {command}: {exc}", file=sys.stderr)
         return exc.exit_status
-    except IcubAffSimError as exc:
-        print(f"icub-aff-sim {args.command}: error: {exc}", file=sys.stderr)
+    signum = signals.signal_of(exc)
+    if signum is not None:  # stopped outside the work that says what it saved
+        print(f"icub-aff-sim {command}: {_stopped(args, signum)}", file=sys.stderr)
+        return 128 + signum
+    if isinstance(exc, IcubAffSimError):
+        print(f"icub-aff-sim {command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
-    except KeyboardInterrupt:
-        print(f"icub-aff-sim {args.command}: interrupted", file=sys.stderr)
-        return 130
+    raise exc
+
+
+def _stopped(args: argparse.Namespace, signum: int) -> str:
+    """The line of a stop outside a campaign's own handling (the config read, the lock,
+    the simulator's imports, the summary printed): for collect and reproduce the
+    campaign's line (how many trials RUN holds), for the others the signal."""
+    from . import signals
+
+    if args.command in ("collect", "reproduce"):
+        try:
+            from .campaign import interrupted  # imported again if the stop cut its import
+            from .config import load_config
+            from .rundir import RunDir
+
+            return str(interrupted(signum, load_config(args.config), RunDir(args.out)))
+        except Exception:  # noqa: BLE001 (a bad config or OUT: said by the rerun)
+            pass
+    return (f"interrupted by {signals.name(signum)}; what it finished is saved: run the "
+            "same command again to resume")
 
 
 __all__ = ["main", "build_parser", "MANIPULATORS", "OBJECTS"]

@@ -15,11 +15,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import __version__
+from . import __version__, signals
 from .atomic import atomic_write_bytes, atomic_write_json
-from .campaign import prepare_run, run_campaign
+from .campaign import interrupted, prepare_run, run_campaign
 from .config import ExperimentConfig, load_config
 from .dataset import ok_trials
+from .errors import Interrupted
 from .fidelity import fidelity, format_fidelity, spread_summary
 from .published import check_real_path
 from .report import accuracy_table, effects_figure, selection_table, write_metrics
@@ -307,35 +308,59 @@ def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = T
     if real is not None:
         check_real_path(real)  # before any work
     run = RunDir(Path(out))
-    with run.lock("reproduce"):
-        return _reproduce(config, run, workers, progress, start, real)
+    summary = ReproduceSummary(run.root)
+    at = ["imagination"]  # the stage running
+    def say(signum: int) -> Interrupted:
+        return interrupted(signum, config, run, _stopped_in(at[0]))
+
+    with signals.said(say, again=True), run.lock("reproduce"):
+        return _reproduce(config, run, workers, progress, start, real, summary, at)
+
+
+#: The stages in their order (the transfer and the tool benchmark are parts of them).
+STAGES = ("imagination", "campaign", "clips", "learning", "export", "report")
+
+
+def _stopped_in(stage: str) -> str:
+    """' in the clips stage (imagination and campaign done)': where reproduce stopped."""
+    done = STAGES[: STAGES.index(stage)]
+    return f" in the {stage} stage" + (f" ({', '.join(done)} done)" if done else "")
 
 
 def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bool,
-               start: float, real: Path | None) -> ReproduceSummary:
+               start: float, real: Path | None, summary: ReproduceSummary,
+               at: list[str]) -> ReproduceSummary:
     from .learning import evaluate_run
     from .published import export_published
 
-    out = run.root
-    summary = ReproduceSummary(out)
     stages = summary.stages
     # check (and claim) OUT first, so a foreign run is refused before anything renders
     prepare_run(run, config)
     stages["imagination"] = _imagination(config, run, progress)
+    at[0] = "campaign"
+    signals.check()  # between stages: a stop whose exception was swallowed ends here
     camp = run_campaign(config, run, workers=workers, progress=progress)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(camp.counts.items())) or "all reused"
     stages["campaign"] = (f"{camp.ran} trials run in {camp.seconds:.1f} s, {camp.skipped} reused "
                           f"({counts})")
+    at[0] = "clips"
+    signals.check()
     stages["clips"] = _clips(run, progress)
+    at[0] = "learning"
+    signals.check()
     t = time.perf_counter()
     metrics = evaluate_run(run)
     stages["learning"] = (f"affordance rows: {metrics['rows']['hand']} hand, {metrics['rows']['tool']} "
                           f"tool; networks trained or reused and evaluated in {time.perf_counter() - t:.1f} s")
     bench = _tool_benchmark(run, metrics, stages)
     write_metrics(run, metrics)
+    at[0] = "export"
+    signals.check()
     exported = export_published(run, run.published_dir, overwrite=True)
     stages["export"] = (f"published plain-text format in {run.published_dir} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
+    at[0] = "report"
+    signals.check()
     sections = _transfer_to_real(run, real, stages) if real is not None else None
     if bench is not None:
         sections = (sections or []) + [""] + bench
