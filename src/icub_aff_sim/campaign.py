@@ -233,8 +233,12 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     finished: queue.SimpleQueue = queue.SimpleQueue()  # rows, or a worker's exception
     in_flight = 0
     ctx = mp.get_context("spawn")
-    with ctx.Pool(workers - 1, initializer=_init_pool_worker,
-                  initargs=(noise, record, family_dir)) as pool:
+    with signals.shielded(raise_pending=False):  # a worker cut while handed its start-up
+        signals.start_resource_tracker()
+        pool = ctx.Pool(workers - 1, initializer=_init_pool_worker,  # data would print a
+                        initargs=(noise, record, family_dir))  # traceback of its own
+    with pool:
+        signals.check()  # a stop meanwhile: the pool is stopped as it unwinds
 
         def hand_out() -> None:
             nonlocal in_flight

@@ -903,7 +903,7 @@ def main(argv: list[str] | None = None) -> int:
         reexec_pinned()
     parser = build_parser()
     args = parser.parse_args(argv)
-    with signals.handling():
+    with signals.handling(ignore_after=argv is None):
         try:
             signals.check()  # a signal held since the start
             if args.command in SIMULATING:

@@ -132,7 +132,12 @@ def block() -> None:
 class handling:
     """Within the block (main thread only, nested blocks are one), the stop signals
     raise as described above; a signal held by block() is recorded on entry and
-    raised by the first check()."""
+    raised by the first check(). ``ignore_after``: the signals are ignored after the
+    block rather than given back their handlers (a program whose exit status is
+    decided: a stop while the interpreter shuts down would end it without its line)."""
+
+    def __init__(self, ignore_after: bool = False):
+        self.ignore_after = ignore_after
 
     def __enter__(self) -> handling:
         global _requested, _pending, _depth
@@ -161,8 +166,25 @@ class handling:
             return False
         _depth -= 1
         for s, h in self.old.items():
-            signal.signal(s, h)
+            signal.signal(s, signal.SIG_IGN if self.ignore_after else h)
         return False
+
+
+def start_resource_tracker() -> None:
+    """Start multiprocessing's resource tracker with SIGHUP held for good: it ignores
+    Ctrl-C and SIGTERM itself, and a SIGHUP to the process group (a terminal closed)
+    would end it, and the tracker started again would print a traceback per semaphore
+    of the pool. A SIGHUP meanwhile reaches this process when it is released."""
+    from multiprocessing import resource_tracker
+
+    if not hasattr(signal, "pthread_sigmask"):
+        resource_tracker.ensure_running()
+        return
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGHUP})
+    try:
+        resource_tracker.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGHUP})
 
 
 class said:
@@ -223,4 +245,4 @@ class shielded:
 
 
 __all__ = ["STOP_SIGNALS", "Stop", "block", "check", "handling", "name", "requested", "said",
-           "shielded", "signal_of"]
+           "shielded", "signal_of", "start_resource_tracker"]
