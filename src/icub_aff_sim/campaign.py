@@ -28,7 +28,6 @@
 from __future__ import annotations
 
 import hashlib
-import multiprocessing as mp
 import os
 import queue
 import signal
@@ -232,13 +231,9 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     batches = deque(balanced_batches(specs, workers))
     finished: queue.SimpleQueue = queue.SimpleQueue()  # rows, or a worker's exception
     in_flight = 0
-    ctx = mp.get_context("spawn")
-    with signals.shielded(raise_pending=False):  # a worker cut while handed its start-up
-        signals.start_resource_tracker()
-        pool = ctx.Pool(workers - 1, initializer=_init_pool_worker,  # data would print a
-                        initargs=(noise, record, family_dir))  # traceback of its own
+    pool = signals.spawn_pool(workers - 1, _init_pool_worker, (noise, record, family_dir))
     with pool:
-        signals.check()  # a stop meanwhile: the pool is stopped as it unwinds
+        signals.check()  # a stop while it started: the pool is stopped as it unwinds
 
         def hand_out() -> None:
             nonlocal in_flight

@@ -214,8 +214,6 @@ def noise_probe(run_dir: Path, workers: int = 1, progress=None) -> dict[str, flo
     change of its dx, dy [m] when simulated again with its object nudged by PROBE_NUDGE
     (inf where the nudged trial is no longer ok). None for a run that is not a campaign
     (an import has no simulation). ``progress(done, total)`` is called per batch."""
-    import multiprocessing as mp
-
     from .campaign import scene_batches, trial_specs
     from .config import config_from_table
     from .rundir import as_run
@@ -246,8 +244,10 @@ def noise_probe(run_dir: Path, workers: int = 1, progress=None) -> dict[str, flo
         for batch in batches:
             take(_probe_batch(batch))
         return out
-    with mp.get_context("spawn").Pool(workers, initializer=_probe_worker,
-                                      initargs=(config.noise, family, True)) as pool:
+    from . import signals
+
+    with signals.spawn_pool(workers, _probe_worker, (config.noise, family, True)) as pool:
+        signals.check()  # a stop while it started: the pool is stopped as it unwinds
         for rows in pool.imap_unordered(_probe_batch, batches):
             take(rows)
     return out

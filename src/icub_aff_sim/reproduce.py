@@ -4,7 +4,8 @@ Every stage reuses what RUN already holds: the views when they were rendered for
 same shapes, views, seed and size (``views/imagination.json``); the trials, which the
 campaign resumes; the trained networks, cached under ``models/`` by a fingerprint of
 their training data. The report (``report/report.md`` with its figures) is written anew
-each time from what is there.
+each time from what is there. A stop (Ctrl-C, SIGTERM, SIGHUP) in any stage ends with
+one line naming the stage, the stages done and the trials RUN holds.
 """
 
 from __future__ import annotations

@@ -18,7 +18,6 @@ never cut: the stop is raised when it is done.
 
 from __future__ import annotations
 
-import _thread
 import signal
 import threading
 from collections.abc import Callable
@@ -101,10 +100,10 @@ def _importing(frame) -> bool:
 
 
 def _again(signum: int) -> None:
-    """The signal delivered to the main thread once more (nothing when our handler is
-    gone: handling() ended)."""
-    if _depth > 0:
-        _thread.interrupt_main(signum)
+    """The signal sent to the main thread once more (a real one: it ends a sleep or a
+    wait), unless our handler is gone (handling() ended)."""
+    if signal.getsignal(signum) is _handler:
+        signal.pthread_kill(threading.main_thread().ident, signum)
 
 
 def _handler(signum: int, frame) -> None:
@@ -170,7 +169,20 @@ class handling:
         return False
 
 
-def start_resource_tracker() -> None:
+def spawn_pool(processes: int, initializer: Callable, initargs: tuple):
+    """A multiprocessing pool of *spawn* processes, started whole: a stop meanwhile is
+    raised once it is (a process cut while handed its start-up data prints a traceback
+    of its own), and multiprocessing's resource tracker is started holding SIGHUP."""
+    import multiprocessing as mp
+
+    with shielded(raise_pending=False):
+        _start_resource_tracker()
+        pool = mp.get_context("spawn").Pool(processes, initializer=initializer,
+                                            initargs=initargs)
+    return pool
+
+
+def _start_resource_tracker() -> None:
     """Start multiprocessing's resource tracker with SIGHUP held for good: it ignores
     Ctrl-C and SIGTERM itself, and a SIGHUP to the process group (a terminal closed)
     would end it, and the tracker started again would print a traceback per semaphore
@@ -245,4 +257,4 @@ class shielded:
 
 
 __all__ = ["STOP_SIGNALS", "Stop", "block", "check", "handling", "name", "requested", "said",
-           "shielded", "signal_of", "start_resource_tracker"]
+           "shielded", "signal_of", "spawn_pool"]
