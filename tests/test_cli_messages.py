@@ -182,3 +182,17 @@ def test_describe_says_the_shape_vanished_under_the_median_filter(tmp_path, caps
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "the shape vanished under --smooth 5" in err[0], err
     assert "give a smaller --smooth, such as 3, or 0 (off)" in err[0], err
+
+
+@pytest.mark.parametrize("command", ["imagine", "describe", "collect", "plot-effects", "fidelity",
+                                     "reproduce", "import-published", "export-published",
+                                     "evaluate", "predict", "select", "regress", "transfer",
+                                     "replay", "view", "numerics"])
+def test_an_argument_error_is_one_line_naming_the_help(command, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main([command, "--no-such-option"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err, err
+    assert err.startswith(f"icub-aff-sim {command}: error: ")
+    assert err.endswith(f"(see icub-aff-sim {command} --help)")

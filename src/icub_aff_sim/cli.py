@@ -883,15 +883,24 @@ def _add_replay_commands(sub) -> None:
                    help="close the viewer after this long (default: when its window closes)")
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument error is one line, as every other bad input: what is wrong and where
+    the usage is (argparse would print the whole usage block first)."""
+
+    def error(self, message: str):
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="icub-aff-sim",
         description="A MuJoCo testbed regenerating the iCub hand-to-tool affordance experiment "
         "(Saponaro et al., ICDL-EpiRob 2017): simulated iCub, imagination of silhouettes, "
         "shape descriptors.",
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=_Parser)
 
     p = _command(sub, "imagine", _cmd_imagine, more=f"Shapes: {', '.join(SHAPES)}.")
     p.add_argument("shapes", nargs="+", metavar="SHAPE", help="manipulator or object names")
