@@ -887,8 +887,17 @@ class _Parser(argparse.ArgumentParser):
     """An argument error is one line, as every other bad input: what is wrong and where
     the usage is (argparse would print the whole usage block first)."""
 
+    commands = None  # the root's subcommands: an unknown option is the command's error
+
     def error(self, message: str):
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def parse_args(self, args=None, namespace=None):
+        ns, extra = self.parse_known_args(args, namespace)
+        if extra:
+            command = self.commands.choices.get(getattr(ns, "command", None)) if self.commands else None
+            (command or self).error(f"unrecognized arguments: {' '.join(extra)}")
+        return ns
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -901,6 +910,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                 parser_class=_Parser)
+    parser.commands = sub
 
     p = _command(sub, "imagine", _cmd_imagine, more=f"Shapes: {', '.join(SHAPES)}.")
     p.add_argument("shapes", nargs="+", metavar="SHAPE", help="manipulator or object names")
