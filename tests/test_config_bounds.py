@@ -199,7 +199,7 @@ def test_the_shipped_experiments_are_within_the_limits():
 # (argv, the message) with RUN and OUT never created
 BAD_OPTIONS = [
     (["imagine", "pear", "--views", "100000", "--out", "OUT"],
-     f"--views must be at most {MAX_VIEWS:,} per shape"),
+     f"--views must be at most {MAX_VIEWS:,} (per shape"),
     (["imagine", "pear", "--views", "1", "--seed", "-1", "--out", "OUT"],
      "--seed must be within 0..9223372036854775807 (64 bits), got -1"),
     (["describe", "m.png", "--smooth", "100001"],

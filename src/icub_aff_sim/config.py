@@ -557,16 +557,22 @@ def learning_value(where: str, key: str, value):
     raise ConfigError(f"{where}: unknown learning setting")
 
 
+def count_within(value, flag: str, maximum: int, why: str, kind: str = "an integer") -> int:
+    """``value`` if it is an integer in 1..``maximum``, else ConfigError saying ``why`` the
+    limit is there."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{flag} must be {kind}, got {value!r}")
+    if value < 1:
+        raise ConfigError(f"{flag} must be at least 1, got {value}")
+    if value > maximum:
+        raise ConfigError(f"{flag} must be at most {maximum:,} ({why}), got {value:,}")
+    return value
+
+
 def check_workers(workers: int, flag: str = "--workers") -> int:
     """A number of worker processes in 1..MAX_WORKERS, else ConfigError."""
-    if isinstance(workers, bool) or not isinstance(workers, int):
-        raise ConfigError(f"{flag} must be an integer, got {workers!r}")
-    if workers < 1:
-        raise ConfigError(f"{flag} must be at least 1, got {workers}")
-    if workers > MAX_WORKERS:
-        raise ConfigError(f"{flag} must be at most {MAX_WORKERS} (each worker holds its own "
-                          f"MuJoCo scene, ~200 MB), got {workers}")
-    return workers
+    return count_within(workers, flag, MAX_WORKERS,
+                        "each worker holds its own MuJoCo scene, ~200 MB")
 
 
 def env_number(name: str, default: float, kind: type, maximum: float) -> float:

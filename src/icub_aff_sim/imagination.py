@@ -338,14 +338,10 @@ def check_views(n_views: int | str) -> int | str:
     """``n_views`` if it is a count in 1..MAX_VIEWS or ``"published"``, else ConfigError."""
     if n_views == PUBLISHED:
         return n_views
-    if isinstance(n_views, bool) or not isinstance(n_views, int):
-        raise ConfigError(f"views must be a count or {PUBLISHED!r}, got {n_views!r}")
-    if n_views < 1:
-        raise ConfigError(f"--views must be at least 1, got {n_views}")
-    if n_views > MAX_VIEWS:
-        raise ConfigError(f"--views must be at most {MAX_VIEWS:,} per shape (each is rendered "
-                          f"and described, ~0.15 s a view), got {n_views:,}")
-    return n_views
+    from .config import count_within
+
+    return count_within(n_views, "--views", MAX_VIEWS, "per shape: each is rendered and "
+                        "described, ~0.15 s a view", kind=f"a count or {PUBLISHED!r}")
 
 
 def view_plan(shape: str, n_views: int | str, seed: int) -> list[View]:
