@@ -422,7 +422,8 @@ def parse_noise(table, source: str = "<config>") -> NoiseConfig:
         elif key in _PAIR_KEYS:
             if not (isinstance(value, list) and len(value) == 2
                     and all(_is_number(v) and 0 <= v < 1 for v in value)):
-                raise ConfigError(f"{at} must be [hand, tool]: two numbers in [0, 1) m, "
+                unit = "(the sd of the log of the speed factor)" if key == "speed_sd" else "m"
+                raise ConfigError(f"{at} must be [hand, tool]: two numbers in [0, 1) {unit}, "
                                   f"got {value!r}")
             kwargs[key] = tuple(float(v) for v in value)
         else:
