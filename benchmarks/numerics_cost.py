@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         for native in ((False, True) if r % 2 == 0 else (True, False)):
             times[native].append(_campaign(config, args.workers, native))
             label = "native" if native else "pinned"
-            print(f"round {r + 1} {label}: {times[native][-1]:.1f} s "
+            print(f"pass {r + 1} {label}: {times[native][-1]:.1f} s "
                   f"(load {os.getloadavg()[0]:.2f})", flush=True)
     pinned, native = min(times[False]), min(times[True])
     print(f"{trials} trials, {args.workers} workers, best of {args.rounds}: pinned "
