@@ -15,6 +15,7 @@ from icub_aff_sim.atomic import atomic_write_bytes, atomic_write_json, describe_
 from icub_aff_sim.cli import main
 from icub_aff_sim.dataset import read_trials
 from icub_aff_sim.errors import WriteError
+from test_published import write_synthetic_published
 
 TINY = campaign_toml("tiny", 3, ["straight", "rake"], ["ylego"], ["tapFromLeft", "draw"])
 FULL = OSError(errno.ENOSPC, "No space left on device")
@@ -297,3 +298,24 @@ def test_imagine_refuses_a_symlink_loop_in_views_before_rendering(loop, tmp_path
     assert main(["imagine", "pear", "--views", "1", "--out", str(run / "views")]) == 2
     line = one_error_line(capsys, "imagine")
     assert f"{run / loop} is a symbolic link that leads nowhere (a loop" in line
+
+
+@pytest.mark.parametrize("argv", [
+    ["predict", "{run}", "--manipulator", "rake", "--object", "pear", "--action", "draw"],
+    ["select", "{run}", "--action", "draw"],
+])
+def test_queries_answer_on_a_read_only_run_without_keeping_caches(argv, tmp_path, monkeypatch,
+                                                                   capsys):
+    run = tmp_path / "run"
+    assert main(["import-published", str(write_synthetic_published(tmp_path / "pub", reps=1)),
+                 "--out", str(run)]) == 0
+    before = sorted(p.relative_to(run) for p in run.rglob("*"))
+
+    def read_only(*args, **kwargs):  # root ignores permission bits: the file system refuses
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(rundir.tempfile, "TemporaryFile", read_only)
+    capsys.readouterr()
+    assert main([a.replace("{run}", str(run)) for a in argv]) == 0
+    assert capsys.readouterr().out.strip()  # it answered
+    assert sorted(p.relative_to(run) for p in run.rglob("*")) == before  # and kept nothing

@@ -504,14 +504,22 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 def _query_network(args: argparse.Namespace):
     from .learning import choose_training, learning_settings, run_learning_data, trained_network
+    from .rundir import RunDir, check_output_dir
 
     overrides = _overrides(args)  # the options' values first, then the run
     run = _run(args.run)
     cfg, _ = learning_settings(run, **overrides)
-    data = run_learning_data(run, cfg)
+    models = RunDir(run).writable(RunDir(run).models_dir)  # never probed through a link
+    try:  # a run on a read-only share still answers, without keeping its caches
+        check_output_dir(models)
+        cache = True
+    except ConfigError:
+        cache = False
+    data = run_learning_data(run, cfg, write_cache=cache)
     kind = choose_training(data, args.train)
     name = f"{kind}_100"
-    return data, name, trained_network(run, name, getattr(data, kind), cfg.network_args())
+    return data, name, trained_network(run, name, getattr(data, kind), cfg.network_args(),
+                                       save=cache)
 
 
 def _cmd_predict(args: argparse.Namespace) -> int:

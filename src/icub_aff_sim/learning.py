@@ -237,12 +237,13 @@ def model_path(run_dir: Path | RunDir, name: str) -> Path:
 
 def trained_network(run_dir: Path | RunDir, name: str, rows: AffordanceRows,
                     network_args: dict | None = None,
-                    elsewhere: Path | None = None) -> AffordanceNetwork:
+                    elsewhere: Path | None = None, save: bool = True) -> AffordanceNetwork:
     """The network trained on ``rows``, from RUN/models/<name>.json when that file was
     trained on exactly these rows with these hyper-parameters, else trained and saved.
     A tampered or wrong-version cached file is refused (ModelError), not overwritten.
     ``elsewhere``: a model file of another run, only read, used when it was trained on
-    these very rows (one that does not load is passed over)."""
+    these very rows (one that does not load is passed over). ``save`` False: a network
+    trained here is not kept (a run that cannot be written)."""
     net = AffordanceNetwork(**(network_args or {}))
     path = model_path(run_dir, name)
     wanted = training_fingerprint(*rows.arrays(), net.hyperparameters)
@@ -258,7 +259,8 @@ def trained_network(run_dir: Path | RunDir, name: str, rows: AffordanceRows,
         if cached.training_fingerprint == wanted:
             return cached
     net.fit(*rows.arrays())
-    net.save(as_run(run_dir).writable(path))
+    if save:
+        net.save(as_run(run_dir).writable(path))
     return net
 
 
