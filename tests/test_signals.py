@@ -44,6 +44,19 @@ def _dm_control_wrap(exc: BaseException) -> BaseException:
     return type(exc)(f"Line 3: error while parsing element <geom>: {exc}")
 
 
+@pytest.fixture(autouse=True)
+def sighup_default():
+    """The tests start from a terminal's SIGHUP, whatever this process was started with
+    (under nohup, or a CI that ignores SIGHUP, the stops would stay ignored by design)."""
+    old = signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    yield
+    signal.signal(signal.SIGHUP, old)
+
+
+def _terminal_sighup() -> None:
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("wrap", [
     _dm_control_wrap,
     lambda exc: ValueError(f"callback failed: {exc!r}"),  # a binding that turns it into its own
@@ -134,7 +147,8 @@ def _start(command: str, out: Path, workers: int = 1, **env: str) -> subprocess.
     cmd = [sys.executable, "-m", "icub_aff_sim.cli", command, "--config", str(SMOKE),
            "--out", str(out), "--workers", str(workers)]
     return subprocess.Popen(cmd, env={**os.environ, **env}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_terminal_sighup)
 
 
 def _stop_at(proc: subprocess.Popen, sig: int, moment: str, out: Path,
