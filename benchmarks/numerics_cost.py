@@ -19,9 +19,10 @@ import tempfile
 import time
 from pathlib import Path
 
+from icub_aff_sim import numerics
+
 ROOT = Path(__file__).resolve().parents[1]
-PINNED_VARIABLES = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "NPY_DISABLE_CPU_FEATURES",
-                    "GLIBC_TUNABLES", "ICUB_AFF_SIM_NUMERICS", "ICUB_AFF_SIM_NUMERICS_NOTED")
+PINNED_VARIABLES = (*numerics.VARIABLES, numerics.NOTED)
 
 
 def _campaign(config: Path, workers: int, native: bool) -> float:

@@ -88,10 +88,11 @@ def main(argv: list[str] | None = None) -> int:
             continue
         env = dict(os.environ)
         if v == "kernel":  # the CPU's own kernels: none of the pinned variables
-            for k in ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "NPY_DISABLE_CPU_FEATURES",
-                      "GLIBC_TUNABLES"):
+            from icub_aff_sim.numerics import MARKER, NOTED, VARIABLES
+
+            for k in (*VARIABLES, NOTED):
                 env.pop(k, None)
-            env["ICUB_AFF_SIM_NUMERICS"] = "native"
+            env[MARKER] = "native"
         procs.append(subprocess.Popen([sys.executable, __file__, "--out", str(args.out),
                                        "--config", str(args.config), "--variant", v], env=env))
         if len(procs) == 2:

@@ -19,8 +19,7 @@ x86_only = pytest.mark.skipif(not numerics.is_x86_64(), reason="the pinned kerne
 CONFIG = campaign_toml("kernels", 2017, ["bent", "hook"], ["pear"], ["tapFromRight", "push"],
                        extra="[noise]\nvision_sd = [0.014, 0.035]\ntracking_sd = [0.007, 0.006]\n"
                        "finger_sd = 7.0\ngrasp_yaw_sd = 8.0\n")
-PINNED_KEYS = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "NPY_DISABLE_CPU_FEATURES",
-               "GLIBC_TUNABLES", numerics.MARKER, numerics.NOTED)
+PINNED_KEYS = (*numerics.VARIABLES, numerics.NOTED)
 
 
 def _collect(tmp_path: Path, name: str, **env) -> tuple[list[dict], str]:

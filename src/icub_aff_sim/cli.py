@@ -1010,12 +1010,11 @@ SIMULATING = ("collect", "reproduce", "replay", "imagine", "regress")
 def _note_numerics(command: str) -> None:
     """One line on stderr when trials here may differ from other machines' in the last
     bits; the workers of this run inherit the flag that keeps them quiet."""
-    from .numerics import NOTED, unpinned_note
+    from .numerics import take_note
 
-    note = None if os.environ.get(NOTED) else unpinned_note()
+    note = take_note()
     if note:
         print(f"icub-aff-sim {command}: {note}", file=sys.stderr)
-    os.environ[NOTED] = "1"
 
 
 #: MUJOCO_GL values both MuJoCo and dm_control accept (synonyms of egl, glfw, osmesa and

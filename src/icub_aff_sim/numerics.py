@@ -86,35 +86,37 @@ def _hwcaps_merged(tunables: str) -> str:
     return ":".join(parts)
 
 
-def pinned_environment(env: dict[str, str] | None = None) -> dict[str, str]:
-    """A copy of ``env`` (default: this process's) with the pinned settings: what a
-    process must be started with for its trials to be the same on every x86-64 CPU.
-    Elsewhere the copy is unchanged (the settings are x86-64's)."""
-    out = dict(os.environ if env is None else env)
-    if not is_x86_64() or out.get(MARKER) == "native":
-        return out
-    out.update({
+#: The variables a pinned process is started with (their values: pinned_variables).
+VARIABLES = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "NPY_DISABLE_CPU_FEATURES",
+             "GLIBC_TUNABLES", MARKER)
+
+
+def pinned_variables(env: dict[str, str] | None = None) -> dict[str, str]:
+    """The pinned settings of :data:`VARIABLES` for a process whose environment is
+    ``env`` (default: this process's; its other glibc tunables are kept): for Ray's
+    runtime_env and the shell (``icub-aff-sim numerics --env``). None beyond x86-64 (the
+    settings are x86-64's) or with ``ICUB_AFF_SIM_NUMERICS=native``."""
+    env = os.environ if env is None else env
+    if not is_x86_64() or env.get(MARKER) == "native":
+        return {}
+    return {
         "OPENBLAS_CORETYPE": OPENBLAS_CORETYPE,
         "OPENBLAS_NUM_THREADS": "1",
         "NPY_DISABLE_CPU_FEATURES": NUMPY_DISABLED,
-        "GLIBC_TUNABLES": _hwcaps_merged(out.get("GLIBC_TUNABLES", "")),
+        "GLIBC_TUNABLES": _hwcaps_merged(env.get("GLIBC_TUNABLES", "")),
         MARKER: "pinned",
-    })
-    return out
+    }
 
 
-def pinned_variables() -> dict[str, str]:
-    """Only the variables :func:`pinned_environment` sets (for Ray's runtime_env and the
-    shell: ``icub-aff-sim numerics --env``)."""
-    keys = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "NPY_DISABLE_CPU_FEATURES",
-            "GLIBC_TUNABLES", MARKER)
-    env = pinned_environment()
-    return {k: env[k] for k in keys if k in env}
+def pinned_environment(env: dict[str, str] | None = None) -> dict[str, str]:
+    """A copy of ``env`` (default: this process's) with the pinned settings: what a
+    process must be started with for its trials to be the same on every x86-64 CPU."""
+    env = dict(os.environ if env is None else env)
+    return {**env, **pinned_variables(env)}
 
 
 def _started_with(env: dict[str, str]) -> bool:
-    want = pinned_environment(env)
-    return all(env.get(k) == v for k, v in want.items())
+    return all(env.get(k) == v for k, v in pinned_variables(env).items())
 
 
 def reexec_pinned(argv: list[str] | None = None) -> None:
@@ -247,21 +249,27 @@ class NumericsWarning(UserWarning):
     """The process computes with other kernels than the pinned ones."""
 
 
-def note_unpinned() -> None:
-    """Warn once per run (workers inherit the quiet flag) when the numerics are not pinned."""
+def take_note() -> str | None:
+    """:func:`unpinned_note`, once per run: the workers of the run inherit the flag that
+    keeps them quiet."""
     if os.environ.get(NOTED):
-        return
-    note = unpinned_note()
-    if note is None:
-        return
+        return None
     os.environ[NOTED] = "1"
-    warnings.warn(note, NumericsWarning, stacklevel=3)
+    return unpinned_note()
+
+
+def note_unpinned() -> None:
+    """Warn once per run when the numerics are not pinned."""
+    note = take_note()
+    if note is not None:
+        warnings.warn(note, NumericsWarning, stacklevel=3)
 
 
 __all__ = [
     "GLIBC_HWCAPS_OFF",
     "NUMPY_DISABLED",
     "OPENBLAS_CORETYPE",
+    "VARIABLES",
     "NumericsStatus",
     "NumericsWarning",
     "note_unpinned",
@@ -269,5 +277,6 @@ __all__ = [
     "pinned_variables",
     "reexec_pinned",
     "status",
+    "take_note",
     "unpinned_note",
 ]
