@@ -38,7 +38,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import signals
-from .config import ExperimentConfig, NoiseConfig, check_workers, env_number, flush_every
+from .config import (
+    ExperimentConfig,
+    NoiseConfig,
+    check_limit,
+    check_workers,
+    env_number,
+    flush_every,
+)
 from .dataset import (
     NOT_ATTEMPTED,
     recorded_trial_ids,
@@ -425,8 +432,7 @@ def check_campaign_options(workers: int, executor: str = "local", limit: int | N
     if executor not in EXECUTORS:
         raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
     check_workers(workers)
-    if limit is not None and limit < 0:
-        raise ConfigError(f"--limit must be 0 or more, got {limit}")
+    check_limit(limit)
 
 
 def run_campaign(

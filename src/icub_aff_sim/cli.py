@@ -154,11 +154,10 @@ def _cmd_describe(args: argparse.Namespace) -> int:
 
 def _check_counts(args: argparse.Namespace) -> None:
     """--workers and --limit, checked before a run's folder or lock is created."""
-    if args.workers < 1:
-        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
-    limit = getattr(args, "limit", None)
-    if limit is not None and limit < 0:
-        raise ConfigError(f"--limit must be 0 or more, got {limit}")
+    from .config import check_limit, check_workers
+
+    check_workers(args.workers)
+    check_limit(getattr(args, "limit", None))
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -172,11 +171,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim reproduce --config experiments/paper.toml --out runs/paper
     """
-    from .config import check_workers, load_config
+    from .config import load_config
     from .rundir import RunDir, check_output_dir
 
     load_config(args.config)  # config errors first, then the lock, then the heavy imports
-    check_workers(args.workers)
     _check_counts(args)
     check_output_dir(args.out)
     if args.real is not None:
@@ -206,13 +204,12 @@ def _cmd_collect(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim collect --config experiments/paper.toml --out runs/paper --workers 2
     """
-    from .config import check_workers, flush_every, load_config
+    from .config import flush_every, load_config
     from .rundir import RunDir, check_output_dir
 
     config = load_config(args.config)  # every config error surfaces before any work
-    check_workers(args.workers)  # and every option's, before the lock file is made
+    _check_counts(args)  # and every option's, before the lock file is made
     flush_every()
-    _check_counts(args)
     check_output_dir(args.out)
     # the lock before the simulator's imports: a second collect is refused at once
     with RunDir(args.out).lock("collect"):
@@ -622,14 +619,12 @@ def _cmd_regress(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim regress runs/paper --golden tests/data/paper_golden.json
     """
-    from .config import check_workers
     from .regression import compare_golden, read_golden, regression_predictions, write_golden
     from .rundir import check_output_file
 
     if args.tolerance is not None and not 0 <= args.tolerance <= 1:  # NaN fails too
         raise ConfigError(f"--tolerance must be within [0, 1] (a change of a probability), "
                           f"got {args.tolerance}")
-    check_workers(args.workers)
     _check_counts(args)
     overrides = _overrides(args)  # before the noise probe's minutes of work
     run = _run(args.run)

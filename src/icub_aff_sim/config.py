@@ -570,6 +570,13 @@ def count_within(value, flag: str, maximum: int, why: str, kind: str = "an integ
     return value
 
 
+def check_limit(limit: int | None, flag: str = "--limit") -> int | None:
+    """A number of trials to run at most (0 or more), or None for all, else ConfigError."""
+    if limit is not None and limit < 0:
+        raise ConfigError(f"{flag} must be 0 or more, got {limit}")
+    return limit
+
+
 def check_workers(workers: int, flag: str = "--workers") -> int:
     """A number of worker processes in 1..MAX_WORKERS, else ConfigError."""
     return count_within(workers, flag, MAX_WORKERS,
@@ -614,5 +621,5 @@ def load_config(path: str | Path) -> ExperimentConfig:
 __all__ = ["ExperimentConfig", "CampaignConfig", "LearningConfig", "ToolFamilyConfig", "load_config",
            "parse_config", "parse_learning", "learning_value", "parse_noise", "parse_tool_family", "campaign_size",
            "ACTION_NAMES", "HEAD_KINDS", "MAX_TRIALS", "MAX_VIEWS", "MAX_BINS",
-           "MAX_PARENT_CONFIGS", "MAX_SEED", "MAX_WORKERS", "check_workers", "env_number",
+           "MAX_PARENT_CONFIGS", "MAX_SEED", "MAX_WORKERS", "check_limit", "check_workers", "env_number",
            "flush_every"]
