@@ -91,15 +91,18 @@ def regression_predictions(run_dir: Path, *, settings: LearningConfig | None = N
     in learning.evaluate_run (the run's ``[learning]``, overridden by the arguments that
     are not None); a tool effect noise is recorded only when it is not 0, so golden files
     written before it was a setting stay valid."""
-    cfg, _ = learning_settings(run_dir, settings, **overrides)
+    from .rundir import as_run
+
+    run = as_run(run_dir)  # one RunDir: the trials table is read once for all below
+    cfg, _ = learning_settings(run, settings, **overrides)
     network_args = cfg.network_args() if network_args is None else network_args
-    data = run_learning_data(run_dir, cfg)
+    data = run_learning_data(run, cfg)
     predictions = {}
     for kind in ("hand", "tool"):
         rows = getattr(data, kind)
         if rows is None:
             continue
-        net = trained_network(run_dir, f"{kind}_100", rows, network_args)
+        net = trained_network(run, f"{kind}_100", rows, network_args)
         for m in data.trial_manipulators:
             for o in data.trial_objects:
                 mv, ov = query_views(data, m, o)
@@ -116,8 +119,8 @@ def regression_predictions(run_dir: Path, *, settings: LearningConfig | None = N
     return {
         "format_version": GOLDEN_FORMAT_VERSION,
         "settings": recorded,
-        "effects": effect_summary(run_dir),
-        "trials": trial_effects(run_dir, probe),
+        "effects": effect_summary(run),
+        "trials": trial_effects(run, probe),
         "predictions": dict(sorted(predictions.items())),
     }
 
@@ -166,45 +169,40 @@ def trial_effects(run_dir: Path, probe: dict[str, float] | None = None) -> dict:
     return out
 
 
-class _NudgedRunner:
-    """A TrialRunner whose trials place their object PROBE_NUDGE further in x and y."""
+def _nudged_runner(noise):
+    """A TrialRunner whose trials place their object PROBE_NUDGE further in x and nearer
+    in y (TrialRunner.run, MuJoCo's warnings and all, around a nudged draw)."""
+    import dataclasses
 
-    def __init__(self, noise):
-        import dataclasses
+    from . import trial
 
-        from . import trial
+    class Nudged(trial.TrialRunner):
+        def _run(self, spec, observer=None):
+            n = trial.draw_noise(spec, self.noise)
+            n = dataclasses.replace(n, x=n.x + PROBE_NUDGE, y=n.y - PROBE_NUDGE)
+            return self.execute(spec, n, observer)
 
-        class Nudged(trial.TrialRunner):
-            def _run(self, spec, observer=None):
-                n = trial.draw_noise(spec, self.noise)
-                n = dataclasses.replace(n, x=n.x + PROBE_NUDGE, y=n.y - PROBE_NUDGE)
-                return self.execute(spec, n, observer)
-
-        self.runner = Nudged(noise)
+    return Nudged(noise)
 
 
-_PROBE: _NudgedRunner | None = None
+_PROBE = None  # this process's nudged runner
 
 
 def _probe_worker(noise, family_dir: str | None, pool: bool = False) -> None:
-    """One process's nudged runner; in a pool process Ctrl-C is the driver's to handle."""
+    """One process's nudged runner, set up as a campaign's worker (one BLAS thread, the
+    run's tool family; in a pool process, the driver's signals)."""
     global _PROBE
-    import signal
+    from .campaign import _init_pool_worker, _init_worker
 
-    from .campaign import _init_worker
-
-    if pool:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _init_worker(noise, False, family_dir)  # one BLAS thread, the run's tool family
-    _PROBE = _NudgedRunner(noise)
+    (_init_pool_worker if pool else _init_worker)(noise, False, family_dir)
+    _PROBE = _nudged_runner(noise)
 
 
 def _probe_batch(specs) -> list[tuple[str, str, float, float]]:
     assert _PROBE is not None
     out = []
     for spec in specs:
-        row = _PROBE.runner.run(spec).row()
+        row = _PROBE.run(spec).row()
         out.append((spec.trial_id, row["status"], row["dx"], row["dy"]))
     return out
 
@@ -342,7 +340,7 @@ class RegressionReport:
                 "trials_identical": self.trials_identical}
 
 
-def _effect_shifts(current: dict, golden: dict) -> tuple[list[str], list[str], float]:
+def _effect_shifts(current: dict, golden: dict) -> tuple[list[str], float]:
     """Cells and groups whose mean moved beyond their sampling error; also the largest |z|."""
     z: dict[tuple[str, int], float] = {}
     lines = []
@@ -369,7 +367,7 @@ def _effect_shifts(current: dict, golden: dict) -> tuple[list[str], list[str], f
     for key in sorted(set(current) ^ set(golden)):
         lines.append(f"effects {key}: cell {'gone' if key in golden else 'new'}")
     worst = max((abs(v) for v in z.values()), default=0.0)
-    return lines, [], worst
+    return lines, worst
 
 
 def compare_golden(current: dict, golden: dict, tolerance: float | None = None
@@ -407,7 +405,7 @@ def compare_golden(current: dict, golden: dict, tolerance: float | None = None
                 yardstick = (f"paired with the golden trials, the strongest group at "
                              f"{worst:.2f} of its threshold")
             else:
-                shifts, _, worst = _effect_shifts(current["effects"], golden["effects"])
+                shifts, worst = _effect_shifts(current["effects"], golden["effects"])
                 yardstick = f"every cell's mean within |z| {worst:.1f} of the golden one"
             changes += shifts
             predictions_count = strict or bool(shifts)
@@ -453,23 +451,17 @@ def _prediction_changes(old: dict, new: dict, tolerance: float) -> list[str]:
 
 
 def write_golden(path: Path, predictions: dict) -> Path:
-    """Write a regression_predictions() result as JSON, one line per query (readable diffs)."""
-    entries = [f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in predictions["predictions"].items()]
-    effects = [f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in predictions["effects"].items()]
-    trials = [f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in predictions["trials"].items()]
+    """Write a regression_predictions() result as JSON, one line per cell, trial and query
+    (readable diffs)."""
+    def section(name: str) -> str:
+        lines = (f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in predictions[name].items())
+        return f' "{name}": {{\n' + ",\n".join(lines) + "\n }"
+
     text = "\n".join([
         "{",
         f' "format_version": {json.dumps(predictions["format_version"])},',
         f' "settings": {json.dumps(predictions["settings"], sort_keys=True)},',
-        ' "effects": {',
-        ",\n".join(effects),
-        " },",
-        ' "trials": {',
-        ",\n".join(trials),
-        " },",
-        ' "predictions": {',
-        ",\n".join(entries),
-        " }",
+        ",\n".join(section(name) for name in ("effects", "trials", "predictions")),
         "}",
     ]) + "\n"
     atomic_write_bytes(Path(path), text.encode())
