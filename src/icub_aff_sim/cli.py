@@ -492,7 +492,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         learning_value("--train-fraction", "train_fraction", args.train_fraction)
     run = _run(args.run)
     # the settings checked before the lock: a bad value leaves nothing behind
-    learning_settings(run, train_fraction=args.train_fraction, **_overrides(args))
+    learning_settings(run, train_fraction=args.train_fraction, **overrides)
     with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
         metrics = evaluate_run(run, train_fraction=args.train_fraction, **overrides)
         path = write_metrics(run, metrics)
@@ -501,12 +501,12 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 def _query_network(args: argparse.Namespace):
     from .learning import choose_training, learning_settings, run_learning_data, trained_network
-    from .rundir import RunDir, check_output_dir
+    from .rundir import check_output_dir
 
     overrides = _overrides(args)  # the options' values first, then the run
     run = _run(args.run)
     cfg, _ = learning_settings(run, **overrides)
-    models = RunDir(run).writable(RunDir(run).models_dir)  # never probed through a link
+    models = run.writable(run.models_dir)  # never probed through a link
     try:  # a run on a read-only share still answers, without keeping its caches
         check_output_dir(models)
         cache = True

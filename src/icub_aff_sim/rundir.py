@@ -157,7 +157,7 @@ def _holder(path: Path) -> str:
     return f"pid {info['pid']} on {info.get('host', '?')}{what}"
 
 
-def _locked(path: Path, exc: OSError) -> RunLockedError:
+def _locked(path: Path) -> RunLockedError:
     return RunLockedError(f"{path.parent} is being written by {_holder(path)}; wait for it to "
                           f"finish or stop it (its lock: {path})")
 
@@ -218,7 +218,7 @@ def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
     except OSError as exc:
         os.close(folder_fd)
         if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise _locked(lock_path, exc) from None
+            raise _locked(lock_path) from None
         if exc.errno not in _NO_FOLDER_LOCK:
             raise DatasetError(f"cannot lock {lock_path.parent}: {exc.strerror}") from None
         folder_fd = None  # the lock file alone, re-checked at each flush
@@ -236,7 +236,7 @@ def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
         if folder_fd is not None:
             os.close(folder_fd)
         if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise _locked(lock_path, exc) from None
+            raise _locked(lock_path) from None
         raise DatasetError(f"cannot lock {lock_path}: {exc.strerror}") from None
     f.seek(0)
     previous = f.read().strip()
