@@ -31,9 +31,9 @@ def mixed_views_run(into: Path, trials_run: Path, views_from: dict[str, Path]) -
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    from icub_aff_sim.dataset import VIEW_COLUMNS, VIEW_SET_COLUMN, read_views, write_views
-    from icub_aff_sim.errors import DatasetError
-    from icub_aff_sim.rundir import as_run
+    from icub_aff_sim.core.errors import DatasetError
+    from icub_aff_sim.storage.rundir import as_run
+    from icub_aff_sim.storage.schema import VIEW_COLUMNS, VIEW_SET_COLUMN, read_views, write_views
 
     def views(of: Path) -> pa.Table:
         table = read_views(as_run(of).require_run().views_table)

@@ -40,10 +40,10 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from icub_aff_sim.campaign import _local, trial_specs  # noqa: E402
+from icub_aff_sim.analysis.fidelity import fidelity, spread_summary  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
-from icub_aff_sim.dataset import trials_table, write_trials_part  # noqa: E402
-from icub_aff_sim.fidelity import fidelity, spread_summary  # noqa: E402
+from icub_aff_sim.pipeline.campaign import _local, trial_specs  # noqa: E402
+from icub_aff_sim.storage.schema import trials_table, write_trials_part  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "hook")}

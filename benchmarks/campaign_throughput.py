@@ -45,8 +45,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from icub_aff_sim.config import load_config  # noqa: E402
-from icub_aff_sim.dataset import read_trials  # noqa: E402
-from icub_aff_sim.trial import TrialRunner  # noqa: E402
+from icub_aff_sim.sim.trial import TrialRunner  # noqa: E402
+from icub_aff_sim.storage.schema import read_trials  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -64,7 +64,7 @@ def fresh_campaign(config, out: Path, workers: int) -> dict:
     would run it: its imports and caches cold, whatever this process ran before (a driver
     that runs trials itself must not profit from the scenes the 1-worker run left here).
     Returns {"seconds", "ran"}: the campaign's own wall time, start-up excluded."""
-    code = ("import json, sys; from icub_aff_sim.campaign import run_campaign; "
+    code = ("import json, sys; from icub_aff_sim.pipeline.campaign import run_campaign; "
             "from icub_aff_sim.config import load_config; "
             "s = run_campaign(load_config(sys.argv[1]), sys.argv[2], workers=int(sys.argv[3]), "
             "progress=False); print(json.dumps({'seconds': s.seconds, 'ran': s.ran}))")
@@ -146,7 +146,7 @@ def bare_replay(config, rows_expected: list[dict]) -> tuple[float, int, int, int
     docstring). Checks each recorded trial's row against the campaign's and each
     replay's end state against the trial's. Returns (replay s, trials replayed, steps,
     replays that did not end in the trial's state)."""
-    from icub_aff_sim.campaign import trial_specs
+    from icub_aff_sim.pipeline.campaign import trial_specs
 
     runner = TrialRunner(config.noise)
     expected = {r["trial_id"]: r for r in rows_expected}
@@ -182,7 +182,7 @@ def interleaved(config, limit: int) -> tuple[float, float, float, int]:
     open-loop, module docstring), alternated trial by trial in one process, so a load
     that comes and goes weighs on both alike. Scenes are built first (not timed).
     Returns (trial s, replay s, scene build s, trials replayed)."""
-    from icub_aff_sim.campaign import trial_specs
+    from icub_aff_sim.pipeline.campaign import trial_specs
 
     runner = TrialRunner(config.noise)
     specs = trial_specs(config)[:: max(1, len(trial_specs(config)) // limit)][:limit]
@@ -215,7 +215,7 @@ def physics_share(config, limit: int) -> tuple[float, float, int, float, float]:
     first, not timed). Bare stepping of a resting scene is no fair yardstick for this:
     a trial's steps (arm moving, contacts) cost more than a resting scene's. Returns
     (trial s, of it in mj_step s, trials, us per trial step, us per bare step)."""
-    from icub_aff_sim.campaign import trial_specs
+    from icub_aff_sim.pipeline.campaign import trial_specs
 
     runner = TrialRunner(config.noise)
     all_specs = trial_specs(config)

@@ -21,7 +21,7 @@ def _step(n: int, barrier, out) -> None:
     the processes step at the same time, whichever started first."""
     import mujoco
 
-    from icub_aff_sim.scene import build_scene
+    from icub_aff_sim.sim.scene import build_scene
 
     scene = build_scene("rake", "pear", object_xy=(-0.47, -0.19))
     scene.set_posture()

@@ -28,9 +28,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from icub_aff_sim import features, imagination  # noqa: E402
-from icub_aff_sim.atomic import atomic_write_bytes  # noqa: E402
-from icub_aff_sim.imagination import Imaginer, imagine, view_plan  # noqa: E402
+from icub_aff_sim.core.io import atomic_write_bytes  # noqa: E402
+from icub_aff_sim.vision import (
+    features,  # noqa: E402
+    imagination,
+)
+from icub_aff_sim.vision.imagination import Imaginer, imagine, view_plan  # noqa: E402
 
 SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego", "lemon", "wball"]
 

@@ -31,16 +31,16 @@ os.environ.setdefault("TQDM_DISABLE", "1")  # pgmpy's predict draws a progress b
 
 import numpy as np  # noqa: E402
 
-from icub_aff_sim.dataset import (  # noqa: E402
+from icub_aff_sim.core.names import ACTION_NAMES, DESCRIPTORS, Action  # noqa: E402
+from icub_aff_sim.learning.experiments import evaluate_run  # noqa: E402
+from icub_aff_sim.learning.metrics import AffordanceRows, accuracy, pair_views  # noqa: E402
+from icub_aff_sim.learning.network import AffordanceNetwork  # noqa: E402
+from icub_aff_sim.storage.schema import (  # noqa: E402
     trials_table,
     views_table,
     write_trials_part,
     write_views,
 )
-from icub_aff_sim.evaluation import AffordanceRows, accuracy, pair_views  # noqa: E402
-from icub_aff_sim.learning import evaluate_run  # noqa: E402
-from icub_aff_sim.network import AffordanceNetwork  # noqa: E402
-from icub_aff_sim.vocabulary import ACTION_NAMES, DESCRIPTORS, Action  # noqa: E402
 
 HAND_VIEWS = {"straight": 15, "arched": 15, "bent": 13}
 OBJECT_VIEWS = {"pear": 12, "ylego": 12}

@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from icub_aff_sim import numerics
+from icub_aff_sim.core import numerics
 
 ROOT = Path(__file__).resolve().parents[1]
 PINNED_VARIABLES = (*numerics.VARIABLES, numerics.NOTED)

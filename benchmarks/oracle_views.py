@@ -32,9 +32,9 @@ import tempfile
 from pathlib import Path
 
 from _runs import mixed_views_run
-from icub_aff_sim.errors import IcubAffSimError
-from icub_aff_sim.evaluation import view_selection
-from icub_aff_sim.learning import (
+from icub_aff_sim.core.errors import IcubAffSimError
+from icub_aff_sim.core.names import NETWORK_DESCRIPTORS
+from icub_aff_sim.learning.experiments import (
     evaluate_run,
     learning_settings,
     load_views,
@@ -43,7 +43,7 @@ from icub_aff_sim.learning import (
     shape_views,
     trained_network,
 )
-from icub_aff_sim.vocabulary import NETWORK_DESCRIPTORS
+from icub_aff_sim.learning.metrics import view_selection
 
 TOOLS = ("stick", "hook", "rake")
 OBJECTS = ("pear", "ylego")

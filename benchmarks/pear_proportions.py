@@ -28,9 +28,10 @@ import pandas as pd
 import pyarrow as pa
 from scipy.stats import ks_2samp
 
-from icub_aff_sim import assets, imagination, props
-from icub_aff_sim.dataset import read_views, write_views
-from icub_aff_sim.learning import transfer_runs
+from icub_aff_sim.learning.experiments import transfer_runs
+from icub_aff_sim.models import assets, props
+from icub_aff_sim.storage.schema import read_views, write_views
+from icub_aff_sim.vision import imagination
 
 DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
 #: published sds of the pear's descriptors (REFERENCE section 4)

@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     from ray.cluster_utils import Cluster
 
     sys.path.insert(0, str(ROOT / "src"))
-    from icub_aff_sim.rundir import RunDir
+    from icub_aff_sim.storage.rundir import RunDir
 
     work = Path(tempfile.mkdtemp(prefix="ray-lost-node-"))
     cfg = work / "c.toml"

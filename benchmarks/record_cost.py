@@ -21,16 +21,16 @@ import pyarrow.compute as pc  # noqa: E402
 
 # the paper config at a reduced repetition count: the same scenes as campaign_throughput.py
 from campaign_throughput import config_with  # noqa: E402 (a sibling script of benchmarks/)
-from icub_aff_sim.campaign import run_campaign  # noqa: E402
-from icub_aff_sim.dataset import read_trajectories, read_trials  # noqa: E402
+from icub_aff_sim.pipeline.campaign import run_campaign  # noqa: E402
+from icub_aff_sim.storage.schema import read_trajectories, read_trials  # noqa: E402
 
 
 def observer_time(config, count: int = 12) -> tuple[float, float, int]:
     """(seconds inside the recorder, seconds of the trials, samples) over ``count`` trials
     run in this process: the recorder's own cost, free of the machine's noise between runs."""
-    from icub_aff_sim.campaign import trial_specs
-    from icub_aff_sim.trajectory import TrajectoryRecorder
-    from icub_aff_sim.trial import TrialRunner
+    from icub_aff_sim.pipeline.campaign import trial_specs
+    from icub_aff_sim.sim.trajectory import TrajectoryRecorder
+    from icub_aff_sim.sim.trial import TrialRunner
 
     runner = TrialRunner(config.noise)
     specs = trial_specs(config)[:: max(1, len(trial_specs(config)) // count)][:count]

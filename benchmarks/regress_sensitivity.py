@@ -30,7 +30,7 @@ VARIANTS = ("noise", "kernel", "draw", "pear")
 
 
 def _apply(variant: str) -> None:
-    from icub_aff_sim import actions, trial
+    from icub_aff_sim.sim import actions, trial
 
     if variant == "noise":
         original = trial.draw_noise
@@ -55,8 +55,8 @@ def _apply(variant: str) -> None:
 def _collect(variant: str, config: Path, out: Path, views: Path) -> None:
     """One variant's campaign into ``out`` (this process, one worker), with the golden views."""
     _apply(variant)
-    from icub_aff_sim.campaign import run_campaign
     from icub_aff_sim.config import load_config
+    from icub_aff_sim.pipeline.campaign import run_campaign
 
     run_campaign(load_config(config), out, workers=1, progress=False)
     shutil.copytree(views, out / "views", dirs_exist_ok=True)
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--config", type=Path, default=ROOT / "experiments" / "paper.toml")
     p.add_argument("--variant", choices=VARIANTS, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
-    from icub_aff_sim.numerics import reexec_pinned
+    from icub_aff_sim.core.numerics import reexec_pinned
 
     reexec_pinned()  # as the command line: the golden run and the variants pinned
     golden_run = args.out / "golden"
@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         env = dict(os.environ)
         if v == "kernel":  # the CPU's own kernels: none of the pinned variables
-            from icub_aff_sim.numerics import MARKER, NOTED, VARIABLES
+            from icub_aff_sim.core.numerics import MARKER, NOTED, VARIABLES
 
             for k in (*VARIABLES, NOTED):
                 env.pop(k, None)

@@ -18,8 +18,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from icub_aff_sim.errors import IcubAffSimError  # noqa: E402
-from icub_aff_sim.rundir import RunDir  # noqa: E402
+from icub_aff_sim.core.errors import IcubAffSimError  # noqa: E402
+from icub_aff_sim.storage.rundir import RunDir  # noqa: E402
 
 #: An ok push that brings the object this much closer to the robot is a glitch [m].
 PUSH_TOWARD_ROBOT = 0.05

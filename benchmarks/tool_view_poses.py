@@ -33,9 +33,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
-from icub_aff_sim import imagination as im  # noqa: E402
-from icub_aff_sim.postures import ARM_JOINTS  # noqa: E402
-from icub_aff_sim.scene import ROBOT  # noqa: E402
+from icub_aff_sim.models.postures import ARM_JOINTS  # noqa: E402
+from icub_aff_sim.sim.scene import ROBOT  # noqa: E402
+from icub_aff_sim.vision import imagination as im  # noqa: E402
 
 TOOLS = ("stick", "rake", "hook")
 

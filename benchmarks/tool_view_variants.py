@@ -31,10 +31,10 @@ import cv2  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from icub_aff_sim import features  # noqa: E402
-from icub_aff_sim import imagination as im  # noqa: E402
-from icub_aff_sim.fidelity import SHAPE_DESCRIPTORS, published_descriptors  # noqa: E402
-from icub_aff_sim.scene import ROBOT, TABLE_Z  # noqa: E402
+from icub_aff_sim.analysis.fidelity import SHAPE_DESCRIPTORS, published_descriptors  # noqa: E402
+from icub_aff_sim.sim.scene import ROBOT, TABLE_Z  # noqa: E402
+from icub_aff_sim.vision import features  # noqa: E402
+from icub_aff_sim.vision import imagination as im  # noqa: E402
 
 TOOLS = ("stick", "rake", "hook")
 SEED = 2017  # experiments/paper.toml

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from _runs import scratch_copy
-from icub_aff_sim.learning import transfer_runs
+from icub_aff_sim.learning.experiments import transfer_runs
 
 
 def main() -> None:

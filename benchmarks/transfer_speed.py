@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from _runs import scratch_copy, sim_and_real
-from icub_aff_sim.learning import transfer_runs
+from icub_aff_sim.learning.experiments import transfer_runs
 
 AIM_SECONDS = 10.0
 

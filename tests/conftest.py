@@ -8,7 +8,7 @@ def pytest_configure(config):
     compare trials with stored rows hold bit for bit on every x86-64 CPU only then. The
     settings take effect when a process starts, so pytest is started again with them
     (once; output capture is released first so the new process writes to the terminal)."""
-    from icub_aff_sim.numerics import MARKER, is_x86_64, reexec_pinned
+    from icub_aff_sim.core.numerics import MARKER, is_x86_64, reexec_pinned
 
     if not is_x86_64() or os.environ.get(MARKER):
         return

@@ -10,7 +10,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
 
-from .errors import (  # noqa: E402
+from .core.errors import (  # noqa: E402
     AssetError,
     ConfigError,
     DatasetError,
@@ -22,7 +22,7 @@ from .errors import (  # noqa: E402
     UnknownNameError,
     UnsafeActionError,
 )
-from .vocabulary import (  # noqa: E402
+from .core.names import (  # noqa: E402
     ACTION_NAMES,
     DESCRIPTORS,
     MANIPULATORS,
@@ -35,36 +35,36 @@ from .vocabulary import (  # noqa: E402
 # The public API beyond names and errors pulls in MuJoCo, dm_control, mink or pgmpy;
 # it is imported on first use, so `import icub_aff_sim` stays cheap.
 _LAZY = {
-    "describe": "features",
-    "build_scene": "scene",
-    "Scene": "scene",
-    "Imaginer": "imagination",
-    "imagine": "imagination",
-    "write_imagination": "imagination",
-    "view_plan": "imagination",
-    "left_eye_pose": "eye",
-    "view_fidelity": "fidelity",
-    "CartesianController": "control",
-    "plan_action": "actions",
-    "TrialRunner": "trial",
-    "TrialSpec": "trial",
-    "TrialResult": "trial",
+    "describe": "vision.features",
+    "build_scene": "sim.scene",
+    "Scene": "sim.scene",
+    "Imaginer": "vision.imagination",
+    "imagine": "vision.imagination",
+    "write_imagination": "vision.imagination",
+    "view_plan": "vision.imagination",
+    "left_eye_pose": "models.eye",
+    "view_fidelity": "analysis.fidelity",
+    "CartesianController": "sim.control",
+    "plan_action": "sim.actions",
+    "TrialRunner": "sim.trial",
+    "TrialSpec": "sim.trial",
+    "TrialResult": "sim.trial",
     "load_config": "config",
     "ExperimentConfig": "config",
     "NoiseConfig": "config",
-    "run_campaign": "campaign",
-    "trial_specs": "campaign",
-    "AffordanceNetwork": "network",
-    "evaluate_run": "learning",
-    "transfer_runs": "learning",
+    "run_campaign": "pipeline.campaign",
+    "trial_specs": "pipeline.campaign",
+    "AffordanceNetwork": "learning.network",
+    "evaluate_run": "learning.experiments",
+    "transfer_runs": "learning.experiments",
     "LearningConfig": "config",
-    "import_published": "published",
-    "export_published": "published",
-    "expand_affordances": "dataset",
-    "read_trials": "dataset",
-    "read_trajectories": "dataset",
-    "TrajectoryRecorder": "trajectory",
-    "replay_trial": "replay",
+    "import_published": "storage.published",
+    "export_published": "storage.published",
+    "expand_affordances": "storage.schema",
+    "read_trials": "storage.schema",
+    "read_trajectories": "storage.schema",
+    "TrajectoryRecorder": "sim.trajectory",
+    "replay_trial": "pipeline.replay",
 }
 
 

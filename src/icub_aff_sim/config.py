@@ -15,8 +15,8 @@ import tomllib
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
-from .errors import ConfigError
-from .vocabulary import ACTION_NAMES, Action, manipulator, object_kind
+from .core.errors import ConfigError
+from .core.names import ACTION_NAMES, Action, manipulator, object_kind
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,589 @@
+"""Campaigns: a config expanded into trials with stable ids and seeds, run on an executor.
+
+- Ids are ``<manipulator>-<object>-<action>-<repetition>``; a trial's seed is a hash of
+  the experiment seed and its id, so neither the number of workers nor the order in
+  which they finish changes any trial.
+- Executors: ``local`` (the driver and N - 1 worker processes started with *spawn*: each
+  makes its own MuJoCo and EGL state; one task per scene, so a worker compiles a scene
+  once) and ``ray`` (the
+  same trials as Ray tasks; optional extra).
+- A config's ``[tool_family]`` adds its generated tools after the listed manipulators
+  (family.py); prepare_run writes them into RUN/assets/tools and workers load them from
+  there.
+- Results go to ``RUN/trials/part-*.parquet``, written atomically by this process alone
+  every few trials; a campaign killed at any moment (even ``kill -9``) loses at most the
+  trials not yet written, and the same command finishes it: trials already in RUN are
+  skipped, so every trial id ends up in exactly one row. Ctrl-C, SIGTERM or SIGHUP
+  (signals.py) at any moment write the finished trials first, then end with one line
+  (Interrupted: how many trials RUN holds, and to run the command again).
+- With ``record``, each trial's per-step trajectory (trajectory.py, 25 Hz) goes to
+  ``RUN/trajectories/part-*.parquet``, written just before the trial rows of the same
+  trials, so a trial row always has its trajectory; a rerun with ``record`` also
+  records the trials already in RUN without one (re-simulated: the rows are equal).
+- ``RUN/manifest.json`` (rundir.Manifest) records the format version, package version
+  and config hash; a RUN holding a different experiment is refused, never mixed. The
+  campaign holds RUN's writer's lock: a second collect on the same RUN is refused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import queue
+import signal
+import time
+from collections import Counter, deque
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import (
+    ExperimentConfig,
+    NoiseConfig,
+    check_limit,
+    check_workers,
+    env_number,
+    flush_every,
+)
+from ..core.errors import ConfigError, DatasetError, Interrupted, SimulationError, WriteError
+from ..core.names import manipulator
+from ..sim.trial import TrialRunner, TrialSpec
+from ..storage.rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
+from ..storage.schema import (
+    NOT_ATTEMPTED,
+    recorded_trial_ids,
+    trajectories_table,
+    trials_table,
+    write_trajectories_part,
+)
+from . import signals
+
+#: Results are flushed to a part file after this many trials or this many seconds
+#: (ICUB_AFF_SIM_FLUSH_EVERY overrides the count, e.g. for tests of kill -9: config.flush_every).
+FLUSH_EVERY = flush_every()
+FLUSH_SECONDS = 20.0
+
+
+def trial_seed(experiment_seed: int, trial_id: str) -> int:
+    """A 63-bit seed from the experiment seed and the trial id (stable across machines)."""
+    digest = hashlib.sha256(f"{experiment_seed}:{trial_id}".encode()).digest()
+    return int.from_bytes(digest[:8], "little") >> 1
+
+
+def campaign_manipulators(config: ExperimentConfig) -> tuple[str, ...]:
+    """The listed manipulators, then the tools of the config's family (``<prefix>-NNN``)."""
+    if config.tool_family is None:
+        return config.campaign.manipulators
+    from ..sim.tool_family import generate_family
+
+    return config.campaign.manipulators + generate_family(config.tool_family).names
+
+
+def trial_specs(config: ExperimentConfig) -> list[TrialSpec]:
+    """Every trial of the config, in a stable order: the listed manipulators, then the
+    family's tools (each with every object and action of the campaign); tools repeat
+    ``tool_repetitions`` times when it is set."""
+    c = config.campaign
+    specs = []
+    for man in campaign_manipulators(config):
+        family_tool = man not in c.manipulators
+        reps = (c.tool_repetitions if c.tool_repetitions is not None
+                and (family_tool or manipulator(man).is_tool) else c.repetitions)
+        for obj in c.objects:
+            for action in c.actions:
+                for rep in range(reps):
+                    tid = f"{man}-{obj}-{action}-{rep:03d}"
+                    specs.append(TrialSpec(tid, man, obj, action, rep, trial_seed(config.seed, tid)))
+    return specs
+
+
+# --- run directory --------------------------------------------------------------------
+
+
+def manifest(config: ExperimentConfig) -> Manifest:
+    from ..sim.trial import simulator_fingerprint
+
+    return Manifest(kind="campaign", experiment=config.name, config_hash=config.digest(),
+                    trials=len(trial_specs(config)), config=config.as_dict(),
+                    simulator=simulator_fingerprint())
+
+
+def _rundir(run: RunDir | Path) -> RunDir:
+    return run if isinstance(run, RunDir) else RunDir(Path(run))
+
+
+def prepare_run(run: RunDir | Path, config: ExperimentConfig) -> RunDir:
+    """Create RUN or check that it holds this very experiment; write the manifest."""
+    run = _rundir(run)
+    run.claim(manifest(config), f"{config.name!r}")
+    from ..sim.tool_family import prepare_family
+
+    prepare_family(config.tool_family, run.root)  # RUN/assets/tools, and the names known here
+    if config.source and Path(config.source).is_file():
+        run.write_config(Path(config.source))
+    return run
+
+
+def done_trial_ids(run: RunDir | Path) -> set[str]:
+    return set(_rundir(run).trials().column("trial_id").to_pylist())
+
+
+def _unrecorded(run: RunDir, done: set[str]) -> set[str]:
+    """Trials in RUN that were attempted but have no trajectory there."""
+    if not done:
+        return set()
+    table = run.trials()
+    attempted = {t for t, s in zip(table.column("trial_id").to_pylist(),
+                                   table.column("status").to_pylist(), strict=True)
+                 if s not in NOT_ATTEMPTED}
+    return attempted - recorded_trial_ids(run)
+
+
+# --- executors ----------------------------------------------------------------------
+
+_RUNNER: TrialRunner | None = None
+_RECORD = False
+
+
+def _init_worker(noise: NoiseConfig, record: bool = False, family_dir: str | None = None) -> None:
+    """Per worker: one TrialRunner, and one BLAS/OpenMP thread.
+
+    Each worker is one core's worth of work: BLAS threads would oversubscribe the
+    cores, and a thread count that differed between runs could change the rounding of
+    the IK's linear algebra, and with it the trials.
+    """
+    global _RUNNER, _RECORD
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+    if family_dir is not None:  # the run's tool family (RUN/assets/tools), in this process too
+        from ..sim.tool_family import use_tools_dir
+
+        use_tools_dir(Path(family_dir))
+    _RUNNER = TrialRunner(noise)
+    _RECORD = record
+
+
+def _init_pool_worker(noise: NoiseConfig, record: bool = False,
+                      family_dir: str | None = None) -> None:
+    """A worker process: Ctrl-C is the driver's to handle (it stops the pool), and
+    SIGTERM ends the worker quietly (the default action, no traceback), as SIGHUP does
+    unless the driver was started ignoring it (nohup: then the worker ignores it too)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _init_worker(noise, record, family_dir)
+
+
+def _run_one(spec: TrialSpec) -> dict:
+    """The trial's row; when recording, with its trajectory's columns under "_trajectory"."""
+    assert _RUNNER is not None
+    if not _RECORD:
+        return _RUNNER.run(spec).row()
+    from ..sim.trajectory import TrajectoryRecorder
+
+    recorder = TrajectoryRecorder(spec.trial_id)
+    row = _RUNNER.run(spec, observer=recorder).row()
+    row["_trajectory"] = recorder.columns()
+    return row
+
+
+#: Trials of one scene handed to a local worker at once.
+SCENE_BATCH = 20
+
+
+def scene_batches(specs: list[TrialSpec], size: int = SCENE_BATCH) -> list[list[TrialSpec]]:
+    """The specs grouped by scene (manipulator, object), in their order, in batches of at
+    most ``size``."""
+    groups: dict[tuple[str, str], list[TrialSpec]] = {}
+    for s in specs:
+        groups.setdefault((s.manipulator, s.object), []).append(s)
+    return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
+#: The campaign's last batches are split into batches of this many trials, so that the
+#: last one to finish leaves the other workers idle for a few trials only.
+TAIL_BATCH = 4
+
+
+def balanced_batches(specs: list[TrialSpec], workers: int) -> list[list[TrialSpec]]:
+    """scene_batches() with the last ``2 x workers`` of them split into TAIL_BATCH trials:
+    most scenes stay on one worker (each worker builds a scene once, 0.5 s or more), and
+    the campaign's tail is shared (with whole scene batches its last one left the other
+    worker idle for up to 20 trials)."""
+    batches = scene_batches(specs)
+    cut = max(0, len(batches) - 2 * workers)
+    tail = [b[i : i + TAIL_BATCH] for b in batches[cut:] for i in range(0, len(b), TAIL_BATCH)]
+    return batches[:cut] + tail
+
+
+def _run_batch(specs: list[TrialSpec]) -> list[dict]:
+    return [_run_one(s) for s in specs]
+
+
+def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
+           record: bool = False, family_dir: str | None = None) -> Iterator[dict]:
+    """The trials' rows, in the order they finish, from ``workers`` local workers.
+
+    The driver is one of them: it runs scene batches itself between collecting the
+    others', so with N workers it starts N - 1 processes (*spawn*), and works while they
+    import and start (1-2 s each, time in which a pool of N would leave the driver idle).
+    All take the next batch from the same queue (balanced_batches); each pool process
+    has at most two batches handed to it, so the tail stays shared.
+    """
+    _init_worker(noise, record, family_dir)  # the driver's own runner
+    if workers == 1:
+        for spec in specs:
+            yield _run_one(spec)
+        return
+    batches = deque(balanced_batches(specs, workers))
+    finished: queue.SimpleQueue = queue.SimpleQueue()  # rows, or a worker's exception
+    in_flight = 0
+    pool = signals.spawn_pool(workers - 1, _init_pool_worker, (noise, record, family_dir))
+    with pool:
+        signals.check()  # a stop while it started: the pool is stopped as it unwinds
+
+        def hand_out() -> None:
+            nonlocal in_flight
+            while batches and in_flight < 2 * (workers - 1):
+                pool.apply_async(_run_batch, (batches.popleft(),),
+                                 callback=finished.put, error_callback=finished.put)
+                in_flight += 1
+
+        hand_out()
+        mine: deque[TrialSpec] = deque()
+        while mine or batches or in_flight:
+            idle = not (mine or batches)
+            try:  # the others' rows first; when there is nothing left to run, wait for them
+                done = finished.get(timeout=0.5) if idle else finished.get_nowait()
+            except queue.Empty:
+                done = None
+            if done is not None:
+                in_flight -= 1
+                if isinstance(done, BaseException):
+                    raise done
+                yield from done
+                hand_out()
+            elif not idle:
+                if not mine:
+                    mine.extend(batches.popleft())
+                yield _run_one(mine.popleft())
+
+
+#: Trials per Ray task: what a lost actor costs at most (its in-flight batch).
+RAY_BATCH = 4
+#: A batch lost this many times (its actor died each time) stops the campaign.
+RAY_MAX_ATTEMPTS = 4
+#: Seconds without any live actor (all lost, none could be placed) before giving up.
+RAY_NO_WORKER_SECONDS = env_number("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", 300.0, float, 86_400)
+
+
+def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
+         record: bool = False, family_dir: str | None = None) -> Iterator[dict]:
+    """Trials as batches on ``workers`` Ray actors, surviving lost actors and nodes.
+
+    A batch's rows are yielded only when the whole batch came back, so an actor that
+    dies (its node removed, its process killed) costs only its in-flight batch: the
+    batch goes back to the queue for another actor, and a replacement actor is asked
+    for, which Ray places when a node has a free CPU. Work is given only to actors that
+    answered, so a replacement that cannot be placed holds nothing up.
+    """
+    try:
+        import ray
+        from ray.exceptions import (
+            ActorUnschedulableError,
+            NodeDiedError,
+            ObjectLostError,
+            OwnerDiedError,
+            RayActorError,
+            WorkerCrashedError,
+        )
+    except ImportError:
+        raise ConfigError(
+            "--executor ray needs Ray: pip install -e '.[ray]' (or pip install ray)"
+        ) from None
+    lost_errors = (RayActorError, WorkerCrashedError, NodeDiedError, ObjectLostError,
+                   OwnerDiedError, ActorUnschedulableError)
+    started = False
+    if not ray.is_initialized():
+        address = os.environ.get("RAY_ADDRESS")
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:  # "local": a fresh instance, never a cluster left over in /tmp/ray
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        started = True
+
+    @ray.remote(num_cpus=1, max_restarts=0)
+    class Worker:
+        def __init__(self, noise, record, family_dir):
+            _init_worker(noise, record, family_dir)  # Ray handles its workers' signals
+
+        def ready(self):
+            from ..core.numerics import status
+
+            return status().identity()
+
+        def run(self, batch):
+            return [_run_one(s) for s in batch]
+
+    queue = [specs[i : i + RAY_BATCH] for i in range(0, len(specs), RAY_BATCH)]
+    attempts: Counter = Counter()
+    starting: dict = {}  # ready() ref -> actor
+    busy: dict = {}  # run() ref -> (actor, batch)
+    idle: list = []
+    last_alive = time.monotonic()
+
+    from ..core.numerics import pinned_variables, status
+
+    # Ray starts its worker processes with these variables, so they compute with the
+    # driver's numerics; a node whose numerics still differ (another CPU architecture, a
+    # libc) is refused below rather than mixed into the run.
+    numerics = status().identity()
+    options = {"runtime_env": {"env_vars": pinned_variables()}} if status().pinned else {}
+
+    def start_actor() -> None:
+        actor = Worker.options(**options).remote(noise, record, family_dir)
+        starting[actor.ready.remote()] = actor
+
+    def kill(actor) -> None:
+        try:
+            ray.kill(actor, no_restart=True)
+        except Exception:  # noqa: BLE001 (already gone with its node)
+            pass
+
+    def lose(actor, batch=None) -> None:
+        if actor is not None:
+            kill(actor)
+        if batch is not None:
+            attempts[batch[0].trial_id] += 1
+            if attempts[batch[0].trial_id] >= RAY_MAX_ATTEMPTS:
+                raise ConfigError(f"Ray lost the batch starting at {batch[0].trial_id} "
+                                  f"{RAY_MAX_ATTEMPTS} times (its actor died each time); the "
+                                  "trials done so far are saved: rerun to resume")
+            queue.insert(0, batch)
+        if len(starting) + len(busy) + len(idle) < workers:
+            start_actor()
+
+    try:
+        for _ in range(min(workers, len(queue))):
+            start_actor()
+        while queue or busy:
+            while idle and queue:
+                actor = idle.pop()
+                batch = queue.pop(0)
+                busy[actor.run.remote(batch)] = (actor, batch)
+            if busy or idle:
+                last_alive = time.monotonic()
+            elif time.monotonic() - last_alive > RAY_NO_WORKER_SECONDS:
+                raise ConfigError(f"no Ray worker for {RAY_NO_WORKER_SECONDS:.0f} s (every actor "
+                                  "lost, none could be placed); the trials done so far are saved: "
+                                  "rerun to resume")
+            refs = list(busy) + list(starting)
+            if not refs:
+                start_actor()  # every actor lost: ask again
+                continue
+            ready, _ = ray.wait(refs, num_returns=1, timeout=1.0)
+            for ref in ready:
+                if ref in starting:
+                    actor = starting.pop(ref)
+                    try:
+                        theirs = ray.get(ref)
+                    except lost_errors:
+                        lose(None)  # never came up: ask for another
+                        continue
+                    if theirs != numerics:
+                        raise SimulationError(
+                            f"a Ray worker computes with other numerics ({theirs}) than this "
+                            f"driver ({numerics}): its trials would differ in the last bits; "
+                            "run the campaign on nodes of one architecture and libc")
+                    idle.append(actor)
+                    continue
+                actor, batch = busy.pop(ref)
+                try:
+                    rows = ray.get(ref)
+                except lost_errors:
+                    lose(actor, batch)
+                    continue
+                idle.append(actor)
+                yield from rows
+    finally:
+        for actor in idle + [a for a, _ in busy.values()] + list(starting.values()):
+            kill(actor)
+        if started:
+            ray.shutdown()
+
+
+EXECUTORS: dict[str, Callable[[list[TrialSpec], NoiseConfig, int], Iterable[dict]]] = {
+    "local": _local,
+    "ray": _ray,
+}
+
+
+@dataclass
+class CampaignSummary:
+    total: int
+    skipped: int  # already in RUN before this call
+    ran: int
+    counts: Counter
+    seconds: float
+
+
+def check_campaign_options(workers: int, executor: str = "local", limit: int | None = None) -> None:
+    """Refuse a bad --workers, --executor or --limit (before a run is locked or written)."""
+    if executor not in EXECUTORS:
+        raise ConfigError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
+    check_workers(workers)
+    check_limit(limit)
+
+
+def run_campaign(
+    config: ExperimentConfig,
+    run_dir: RunDir | Path,
+    workers: int = 1,
+    executor: str = "local",
+    limit: int | None = None,
+    progress: bool = True,
+    record: bool = False,
+) -> CampaignSummary:
+    """Run every trial of ``config`` not yet in ``run_dir``; see the module docstring."""
+    check_campaign_options(workers, executor, limit)
+    run = _rundir(run_dir)
+    with signals.said(lambda signum: interrupted(signum, config, run)), run.lock("collect"):
+        return _run_campaign(config, run, workers, executor, limit, progress, record)
+
+
+def interrupted(signum: int, config: ExperimentConfig, run: RunDir, what: str = "") -> Interrupted:
+    """The stop's one line: the signal, ``what`` (the stage, said by reproduce), how many
+    of the config's trials are in RUN (read from its files: what is saved), and how to
+    resume."""
+    ids = [s.trial_id for s in trial_specs(config)]
+    try:
+        have = len(done_trial_ids(run) & set(ids))
+    except Exception:  # noqa: BLE001 (an unreadable part: said by the rerun, not here)
+        saved = f"the trials finished are in {run.root}"
+    else:
+        saved = f"{have} of {len(ids)} trials are in {run.root}, {len(ids) - have} remaining"
+    return Interrupted(f"interrupted by {signals.name(signum)}{what}: {saved}; run the same "
+                       "command again to resume", 128 + int(signum))
+
+
+def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor: str,
+                  limit: int | None, progress: bool, record: bool) -> CampaignSummary:
+    from ..core.progress import Progress
+
+    prepare_run(run, config)
+    specs = trial_specs(config)
+    done = done_trial_ids(run)
+    todo = [s for s in specs if s.trial_id not in done]
+    if record:  # trials in RUN without a trajectory run again, for it alone
+        unrecorded = _unrecorded(run, done)
+        todo = [s for s in specs if s.trial_id not in done or s.trial_id in unrecorded]
+    if limit is not None:
+        todo = todo[:limit]
+    counts: Counter = Counter()
+    start = time.perf_counter()
+    buffer: list[dict] = []
+    last_flush = time.perf_counter()
+    part_no = [len(run.trial_parts())]
+
+    trajectories: dict[str, dict] = {}  # trial id -> its trajectory's columns
+    written = [0]  # trial rows this call wrote
+    refused: list[WriteError] = []  # a write the system refused: the campaign stops
+
+    def write(rows: list[dict], tracks: dict[str, dict]) -> None:
+        """``tracks`` as a trajectories part, first (a trial row in RUN always has its
+        trajectory), then ``rows`` as a trials part; each emptied once written."""
+        if tracks:
+            stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
+            write_trajectories_part(trajectories_table(list(tracks.values())),
+                                    run.trajectories_part(stamp))
+            tracks.clear()
+            if not rows:
+                part_no[0] += 1
+        if rows:
+            stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
+            run.write_trials_part(trials_table(sorted(rows, key=lambda r: r["trial_id"])), stamp)
+            part_no[0] += 1
+            written[0] += len(rows)
+            rows.clear()
+
+    def flush() -> None:
+        with signals.shielded():  # a part written is a buffer cleared: no row twice or lost
+            _flush()
+
+    def _flush() -> None:
+        if refused:  # what fitted is written; the rest is said when the campaign stops
+            return
+        run.check_lock()  # a lock file removed under us: stop before writing beside another
+        try:
+            write(buffer, trajectories)
+        except WriteError as exc:  # a full disk, say: one part per trial, as many as fit
+            refused.append(exc)
+            for row in sorted(buffer, key=lambda r: r["trial_id"]):
+                tid = row["trial_id"]
+                track = {tid: trajectories.pop(tid)} if tid in trajectories else {}
+                try:
+                    write([row], track)
+                except WriteError:
+                    return
+                buffer.remove(row)
+
+    rerun = sum(s.trial_id in done for s in todo)  # run again to record them
+    stored = ({r["trial_id"]: r for r in run.trials().to_pylist()} if rerun else {})
+    differs: list[str] = []  # re-simulated trials that did not end where RUN says
+    bar = Progress(len(specs), "collect", "trial", initial=len(done) - rerun, enabled=progress)
+    execute = EXECUTORS[executor]
+    n_workers = min(workers, max(1, len(todo)))
+    from ..sim.tool_family import active_folder
+
+    folder = active_folder()  # the run's tool family, for the workers
+    extra = {} if folder is None else {"family_dir": str(folder)}
+    rows = (execute(todo, config.noise, n_workers, record=True, **extra) if record
+            else execute(todo, config.noise, n_workers, **extra))
+    try:
+        for row in rows:
+            signals.check()  # a stop whose exception a library swallowed ends here
+            trajectory = row.pop("_trajectory", None)
+            old = stored.get(row["trial_id"])
+            if old is not None and (old["final_x"], old["final_y"]) != (row["final_x"], row["final_y"]):
+                differs.append(f"{row['trial_id']} ends at ({row['final_x']!r}, {row['final_y']!r}), "
+                               f"RUN says ({old['final_x']!r}, {old['final_y']!r})")
+            elif trajectory is not None:
+                trajectories[row["trial_id"]] = trajectory
+            if row["trial_id"] not in done:
+                buffer.append(row)
+            counts[row["status"]] += 1
+            bar.update(1, counts)
+            if (max(len(buffer), len(trajectories)) >= FLUSH_EVERY
+                    or time.perf_counter() - last_flush > FLUSH_SECONDS):
+                flush()
+                last_flush = time.perf_counter()
+                if refused:
+                    break
+    finally:
+        # whatever ended the loop (a stop, an error, the last trial), what we have is
+        # written; a signal meanwhile is raised after it (run_campaign says what is saved)
+        with signals.shielded():
+            getattr(rows, "close", lambda: None)()  # stops the workers
+            flush()
+            bar.close()
+    if refused:  # said in place of whatever else stopped the loop
+        raise _refused(refused[0], len(done) + written[0], len(specs), len(buffer),
+                       run.root) from None
+    if differs:
+        raise DatasetError(
+            f"{len(differs)} trials of {run.root} simulated again for their trajectories ended "
+            f"elsewhere than the run says (another simulator or package version?), their "
+            f"trajectories were not written: {differs[0]}" + (" ..." if len(differs) > 1 else ""))
+    return CampaignSummary(len(specs), len(done), len(todo), counts,
+                           time.perf_counter() - start)
+
+
+def _refused(exc: WriteError, saved: int, total: int, unsaved: int, root: Path) -> DatasetError:
+    """The campaign's one line when the system refused a write: what is saved, what is
+    not, and how to resume."""
+    rerun = "run the same command again"
+    resume = exc.hint if exc.hint.endswith(rerun) else f"{exc.hint}; then {rerun}"
+    lost = (f", {unsaved} finished trial{'s' if unsaved > 1 else ''} could not be written"
+            if unsaved else "")
+    return DatasetError(f"cannot write {exc.path}: {exc.reason}; {saved} of {total} trials are "
+                        f"saved in {root}{lost}: {resume} to resume")

@@ -1,0 +1,226 @@
+"""The four actions as end-effector plans relative to the object, and the safety check.
+
+Pure geometry (no MuJoCo): REFERENCE section 3. Every action (1) goes to an initial
+approach point 5 cm above the final approach point, (2) goes down to the final
+approach point, (3) pauses 1 s, (4) performs the "roll" motion through the object,
+(5) lifts off and returns home. Positions are root-frame [m], relative to the object's
+reference point (trial.py gives the centre of its footprint on the table plane, where
+the robot's vision located objects).
+
+With a tool the effector is the tool's working point (the stick's tip, the rake's
+bar, the hook's bend). The stick and hook have no blade below their axis, so their
+plans run ``TOOL_Z_SHIFT`` lower than the hand's, putting the tool's underside where
+the hand's fingers pass; and the safety region moves out by the tool's reach.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..core.errors import UnsafeActionError
+from ..core.names import Action, manipulator
+
+#: How far the initial approach point lies above the final one [m].
+APPROACH_LIFT = 0.05
+#: Pause at the final approach point [s].
+PAUSE = 1.0
+#: Time to go from home to the initial approach point, and back [s].
+TRANSIT_TIME = 1.0
+#: Time to go down from the initial to the final approach point [s].
+DESCENT_TIME = 0.6
+#: Draw: Cartesian velocity along +x [m/s] and duration [s]; y shift of the left arm [m].
+DRAW_SPEED = 0.10
+DRAW_TIME = 2.5
+DRAW_Y_SHIFT = -0.03
+#: How far the draw really travels [m]. The robot was commanded 0.10 m/s for 2.5 s
+#: (25 cm), but its effects (REFERENCE section 8: the rake, which catches the object at
+#: once, moved it ~10-11 cm) show that the arm covered about 13 cm before its Cartesian
+#: controller ran out of reach near the body; the simulated target stops there too.
+DRAW_TRAVEL = 0.13
+#: With the bare hand the draw ends sooner, where the arm meets its reach near the body
+#: [m]: calibrated so the arched and bent hands' draws (4-7 cm on the real robot) come
+#: out alike; a tool keeps the hand 20 cm further out, so only DRAW_TRAVEL applies.
+#: x of the hand's end-effector, iKin's (build_model.DH_FRAME_JOINT, in the palm, 4 cm
+#: behind the fingers' base) since issue 8; it was -0.33 for the former effector point at
+#: the fingers' base. Measured on the paper's seed (10 draws per cell; arched pear, arched
+#: ylego, bent pear, bent ylego, real +3.8, +6.9, +4.2, +4.5 cm): -0.29 gives +5.5, +7.2,
+#: +5.5, +6.8; -0.30 +4.8, +6.3, +4.9, +6.2; -0.31 +3.9, +5.5, +5.2, +5.4; -0.33 with the
+#: new effector +3.2, +3.9, +2.2, +4.0. Chosen -0.30 for the smallest largest miss (0.6
+#: real sd; -0.31: 0.8, -0.29: 0.9), before the transfer to the real tools was measured,
+#: which turned out to hang on it (sim hands -> real tools at learning seed 0: -0.29 54.7%,
+#: -0.30 53.4%, -0.31 49.1%, -0.33 48.9%; the share of the curled draws past +6 cm, the
+#: effect bins' edge: 0.46, 0.41, 0.32, 0.19, the robot's 0.35): assets/icub_mjcf/README.md.
+DRAW_HAND_X_LIMIT = -0.30
+#: Draw with a tool: the approach moves out by the head's extent toward the robot [m]
+#: (the rake's bar, turned 30 deg off the y axis, reaches 2.5 cm closer than its centre).
+TOOL_DRAW_CLEARANCE = {"stick": 0.0, "hook": 0.0, "rake": 0.035}
+#: Vertical shift of the plan for tools without a blade below their axis [m].
+TOOL_Z_SHIFT = {"stick": -0.015, "hook": -0.015, "rake": 0.0}
+
+
+@dataclass(frozen=True)
+class SafetyLimits:
+    """Target limits the robot checks before acting (REFERENCE section 3), root frame [m]."""
+
+    x_min: float = -0.51
+    x_max: float = -0.23
+    z_min: float = -0.13
+    tap_y_max: float = 0.10
+    push_draw_x_min: float = -0.46
+    push_draw_y_max: float = -0.12
+
+
+HAND_SAFETY = SafetyLimits()
+#: Tools reach about 0.2 m further out: the x limits move out by that much.
+TOOL_SAFETY = SafetyLimits(x_min=-0.72, x_max=-0.30, z_min=-0.15, push_draw_x_min=-0.67)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of a plan: ``move`` to ``target`` in ``duration``, ``pause``, or ``velocity``."""
+
+    kind: str
+    duration: float  # [s]
+    target: tuple[float, float, float] | None = None  # [m]
+    velocity: tuple[float, float, float] | None = None  # [m/s]
+    contact: bool = False  # the segment where the effect is made (touches are logged)
+    x_stop: float | None = None  # velocity segments: stop at this x [m]
+
+
+@dataclass(frozen=True)
+class ActionPlan:
+    action: Action
+    manipulator: str
+    final_approach: tuple[float, float, float]
+    segments: tuple[Segment, ...]
+
+
+def tool_offsets(manipulator_name: str) -> tuple[float, float]:
+    """(z shift, draw clearance) [m] of a tool: the built-in ones' above, a generated
+    tool's from its geometry (family.check_tool, recorded in the run's family.csv)."""
+    if manipulator_name in TOOL_Z_SHIFT:
+        return TOOL_Z_SHIFT[manipulator_name], TOOL_DRAW_CLEARANCE[manipulator_name]
+    from .tool_family import plan_offsets
+
+    return plan_offsets(manipulator_name)
+
+
+def safety_limits(manipulator_name: str) -> SafetyLimits:
+    return TOOL_SAFETY if manipulator(manipulator_name).is_tool else HAND_SAFETY
+
+
+def check_safe(action: Action, target, limits: SafetyLimits) -> None:
+    """Raise UnsafeActionError when ``target`` [m] breaks the robot's safety limits."""
+    x, y, z = (float(v) for v in target)
+    problems = []
+    if not limits.x_min <= x <= limits.x_max:
+        problems.append(f"x={x:.3f} outside [{limits.x_min}, {limits.x_max}]")
+    if z < limits.z_min:
+        problems.append(f"z={z:.3f} below {limits.z_min}")
+    if action in (Action.TAP_FROM_LEFT, Action.TAP_FROM_RIGHT):
+        if y > limits.tap_y_max:
+            problems.append(f"y={y:.3f} above {limits.tap_y_max} for a tap")
+    else:
+        if x < limits.push_draw_x_min:
+            problems.append(f"x={x:.3f} below {limits.push_draw_x_min} for {action.label}")
+        if y > limits.push_draw_y_max:
+            problems.append(f"y={y:.3f} above {limits.push_draw_y_max} for {action.label}")
+    if problems:
+        raise UnsafeActionError(f"unsafe {action.label} target: " + "; ".join(problems))
+
+
+def plan_action(
+    action: Action | str,
+    manipulator_name: str,
+    object_centre,
+    offset=(0.0, 0.0, 0.0),
+    time_scale: float = 1.0,
+    roll_extra: float = 0.0,
+) -> ActionPlan:
+    """The plan of ``action`` on an object centred at ``object_centre`` [m].
+
+    Args:
+        offset: noise added to the approach and roll points [m] (the real robot is noisy).
+        time_scale: multiplies the roll's trajectory time (timing jitter).
+        roll_extra: a tap's or push's roll ends this much further along its way [m]
+            (a held tool's carry-through, NoiseConfig.tool_roll_extra).
+    Raises:
+        UnsafeActionError: the final approach point breaks the safety limits.
+    """
+    action = Action.parse(action)
+    man = manipulator(manipulator_name)
+    c = np.asarray(object_centre, dtype=float) + np.asarray(offset, dtype=float)
+    z_shift, draw_clearance = tool_offsets(man.name) if man.is_tool else (0.0, 0.0)
+    if man.is_tool:
+        c = c + np.array([0.0, 0.0, z_shift])
+    roll_velocity = None
+    x_stop = None
+    if action is Action.TAP_FROM_RIGHT:
+        approach = c + (0.0, 0.05, 0.04)
+        roll_end = c + (0.0, -(0.12 - 0.05), 0.04)
+        roll_time = 0.7
+    elif action is Action.TAP_FROM_LEFT:
+        approach = c + (0.0, -0.05, 0.04)
+        roll_end = c + (0.0, 0.12 - 0.05, 0.04)
+        roll_time = 0.7
+    elif action is Action.PUSH:
+        approach = c + (0.08, 0.0, 0.04)
+        roll_end = c + (-(0.12 - 0.08), 0.0, 0.04)
+        roll_time = 0.9
+    else:  # draw
+        clearance = draw_clearance
+        approach = c + (-0.03 - clearance, DRAW_Y_SHIFT, 0.03)
+        roll_end = None
+        roll_velocity = (DRAW_SPEED, 0.0, 0.0)
+        roll_time = DRAW_TIME
+        x_stop = float(approach[0] + DRAW_TRAVEL)
+        if not man.is_tool:
+            x_stop = min(x_stop, DRAW_HAND_X_LIMIT)
+    check_safe(action, approach, safety_limits(man.name))
+    above = approach + (0.0, 0.0, APPROACH_LIFT)
+    segments = [
+        Segment("move", TRANSIT_TIME, target=tuple(above)),
+        Segment("move", DESCENT_TIME, target=tuple(approach)),
+        Segment("pause", PAUSE),
+    ]
+    if roll_velocity is None:
+        if roll_extra:
+            way = roll_end - approach
+            roll_end = roll_end + way / np.linalg.norm(way) * roll_extra
+        segments.append(Segment("move", roll_time * time_scale, target=tuple(roll_end), contact=True))
+    else:
+        segments.append(
+            Segment("velocity", roll_time * time_scale, velocity=roll_velocity, contact=True,
+                    x_stop=x_stop)
+        )
+    return ActionPlan(action, man.name, tuple(approach), tuple(segments))
+
+
+def with_waypoint_errors(plan: ActionPlan, approach_error=(0.0, 0.0, 0.0),
+                         roll_error=(0.0, 0.0, 0.0)) -> ActionPlan:
+    """The plan as the Cartesian controller executes it, missing each waypoint [m].
+
+    The robot checked safety on the commanded plan, so the errors come after the check.
+    ``approach_error`` moves the approach point (and the point above it, which the arm
+    reaches the same way); ``roll_error`` moves the end of the roll independently, which
+    turns and stretches the roll. A velocity roll (draw) gets the same endpoint miss as a
+    drift spread over its duration and a shifted stop.
+    """
+    a = np.asarray(approach_error, dtype=float)
+    r = np.asarray(roll_error, dtype=float)
+    if not a.any() and not r.any():
+        return plan
+    out = []
+    for seg in plan.segments:
+        if seg.kind == "move" and not seg.contact:
+            seg = replace(seg, target=tuple(np.asarray(seg.target) + a))
+        elif seg.kind == "move":
+            seg = replace(seg, target=tuple(np.asarray(seg.target) + a + r))
+        elif seg.kind == "velocity":
+            drift = r / seg.duration
+            seg = replace(seg, velocity=tuple(np.asarray(seg.velocity) + drift),
+                          x_stop=None if seg.x_stop is None else seg.x_stop + a[0] + r[0])
+        out.append(seg)
+    return replace(plan, segments=tuple(out))

@@ -1,0 +1,250 @@
+"""The Cartesian controller: mink differential IK toward an end-effector target, as joint targets.
+
+Like the iCub's own Cartesian controller, it keeps a kinematic reference configuration
+of torso (3 joints) and arm (7 joints), moves it toward the target with mink (a
+FrameTask on the effector site, a PostureTask toward the home posture, configuration
+and velocity limits, every other DoF frozen), and hands those joint angles to the
+position actuators while the physics steps, so contacts and object motion come from
+the simulation, not from the kinematics.
+
+A target is *reachable* when the reference ends within ``POSITION_TOLERANCE`` [m] and
+``ORIENTATION_TOLERANCE`` [rad] of it; :meth:`CartesianController.settle` reports the
+final errors so callers can refuse an unreachable plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import mujoco
+import numpy as np
+
+from ..models.postures import ARM_JOINTS, TORSO_JOINTS
+from .scene import ROBOT, Scene
+
+#: Joints the controller moves.
+CONTROLLED_JOINTS: tuple[str, ...] = TORSO_JOINTS + ARM_JOINTS
+#: Largest reference joint speed [rad/s] (the iCub arm moves well below this).
+MAX_JOINT_SPEED = 2.0
+#: Control period [s]: one IK solve per period (25 Hz); the joint targets are
+#: interpolated linearly over the physics steps in between, so the servos see a smooth
+#: reference (a real robot's controller interpolates likewise).
+CONTROL_DT = 0.04
+#: Integration step of :meth:`CartesianController.settle` [s]: larger, so the velocity
+#: limit lets the reference converge in a few dozen solves.
+SETTLE_DT = 0.1
+#: settle stops early once the reference is within this share of both tolerances.
+SETTLE_EARLY = 0.25
+#: Posture task cost of the reachability check's second try (trial._reach: a waypoint
+#: the controller's own posture cost misses is settled once more from the same start
+#: with this one), a tenth of the controller's. The iCub's Cartesian solver (iKinSlv)
+#: makes the position a constraint (||x_d - x||^2 < 1e-4 .. 1e-5 m^2) and keeps its
+#: rest-posture term (weight 0.01) among the costs with the orientation, so the rest
+#: posture never costs it reach. With only the controller's own 1e-2 the check traded
+#: 1.0-2.0 cm of position for the posture at 9 of the paper's 240 hand trials (objects
+#: at y < -0.215 m; the wrist pitch at its 25 deg limit in all 9, the torso at 56-70 deg
+#: of pitch) and refused them; at 1e-3 or 0 (the same 480 trials) 6 of the 9 are within
+#: tolerance, the other 3 end 1.0-1.6 cm short at icub-models' joint limits (torso pitch
+#: 70, roll 30, wrist prosup -60, wrist pitch 25 deg). Used alone (no first try with
+#: 1e-2) it is no better everywhere: 9 tools' carry-throughs then end sooner (the IK,
+#: local, walks the shoulder yaw into its limit), hence the second try only.
+REACH_POSTURE_COST = 1e-3
+#: A target is reached when the IK reference is this close [m], [rad].
+POSITION_TOLERANCE = 0.01
+ORIENTATION_TOLERANCE = 0.10
+#: The hand orientation of the experiment (REFERENCE section 3): columns x=(-1,0,0),
+#: y=(0,0,-1), z=(0,-1,0) in the root frame; for our palm site: fingers forward, thumb
+#: up, palm facing inward (+y).
+HAND_ROTATION = np.column_stack([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
+
+
+def tool_rotation(yaw_deg: float = 60.0) -> np.ndarray:
+    """Effector orientation for a held tool: the hand orientation turned ``yaw_deg`` about z.
+
+    The shaft leaves the fist on the thumb side, so with the hand orientation unchanged it
+    would not point forward. Turned 60 deg, the shaft points forward and inward, the
+    rake's bar and the hook's tip stay horizontal, and every target of the tool region is
+    reachable (45 and 90 deg left parts of it out of reach).
+    """
+    a = np.radians(yaw_deg)
+    rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    return rz @ HAND_ROTATION
+
+
+def min_jerk(s: float) -> float:
+    """Minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 for s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+@dataclass
+class TrackingError:
+    position: float  # [m]
+    orientation: float  # [rad]
+
+    @property
+    def reached(self) -> bool:
+        return self.position <= POSITION_TOLERANCE and self.orientation <= ORIENTATION_TOLERANCE
+
+
+class CartesianController:
+    """mink IK on the scene's own model; joint targets go to the position actuators."""
+
+    def __init__(self, scene: Scene, rotation: np.ndarray | None = None, posture_cost: float = 1e-2):
+        self.scene = scene
+        m = scene.model
+        self.rotation = HAND_ROTATION if rotation is None else np.asarray(rotation)
+        self.configuration = mink.Configuration(m)
+        self.frame_task = mink.FrameTask(
+            scene.effector_site, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3
+        )
+        self.posture_task = mink.PostureTask(m, cost=posture_cost)
+        joint_ids = [m.joint(ROBOT + j).id for j in CONTROLLED_JOINTS]
+        self._qadr = np.array([m.jnt_qposadr[j] for j in joint_ids])
+        self._act = np.array([scene.actuator_id(j) for j in CONTROLLED_JOINTS])
+        # a slice where the actuators are consecutive (cheaper than fancy indexing per step)
+        runs = np.split(self._act, np.flatnonzero(np.diff(self._act) != 1) + 1)
+        self._act_index = (slice(int(self._act[0]), int(self._act[-1]) + 1) if len(runs) == 1
+                           else self._act)
+        controlled_dofs = {int(m.jnt_dofadr[j]) for j in joint_ids}
+        frozen = [i for i in range(m.nv) if i not in controlled_dofs]
+        self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
+        self.limits = [
+            mink.ConfigurationLimit(m),
+            mink.VelocityLimit(m, {ROBOT + j: MAX_JOINT_SPEED for j in CONTROLLED_JOINTS}),
+        ]
+        limited = [j for j in range(m.njnt) if m.jnt_limited[j] and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        self._limited_qadr = np.array([m.jnt_qposadr[j] for j in limited], dtype=int)
+        self._lo = m.jnt_range[limited, 0] + 1e-6
+        self._hi = m.jnt_range[limited, 1] - 1e-6
+        self.reset()
+        #: Effector position at the posture the scene was built in (home) [m]
+        self.home_position = self.effector_pose()[0]
+
+    def reset(self) -> None:
+        """Take the physics' current configuration as the reference and the posture target.
+
+        The reference is clamped into the joint ranges: the physics' soft limits let a
+        joint sit a hair outside, which would make the IK's limit constraints infeasible.
+        """
+        q = self.scene.data.qpos.copy()
+        q[self._limited_qadr] = np.clip(q[self._limited_qadr], self._lo, self._hi)
+        self.configuration.update(q)
+        self.posture_task.set_target(q)
+
+    def effector_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position [m] and rotation matrix of the effector in the IK reference."""
+        pose = self.configuration.get_transform_frame_to_world(self.scene.effector_site, "site")
+        return pose.translation(), pose.rotation().as_matrix()
+
+    def actual_effector_position(self) -> np.ndarray:
+        """Effector position [m] in the simulation (where the arm really is)."""
+        return self.scene.data.site(self.scene.effector_site).xpos.copy()
+
+    def _solve(self, position: np.ndarray, rotation: np.ndarray, dt: float = CONTROL_DT) -> np.ndarray:
+        self.frame_task.set_target(
+            mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
+        )
+        vel = mink.solve_ik(
+            self.configuration, [self.frame_task, self.posture_task], dt, "daqp",
+            damping=1e-4, limits=self.limits, constraints=self.constraints,
+        )
+        self.configuration.integrate_inplace(vel, dt)
+        return vel
+
+    def _step_physics(self, duration: float) -> None:
+        m, d = self.scene.model, self.scene.data
+        ctrl = d.ctrl  # one view for the whole period (MjData makes a new one per access)
+        start = ctrl[self._act].copy()
+        delta = self.configuration.q[self._qadr] - start
+        n = max(1, round(duration / m.opt.timestep))
+        act = self._act_index
+        step = mujoco.mj_step
+        # the period's targets at once: start + delta * (k / n), k = 1 .. n (the same
+        # correctly rounded division and products as one step at a time)
+        ramp = start + delta * (np.arange(1, n + 1) / n)[:, None]
+        for row in ramp:
+            ctrl[act] = row
+            step(m, d)
+
+    def _track(self, targets, rotation: np.ndarray | None, on_step) -> None:
+        """One IK solve and one control period of physics per target position [m]."""
+        rot = self.rotation if rotation is None else rotation
+        for target in targets:
+            self._solve(target, rot)
+            self._step_physics(CONTROL_DT)
+            if on_step is not None:
+                on_step()
+
+    def move_to(self, position, duration: float, rotation: np.ndarray | None = None,
+                on_step=None) -> None:
+        """Move the effector along a minimum-jerk straight line to ``position`` in ``duration`` [s]."""
+        start, _ = self.effector_pose()
+        goal = np.asarray(position, dtype=float)
+        steps = max(1, round(duration / CONTROL_DT))
+        self._track((start + (goal - start) * min_jerk(k / steps) for k in range(1, steps + 1)),
+                    rotation, on_step)
+
+    def move_velocity(self, velocity, duration: float, rotation: np.ndarray | None = None,
+                      on_step=None, x_stop: float | None = None) -> None:
+        """Move the effector target at a constant Cartesian ``velocity`` [m/s] for ``duration`` [s].
+
+        ``x_stop`` [m]: the target stops there (the end of the arm's reach), time runs on.
+        """
+        start, _ = self.effector_pose()
+        v = np.asarray(velocity, dtype=float)
+
+        def targets():
+            target = start
+            for _ in range(max(1, round(duration / CONTROL_DT))):
+                target = target + v * CONTROL_DT
+                if x_stop is not None:
+                    target[0] = min(target[0], x_stop)
+                yield target
+
+        self._track(targets(), rotation, on_step)
+
+    def hold(self, duration: float, on_step=None) -> None:
+        """Keep the current reference for ``duration`` [s] while the physics steps."""
+        for _ in range(max(1, round(duration / CONTROL_DT))):
+            self._step_physics(CONTROL_DT)
+            if on_step is not None:
+                on_step()
+
+    def settle(self, position, rotation: np.ndarray | None = None, iterations: int = 25,
+               posture_cost: float | None = None) -> TrackingError:
+        """Solve the IK reference toward a fixed target (no physics) and report the error.
+
+        ``posture_cost``: the posture task's cost for this solve only (None: the
+        controller's own); the reachability check passes ``REACH_POSTURE_COST``.
+        """
+        rot = self.rotation if rotation is None else rotation
+        goal = np.asarray(position, dtype=float)
+        if posture_cost is None:
+            return self._settle(goal, rot, iterations)
+        saved = self.posture_task.cost.copy()
+        self.posture_task.set_cost(posture_cost)
+        try:
+            return self._settle(goal, rot, iterations)
+        finally:
+            self.posture_task.cost[:] = saved
+
+    def _settle(self, goal: np.ndarray, rot: np.ndarray, iterations: int) -> TrackingError:
+        for i in range(iterations):
+            self._solve(goal, rot, SETTLE_DT)
+            # well inside the tolerance: the IK converges geometrically from here on, so
+            # the remaining iterations would not change the verdict (5 of 25 saved or more)
+            if i % 4 == 3:
+                err = self.tracking_error(goal, rot)
+                if (err.position < SETTLE_EARLY * POSITION_TOLERANCE
+                        and err.orientation < SETTLE_EARLY * ORIENTATION_TOLERANCE):
+                    return err
+        return self.tracking_error(goal, rot)
+
+    def tracking_error(self, position, rotation: np.ndarray | None = None) -> TrackingError:
+        rot = self.rotation if rotation is None else rotation
+        p, r = self.effector_pose()
+        dr = r.T @ rot
+        angle = float(np.arccos(np.clip((np.trace(dr) - 1.0) / 2.0, -1.0, 1.0)))
+        return TrackingError(float(np.linalg.norm(p - np.asarray(position))), angle)

@@ -1,0 +1,467 @@
+"""The published plain-text format of the 2017 dataset: import into a run, export from one.
+
+The published hand-posture dataset folder (REFERENCE section 9) holds, among others:
+
+- ``cont_desc_noheader.txt`` / ``tool_cont_desc_noheader.txt``: one view per line,
+  ``ID d1 .. d12`` (the 12 network descriptors, no convexityDefects);
+- ``cont_eff_noheader.txt`` / ``tool_cont_eff_noheader.txt``: one trial per line,
+  ``manipulatorID objectID actionName initX initY initU initV finalX finalY finalU finalV``
+  (x, y in the root frame [m], u, v image pixels [px]).
+
+Ids follow REFERENCE section 2 (vocabulary.py). Import writes a run directory (trials
+part file, views table, manifest) that every later stage reads like a simulated run;
+export writes those four files from any run, so the original MATLAB code can read it.
+
+An object may be described in both the hand and the tool file by different views
+(the two sets were recorded a year apart). Such views keep which file they came from
+in the views table's ``view_set`` column, and the affordance table pairs a hand trial
+only with the hand file's object views (a tool trial with the tool file's). Identical
+views in both files are stored once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from ..core.errors import DatasetError, UnknownNameError
+from ..core.names import DESCRIPTORS, MANIPULATORS, NETWORK_DESCRIPTORS, OBJECTS, Action
+from .rundir import Manifest, RunDir
+from .schema import (
+    VIEW_SET_COLUMN,
+    atomic_write_bytes,
+    ok_trials,
+    read_views,
+    trials_table,
+    write_views,
+)
+
+HAND_DESC = "cont_desc_noheader.txt"
+HAND_EFF = "cont_eff_noheader.txt"
+TOOL_DESC = "tool_cont_desc_noheader.txt"
+TOOL_EFF = "tool_cont_eff_noheader.txt"
+PUBLISHED_FILES = (HAND_DESC, HAND_EFF, TOOL_DESC, TOOL_EFF)
+TRIALS_PART_STAMP = "published"  # RUN/trials/part-published.parquet
+
+#: published numeric id -> our shape name (manipulators 1-3 and 8-10, objects 4-7)
+ID_TO_SHAPE: dict[int, str] = {
+    **{m.published_id: m.name for m in MANIPULATORS.values()},
+    **{o.published_id: o.name for o in OBJECTS.values() if o.published_id is not None},
+}
+SHAPE_TO_ID: dict[str, int] = {name: i for i, name in ID_TO_SHAPE.items()}
+
+_DESC_FORMAT = "13 numbers `ID d1..d12`"
+_EFF_FORMAT = ("11 fields `manipulatorID objectID actionName initX initY initU initV "
+               "finalX finalY finalU finalV`")
+
+
+@dataclass
+class ImportSummary:
+    """What import_published wrote: trial and view counts, and notes for the user."""
+
+    run_dir: Path
+    hand_trials: int = 0
+    tool_trials: int = 0
+    views: dict[str, int] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class ExportSummary:
+    """What export_published wrote, and what it had to leave out."""
+
+    out_dir: Path
+    files: list[Path] = field(default_factory=list)
+    hand_trials: int = 0
+    tool_trials: int = 0
+    notes: list[str] = field(default_factory=list)
+
+
+# --- parsing --------------------------------------------------------------------------
+
+def _number(token: str) -> float:
+    value = float(token)  # raises ValueError
+    if not math.isfinite(value):
+        raise ValueError(token)
+    return value
+
+
+def _shape_id(token: str) -> int:
+    value = float(token)
+    if not value.is_integer():
+        raise ValueError(token)
+    return int(value)
+
+
+def _records(path: Path, fields: int, expected: str):
+    """(where, tokens, line number) per non-blank line of ``path``, each line checked to have ``fields``
+    whitespace-separated fields (else refused with file:line and ``expected``)."""
+    for number, line in _lines(path):
+        tokens = line.split()
+        where = f"{path.name}:{number}"
+        if len(tokens) != fields:
+            raise DatasetError(f"{where}: expected {expected}, got {len(tokens)} fields: "
+                               f"{line.strip()[:80]!r}")
+        yield where, tokens, number
+
+
+def _lines(path: Path):
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise DatasetError(f"cannot read {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise DatasetError(f"{path} is not a text file") from None
+    for number, line in enumerate(text.splitlines(), start=1):
+        if line.strip():
+            yield number, line
+
+
+def _known_ids() -> str:
+    return ", ".join(f"{i} {name}" for i, name in sorted(ID_TO_SHAPE.items()))
+
+
+def parse_descriptors(path: Path) -> list[tuple[str, list[float]]]:
+    """(shape, 12 descriptors) per view line of a ``*cont_desc_noheader.txt`` file, in
+    file order. A malformed line is refused with file:line and what was expected."""
+    rows = []
+    for where, tokens, _ in _records(path, 13, _DESC_FORMAT):
+        try:
+            shape_id = _shape_id(tokens[0])
+        except ValueError:
+            raise DatasetError(f"{where}: expected {_DESC_FORMAT}, got ID {tokens[0]!r}, "
+                               "not an integer") from None
+        if shape_id not in ID_TO_SHAPE:
+            raise DatasetError(f"{where}: unknown shape ID {shape_id}; known IDs: {_known_ids()}")
+        values = []
+        for k, token in enumerate(tokens[1:], start=1):
+            try:
+                values.append(_number(token))
+            except ValueError:
+                raise DatasetError(f"{where}: expected {_DESC_FORMAT}, got {token!r} as "
+                                   f"d{k}, not a finite number") from None
+        rows.append((ID_TO_SHAPE[shape_id], values))
+    return rows
+
+
+@dataclass(frozen=True)
+class PublishedTrial:
+    manipulator: str
+    object: str
+    action: str
+    init_x: float
+    init_y: float
+    final_x: float
+    final_y: float
+    line: int
+
+
+def parse_effects(path: Path) -> list[PublishedTrial]:
+    """One PublishedTrial per line of a ``*cont_eff_noheader.txt`` file, in file order.
+    u, v pixel columns are read (checked) but not kept."""
+    trials = []
+    for where, tokens, number in _records(path, 11, _EFF_FORMAT):
+        ids = []
+        for label, token in (("manipulatorID", tokens[0]), ("objectID", tokens[1])):
+            try:
+                ids.append(_shape_id(token))
+            except ValueError:
+                raise DatasetError(f"{where}: expected {_EFF_FORMAT}, got {label} {token!r}, "
+                                   "not an integer") from None
+        m, o = (ID_TO_SHAPE.get(i) for i in ids)
+        if m not in MANIPULATORS:
+            raise DatasetError(f"{where}: manipulatorID {ids[0]} is not a hand posture or tool; "
+                               f"known IDs: {_known_ids()}")
+        if o not in OBJECTS:
+            raise DatasetError(f"{where}: objectID {ids[1]} is not an object; "
+                               f"known IDs: {_known_ids()}")
+        try:
+            action = Action.parse(tokens[2]).label
+        except UnknownNameError as exc:
+            raise DatasetError(f"{where}: {exc}") from None
+        values = []
+        for label, token in zip(("initX", "initY", "initU", "initV", "finalX", "finalY",
+                                 "finalU", "finalV"), tokens[3:], strict=True):
+            try:
+                values.append(_number(token))
+            except ValueError:
+                raise DatasetError(f"{where}: expected {_EFF_FORMAT}, got {token!r} as {label}, "
+                                   "not a finite number") from None
+        trials.append(PublishedTrial(m, o, action, values[0], values[1], values[4], values[5],
+                                     number))
+    return trials
+
+
+# --- import ---------------------------------------------------------------------------
+
+def _file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _views_rows(parts: dict[str, list[tuple[str, list[float]]]]) -> tuple[list[dict], bool]:
+    """View rows from the parsed hand/tool descriptor files; objects with different
+    views in the two files are tagged with their view set."""
+    by_shape: dict[str, dict[str, list[list[float]]]] = {}
+    for view_set, rows in parts.items():
+        for shape, values in rows:
+            by_shape.setdefault(shape, {}).setdefault(view_set, []).append(values)
+    out, tagged = [], False
+    for shape in ID_TO_SHAPE.values():
+        sets = by_shape.get(shape)
+        if not sets:
+            continue
+        if len(sets) == 2 and sets["hand"] == sets["tool"]:
+            sets = {"": sets["hand"]}
+        elif len(sets) == 1:
+            sets = {"": next(iter(sets.values()))}
+        else:
+            tagged = True
+        view = 0
+        for view_set in ("", "hand", "tool"):
+            for values in sets.get(view_set, []):
+                row = {"shape": shape, "view": view, VIEW_SET_COLUMN: view_set,
+                       "convexity_defects": 0.0}
+                row.update(zip(NETWORK_DESCRIPTORS, values, strict=True))
+                out.append(row)
+                view += 1
+    return out, tagged
+
+
+def _views_table(rows: list[dict], tagged: bool) -> pa.Table:
+    columns = {
+        "shape": pa.array([r["shape"] for r in rows], pa.string()),
+        "view": pa.array([r["view"] for r in rows], pa.int32()),
+    }
+    for name in DESCRIPTORS:
+        columns[name] = pa.array([float(r[name]) for r in rows], pa.float64())
+    if tagged:
+        columns[VIEW_SET_COLUMN] = pa.array([r[VIEW_SET_COLUMN] for r in rows], pa.string())
+    return pa.table(columns)
+
+
+def _trial_rows(trials: list[PublishedTrial], kind: str) -> list[dict]:
+    width = max(4, len(str(len(trials))))
+    reps: dict[tuple[str, str, str], int] = {}
+    rows = []
+    for i, t in enumerate(trials, start=1):
+        cell = (t.manipulator, t.object, t.action)
+        reps[cell] = reps.get(cell, -1) + 1
+        rows.append({
+            "trial_id": f"pub-{kind}-{i:0{width}d}",
+            "manipulator": t.manipulator, "object": t.object, "action": t.action,
+            "repetition": reps[cell], "seed": 0, "status": "ok", "reason": "",
+            "init_x": t.init_x, "init_y": t.init_y, "final_x": t.final_x, "final_y": t.final_y,
+            "dx": t.final_x - t.init_x, "dy": t.final_y - t.init_y, "touched": True,
+            "object_yaw": math.nan, "friction": math.nan, "mass": math.nan, "sim_time": math.nan,
+        })
+    return rows
+
+
+def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
+    """Import the published dataset folder ``src_dir`` into the run directory ``run_dir``.
+
+    Reads the hand files (cont_desc_noheader.txt, cont_eff_noheader.txt) and, when
+    present, the tool files (tool_*); either pair may be missing, not both, and a pair
+    is both files or neither. Writes RUN/trials/part-published.parquet (status ok,
+    dx = finalX - initX, dy = finalY - initY [m], trial ids pub-hand-0001, pub-tool-0001
+    in file order, seed 0, touched True, repetition = index within its
+    (manipulator, object, action) cell, unknown numeric columns NaN; the u, v pixel
+    columns are not kept), RUN/views/views.parquet (+ .csv; convexity_defects = 0, view
+    ids per shape in file order, hand file first) and RUN/manifest.json, holding RUN's
+    writer's lock.
+
+    A ``run_dir`` that already holds another run (or anything but an earlier import of
+    the very same files) is refused. Malformed lines raise DatasetError naming
+    file:line and the expected format.
+    """
+    src_dir = Path(src_dir)
+    run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
+    if not src_dir.is_dir():
+        what = "is a file, not a folder" if src_dir.exists() else "does not exist"
+        raise DatasetError(f"{src_dir} {what} (expected the published dataset folder "
+                           f"with {HAND_DESC} and {HAND_EFF})")
+    summary = ImportSummary(run.root)
+    pairs = {}
+    for kind, desc, eff in (("hand", HAND_DESC, HAND_EFF), ("tool", TOOL_DESC, TOOL_EFF)):
+        have = [(src_dir / f).is_file() for f in (desc, eff)]
+        if all(have):
+            pairs[kind] = (src_dir / desc, src_dir / eff)
+        elif any(have):
+            missing = eff if have[0] else desc
+            raise DatasetError(f"{src_dir} has {desc if have[0] else eff} but not {missing}")
+        else:
+            summary.notes.append(f"no {kind} files ({desc}, {eff}) in {src_dir}: "
+                                 f"imported the {'tool' if kind == 'hand' else 'hand'} part only")
+    if not pairs:
+        raise DatasetError(f"{src_dir} holds none of the published files "
+                           f"({', '.join(PUBLISHED_FILES)})")
+
+    digests = {p.name: _file_digest(p) for pair in pairs.values() for p in pair}
+    config_hash = hashlib.sha256(json.dumps(digests, sort_keys=True).encode()).hexdigest()
+    run.check_claim(Manifest(kind="published", experiment="published", config_hash=config_hash,
+                             trials=0), "an import")
+    descriptors, trial_rows = {}, []
+    for kind, (desc, eff) in pairs.items():
+        descriptors[kind] = parse_descriptors(desc)
+        trials = parse_effects(eff)
+        described = {shape for shape, _ in descriptors[kind]}
+        for t in trials:
+            for shape in (t.manipulator, t.object):
+                if shape not in described:
+                    raise DatasetError(f"{eff.name}:{t.line}: {shape} (ID {SHAPE_TO_ID[shape]}) "
+                                       f"has no views in {desc.name}")
+        trial_rows += _trial_rows(trials, kind)
+        setattr(summary, f"{kind}_trials", len(trials))
+    view_rows, tagged = _views_rows(descriptors)
+    for r in view_rows:
+        summary.views[r["shape"]] = summary.views.get(r["shape"], 0) + 1
+    if tagged:
+        summary.notes.append("some objects have different views in the hand and tool files: "
+                             "each kind of trial is paired with the views of its own file")
+
+    manifest = Manifest(
+        kind="published", experiment="published", config_hash=config_hash,
+        trials=summary.hand_trials + summary.tool_trials,
+        source={"dir": str(src_dir.resolve()), "files": digests,
+                "trials": {"hand": summary.hand_trials, "tool": summary.tool_trials},
+                "views": summary.views},
+    )
+    table = trials_table(trial_rows)
+    with run.lock("import-published"):  # only once everything parsed: a bad file writes nothing
+        run.claim(manifest, "an import")
+        run.write_trials_part(table, TRIALS_PART_STAMP)
+        write_views(_views_table(view_rows, tagged), run.views_dir)
+    return summary
+
+
+# --- export ---------------------------------------------------------------------------
+
+def _fmt(x: float) -> str:
+    return repr(float(x))  # shortest text that reads back to the same double
+
+
+def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> ExportSummary:
+    """Write any run in the published plain-text format into ``out_dir``.
+
+    Writes cont_desc_noheader.txt and cont_eff_noheader.txt for hand postures, and
+    tool_cont_desc_noheader.txt and tool_cont_eff_noheader.txt for tools, each pair
+    only when the run has views or ok trials of that kind. Each descriptor file holds
+    its manipulators' views, then the objects' views (those of its view set), ids per
+    REFERENCE section 2. Only ok trials are written. Our runs do not record image
+    positions, so the u, v pixel columns (initU initV finalU finalV) are written as 0.
+    Shapes without a published id (ycup, say) cannot be written; they and their trials
+    are left out and listed in the summary's notes. Numbers are written with full
+    precision, so import_published(export_published(run)) reproduces the run's numbers.
+
+    Existing files in ``out_dir`` are not overwritten unless ``overwrite`` is set.
+    """
+    from .rundir import check_output_dir
+
+    run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
+    out_dir = Path(out_dir)
+    check_output_dir(out_dir)
+    views_path = run.views_table
+    if not views_path.exists():
+        raise DatasetError(f"{run.root} has no views table ({views_path})")
+    views = read_views(views_path)
+    trials = run.trials()
+    summary = ExportSummary(out_dir)
+    existing = [f for f in PUBLISHED_FILES if (out_dir / f).exists()]
+    if existing and not overwrite:
+        raise DatasetError(f"{out_dir} already holds {', '.join(existing)}: refusing to "
+                           "overwrite (choose another --out, or --force)")
+
+    shapes = views.column("shape").to_pylist()
+    view_ids = views.column("view").to_pylist()
+    sets = (views.column(VIEW_SET_COLUMN).to_pylist() if VIEW_SET_COLUMN in views.column_names
+            else [""] * len(shapes))
+    values = np.column_stack([views.column(d).to_numpy(zero_copy_only=False)
+                              for d in NETWORK_DESCRIPTORS])
+    unknown = sorted({s for s in shapes if s not in SHAPE_TO_ID})
+    if unknown:
+        summary.notes.append(f"views of {', '.join(unknown)} left out: no published id")
+
+    ok_rows = ok_trials(trials).to_pylist()
+    skipped = [r for r in ok_rows if r["manipulator"] not in SHAPE_TO_ID
+               or r["object"] not in SHAPE_TO_ID]
+    ok_rows = [r for r in ok_rows if r["manipulator"] in SHAPE_TO_ID and r["object"] in SHAPE_TO_ID]
+    no_position = 0
+    for r in ok_rows:
+        if not all(math.isfinite(r[c]) for c in ("init_x", "init_y", "final_x", "final_y")):
+            # a trial that kept only its effect: write it as a move from (0, 0)
+            r["init_x"], r["init_y"], r["final_x"], r["final_y"] = 0.0, 0.0, r["dx"], r["dy"]
+            no_position += 1
+    if no_position:
+        summary.notes.append(f"{no_position} trials without initial/final positions written "
+                             "as moves from (0, 0)")
+    if skipped:
+        names = sorted({r["object"] for r in skipped} | {r["manipulator"] for r in skipped}
+                       - set(SHAPE_TO_ID))
+        summary.notes.append(f"{len(skipped)} trials with {', '.join(names)} left out: "
+                             "no published id")
+
+    files = {"hand": (HAND_DESC, HAND_EFF), "tool": (TOOL_DESC, TOOL_EFF)}
+    for kind, (desc_name, eff_name) in files.items():
+        manips = [m.name for m in MANIPULATORS.values() if m.kind == kind]
+        kind_trials = [r for r in ok_rows if r["manipulator"] in manips]
+        if not kind_trials and not any(s in manips for s in shapes):
+            continue
+        order = sorted(
+            (i for i, s in enumerate(shapes) if s in SHAPE_TO_ID and sets[i] in ("", kind)
+             and (s in manips or s in OBJECTS)),
+            key=lambda i: (shapes[i] in OBJECTS, SHAPE_TO_ID[shapes[i]], view_ids[i]),
+        )
+        desc_lines = [" ".join([str(SHAPE_TO_ID[shapes[i]]), *(_fmt(v) for v in values[i])])
+                      for i in order]
+        eff_lines = [" ".join([str(SHAPE_TO_ID[r["manipulator"]]), str(SHAPE_TO_ID[r["object"]]),
+                               r["action"], _fmt(r["init_x"]), _fmt(r["init_y"]), "0", "0",
+                               _fmt(r["final_x"]), _fmt(r["final_y"]), "0", "0"])
+                     for r in kind_trials]
+        for name, lines in ((desc_name, desc_lines), (eff_name, eff_lines)):
+            path = out_dir / name
+            atomic_write_bytes(path, "".join(line + "\n" for line in lines).encode())
+            summary.files.append(path)
+        setattr(summary, f"{kind}_trials", len(kind_trials))
+    if not summary.files:
+        raise DatasetError(f"{run.root} has neither views nor ok trials of hands or tools to export")
+    return summary
+
+
+__all__ = [
+    "ExportSummary",
+    "ImportSummary",
+    "PUBLISHED_FILES",
+    "export_published",
+    "import_published",
+    "parse_descriptors",
+    "parse_effects",
+]
+
+
+def real_source(path: Path) -> str:
+    """What ``reproduce --real PATH`` names: ``"run"``, a run directory (trials/ and
+    views/views.parquet, as import-published writes), or ``"published"``, a
+    published-format folder; anything else is one line."""
+    path = Path(path)
+    given = RunDir(path)
+    if given.trials_dir.is_dir() and given.views_table.exists():
+        return "run"
+    if path.is_dir() and any((path / f).exists() for f in PUBLISHED_FILES):
+        return "published"
+    if not path.is_dir():
+        what = "is a file" if path.exists() else "does not exist"
+        raise DatasetError(f"--real {path} {what}: give a run directory (trials/, "
+                           f"views/views.parquet) or a published-format folder ({HAND_DESC}, ...)")
+    raise DatasetError(f"--real {path} is neither a run directory (trials/, "
+                       f"views/views.parquet) nor a published-format folder ({HAND_DESC}, ...)")
+
+
+def check_real_path(path: Path) -> None:
+    """``reproduce --real PATH``, checked before any work (:func:`real_source`)."""
+    real_source(path)
