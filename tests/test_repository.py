@@ -21,7 +21,7 @@ PROCESS_WORDS = re.compile("|".join((
     r"\bro" r"unds? ?#?\d+\b",
     r"\bmerged tr" r"ee\b",
     r"\bbran" r"ch(?:es)?\b",
-    r"\bREFER" r"ENCE(?:\.md)? section",
+    r"(?-i:\bREFER" r"ENCE(?:\.md)? section)",  # a document outside the repository
 )), re.IGNORECASE)
 TEXT_SUFFIXES = {".py", ".md", ".toml", ".txt", ".csv", ".xml", ".cfg", ".ini", ".log", ".json",
                  ".yaml", ".yml", ""}
@@ -60,6 +60,7 @@ def test_the_pattern_finds_what_it_should():
     assert PROCESS_WORDS.search("as in REFER" "ENCE section 8")
     assert not PROCESS_WORDS.search("a round trip through the published format")
     assert not PROCESS_WORDS.search("rounded to 1 mm")
+    assert not PROCESS_WORDS.search("the pear's cells (docs/reference.md section 8)")
 
 
 def test_readme_is_for_users():

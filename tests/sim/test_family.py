@@ -1,7 +1,9 @@
-"""The generated tool family: deterministic generation, refusals, the run's vocabulary,
+"""The generated tool family: deterministic generation, refusals, the run's catalog,
 and the tool benchmark through reproduce on a tiny family."""
 
+import dataclasses
 import json
+import pickle
 from pathlib import Path
 
 import mujoco
@@ -10,7 +12,8 @@ import pytest
 from icub_aff_sim.cli import main
 from icub_aff_sim.config import ToolFamilyConfig, load_config, parse_config
 from icub_aff_sim.core.errors import ConfigError, ToolGeometryError, UnknownNameError
-from icub_aff_sim.core.names import FAMILY_TOOLS, manipulator, use_family
+from icub_aff_sim.core.names import MANIPULATORS, manipulator
+from icub_aff_sim.models.catalog import ToolCatalog
 from icub_aff_sim.models.props import TOOL_SPECS, ToolSpec
 from icub_aff_sim.pipeline.campaign import trial_specs
 from icub_aff_sim.sim import tool_family as fam
@@ -27,12 +30,6 @@ objects = ["pear"]
 actions = ["draw", "push"]
 repetitions = 3
 """
-
-
-@pytest.fixture(autouse=True)
-def _no_family_left():
-    yield
-    fam.use_tools_dir(None)
 
 
 def _fresh(cfg: ToolFamilyConfig) -> fam.ToolFamily:
@@ -123,13 +120,27 @@ def test_old_configs_keep_their_hash_and_tools_repeat_as_asked():
     assert cfg.digest() != parse_config(BASE).digest()
 
 
-def test_the_vocabulary_knows_a_family_only_while_it_is_used():
-    use_family(["gen-000", "gen-001"])
-    assert manipulator("gen-001").is_tool and manipulator("gen-001").family
-    use_family([])
+def test_a_catalog_knows_its_family_and_no_other(tmp_path):
+    """Two runs' catalogs side by side in one process: each knows its own generated tools,
+    the built-in names know none, and nothing global changed."""
+    cfg = parse_config(BASE + "\n[tool_family]\ncount = 2\n").tool_family
+    a = fam.prepare_family(cfg, tmp_path / "a")
+    b = fam.prepare_family(dataclasses.replace(cfg, prefix="other", count=1), tmp_path / "b")
+    assert a.family_names == ("gen-000", "gen-001") and b.family_names == ("other-000",)
+    assert a.manipulator("gen-001").is_tool and a.manipulator("gen-001").family
+    assert a.model_path("gen-001") == tmp_path / "a" / "assets" / "tools" / "gen-001.xml"
+    assert a.model_path("stick") is None and a.manipulator("stick").published_id == 9
     with pytest.raises(UnknownNameError, match="known manipulators: straight") as exc:
-        manipulator("gen-001")
-    assert "gen-001" not in str(exc.value).split("known manipulators")[1] and not FAMILY_TOOLS
+        b.manipulator("gen-001")
+    assert "other-000" in str(exc.value) and "gen-000" not in str(exc.value)
+    with pytest.raises(UnknownNameError):
+        manipulator("gen-001")  # the built-in names are read-only
+    assert "gen-001" not in MANIPULATORS
+    with pytest.raises(TypeError):
+        MANIPULATORS["gen-009"] = MANIPULATORS["stick"]
+    assert ToolCatalog.of_run(tmp_path / "a") == a  # read back from the run's family.csv
+    assert pickle.loads(pickle.dumps(a)) == a  # workers receive it
+    assert ToolCatalog.of_run(tmp_path / "nothing") == ToolCatalog.builtin()
 
 
 def test_tools_toml_has_the_benchmark_design():
@@ -174,7 +185,6 @@ def test_a_tiny_family_runs_through_reproduce(tiny_run):
 
 def test_commands_on_the_run_know_its_family(tiny_run, capsys):
     out, _ = tiny_run
-    fam.use_tools_dir(None)
     assert main(["predict", str(out), "--manipulator", "gen-001", "--object", "ylego",
                  "--action", "draw", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["manipulator"] == "gen-001"
@@ -186,7 +196,6 @@ def test_commands_on_the_run_know_its_family(tiny_run, capsys):
 
 def test_select_ranks_the_family_too(tiny_run, capsys):
     out, _ = tiny_run
-    fam.use_tools_dir(None)
     assert main(["select", str(out), "--action", "draw"]) == 0
     printed = capsys.readouterr().out
     assert "rake" in printed and "gen-000" in printed and "gen-001" in printed

@@ -76,6 +76,7 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     wball --out runs/imagination
     """
     from ..config import MAX_SEED
+    from ..models.catalog import ToolCatalog
     from ..storage.rundir import check_output_dir
     from ..vision.imagination import check_views, imagine, write_imagination
 
@@ -89,7 +90,7 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
         check_output_dir(args.out / shape)
 
     summary = imagine(args.shapes, args.views, size=args.size, seed=args.seed,
-                      progress=not args.quiet)
+                      progress=not args.quiet, catalog=ToolCatalog.of_run(args.run))
     write_imagination(summary, args.out)
     total = len(summary.views)
     print(f"rendered {total} views of {len(dict.fromkeys(args.shapes))} shapes in "
@@ -536,12 +537,14 @@ def _cmd_predict(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from ..core.names import Action, manipulator, object_kind
+    from ..core.names import Action, object_kind
     from ..learning.experiments import query_views
     from ..learning.metrics import average_posterior, bin_labels
+    from ..models.catalog import ToolCatalog
 
     action = Action.parse(args.action).label
-    manipulator(args.manipulator), object_kind(args.object)  # unknown names: before any work
+    # unknown names (the run's generated tools are known): before any work
+    ToolCatalog.of_run(args.run).manipulator(args.manipulator), object_kind(args.object)
     data, name, net = _query_network(args)
     mv, ov = query_views(data, args.manipulator, args.object)
     p, seen = average_posterior(net, mv, ov, action)
@@ -588,7 +591,7 @@ def _cmd_select(args: argparse.Namespace) -> int:
     if args.object is not None:
         object_kind(args.object)
     data, name, net = _query_network(args)
-    tools = {**manipulator_views(data.views, "tool"), **manipulator_views(data.views, "family")}
+    tools = {**manipulator_views(data.views, "tool"), **manipulator_views(data.views, "family", data.catalog)}
     objects = object_views(data.views, "tool", only=args.object)
     if not tools:
         raise ConfigError(f"{args.run} has no tool views to select among")
@@ -639,7 +642,7 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     probe = None
     if args.update:
         from ..core.progress import Progress
-        from ..learning.golden import noise_probe
+        from ..pipeline.noise_probe import noise_probe
 
         bar: list[Progress] = []
 
@@ -991,17 +994,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _use_run_family(args: argparse.Namespace) -> None:
-    """A command on a run (RUN, or imagine --run) knows the run's generated tools by name."""
-    from ..storage.rundir import RunDir
-
-    run = getattr(args, "run", None)
-    if isinstance(run, Path) and RunDir(run).tools_dir.is_dir():
-        from ..sim.tool_family import use_run_family
-
-        use_run_family(run)
-
-
 #: Commands that simulate trials or render views: told when this process's numerics are
 #: not the pinned ones (beyond x86-64, or ICUB_AFF_SIM_NUMERICS=native).
 SIMULATING = ("collect", "reproduce", "replay", "imagine", "regress")
@@ -1052,7 +1044,6 @@ def main(argv: list[str] | None = None) -> int:
             _check_mujoco_gl()
             if args.command in SIMULATING:
                 _note_numerics(args.command)
-            _use_run_family(args)
             return args.func(args)
         except BaseException as exc:
             with signals.shielded(raise_pending=False):  # stopping: a second signal waits

@@ -9,7 +9,9 @@ draw 3, push 4.
 from __future__ import annotations
 
 import enum
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 
 from .errors import UnknownNameError
 
@@ -94,10 +96,9 @@ TOOLS: dict[str, Manipulator] = {
     "rake": Manipulator("rake", "tool", 10, "rake"),
     "hook": Manipulator("hook", "tool", 8, "hook"),
 }
-#: The built-in manipulators; a run's tool family is added to it by use_family.
-MANIPULATORS: dict[str, Manipulator] = {**POSTURES, **TOOLS}
-#: The tools of the run in hand's family (``<prefix>-NNN``), empty when it has none.
-FAMILY_TOOLS: dict[str, Manipulator] = {}
+#: The built-in manipulators (read-only); a run's generated tools are in its
+#: models/catalog.ToolCatalog.
+MANIPULATORS: Mapping[str, Manipulator] = MappingProxyType({**POSTURES, **TOOLS})
 
 OBJECTS: dict[str, ObjectKind] = {
     "pear": ObjectKind("pear", 4),
@@ -140,34 +141,11 @@ def lookup(table: dict, kind: str, name: str):
 
 
 def manipulator(name: str) -> Manipulator:
-    """The manipulator of that name, or UnknownNameError listing the known ones."""
+    """The built-in manipulator of that name, or UnknownNameError listing them (a run's
+    generated tools: ToolCatalog.manipulator)."""
     return lookup(MANIPULATORS, "manipulator", name)
 
 
 def object_kind(name: str) -> ObjectKind:
     """The object of that name, or UnknownNameError listing the known ones."""
     return lookup(OBJECTS, "object", name)
-
-
-def check_shape(name: str) -> str:
-    """``name`` if it is a manipulator (a family tool of the run in hand included) or
-    object, else UnknownNameError listing all shapes."""
-    shapes = (*MANIPULATORS, *OBJECTS)
-    if name not in shapes:
-        raise UnknownNameError(f"unknown shape {name!r}; known shapes: {', '.join(shapes)}")
-    return name
-
-
-def use_family(names) -> None:
-    """Make ``names`` (a run's generated tools) the family tools of this process: they
-    join MANIPULATORS (kind "tool", ``family`` set) and FAMILY_TOOLS, replacing the
-    family of any run used before; ``()`` leaves only the built-in names."""
-    names = tuple(names)
-    clash = sorted(set(names) & (set(POSTURES) | set(TOOLS) | set(OBJECTS)))
-    if clash:
-        raise UnknownNameError(f"family tool names {clash} clash with built-in names")
-    for old in FAMILY_TOOLS:
-        MANIPULATORS.pop(old, None)
-    FAMILY_TOOLS.clear()
-    for n in names:
-        FAMILY_TOOLS[n] = MANIPULATORS[n] = Manipulator(n, "tool", 0, n, family=True)

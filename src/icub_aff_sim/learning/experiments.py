@@ -21,8 +21,8 @@ import pyarrow as pa
 from .. import __version__
 from ..config import LearningConfig, load_config, parse_learning
 from ..core.errors import ConfigError, DatasetError, ModelError
-from ..core.names import FAMILY_TOOLS, MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
-from ..sim.tool_family import use_run_family
+from ..core.names import MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
+from ..models.catalog import ToolCatalog
 from ..storage.rundir import RunDir, as_run
 from ..storage.schema import (
     expand_affordances,
@@ -72,6 +72,7 @@ class LearningData:
     seed: int
     trials: pa.Table | None = None  # every trial row of the run (ok or not)
     tool_effect_noise: float = 0.0
+    catalog: ToolCatalog = ToolCatalog.builtin()  # the run's manipulators
 
 
 def _digest_columns(h, table: pa.Table, columns) -> None:
@@ -131,10 +132,10 @@ def learning_data(run_dir: Path | RunDir, hand_effect_noise: float = HAND_EFFECT
                 table = cached
         except DatasetError:
             table = None  # unreadable cache: rebuilt below
-    if run.tools.table.is_file():
-        use_run_family(run)  # the run's generated tools are names of its vocabulary
+    catalog = ToolCatalog.of_run(run)
     # a tool family's trials are graded (tool_benchmark), not learned from
-    fam = np.asarray([m in FAMILY_TOOLS for m in ok.column("manipulator").to_pylist()], bool)
+    family = set(catalog.family_names)
+    fam = np.asarray([m in family for m in ok.column("manipulator").to_pylist()], bool)
     if fam.any():
         ok = ok.filter(pa.array(~fam))
         if ok.num_rows == 0:
@@ -169,6 +170,7 @@ def learning_data(run_dir: Path | RunDir, hand_effect_noise: float = HAND_EFFECT
         int(seed),
         trials,
         float(tool_effect_noise),
+        catalog,
     )
 
 
@@ -211,10 +213,12 @@ def run_learning_data(run_dir: Path | RunDir, cfg: LearningConfig, write_cache: 
                          cfg.tool_effect_noise)
 
 
-def manipulator_views(views: pa.Table, kind: str) -> dict[str, np.ndarray]:
+def manipulator_views(views: pa.Table, kind: str,
+                      catalog: ToolCatalog | None = None) -> dict[str, np.ndarray]:
     """{name: (n, 12) views} of the hand postures, built-in tools or (``"family"``) the
-    run's generated tools present in the views table."""
-    names = POSTURES if kind == "hand" else FAMILY_TOOLS if kind == "family" else TOOLS
+    generated tools of ``catalog`` present in the views table."""
+    names = (POSTURES if kind == "hand" else TOOLS if kind == "tool"
+             else (catalog or ToolCatalog.builtin()).family_names)
     present = set(views.column("shape").to_pylist())
     return {m: shape_views(views, m)[1] for m in names if m in present}
 
@@ -617,10 +621,9 @@ def choose_training(data: LearningData, train: str) -> str:
 def query_views(data: LearningData, manipulator: str, obj: str) -> tuple[np.ndarray, np.ndarray]:
     """The views of a manipulator and of an object (from the object's view set for that
     kind of manipulator), refusing unknown names or shapes without views."""
-    from ..core.names import manipulator as lookup_manipulator
     from ..core.names import object_kind
 
-    kind = lookup_manipulator(manipulator).kind
+    kind = data.catalog.manipulator(manipulator).kind
     object_kind(obj)
     m = shape_views(data.views, manipulator)[1]
     o = shape_views(data.views, obj, kind)[1]
@@ -644,10 +647,10 @@ def tool_benchmark(run_dir: Path | RunDir, settings: LearningConfig | None = Non
     Returns ({action: ...}, metrics.json "tool_benchmark"; a record of how it was made),
     or None when the run has no family."""
     start = time.perf_counter()
-    names = use_run_family(run_dir)
+    catalog = ToolCatalog.of_run(run_dir)
+    names = catalog.family_names
     if not names:
         return None
-    from ..sim.tool_family import parameters
 
     cfg, _ = learning_settings(run_dir, settings)
     data = run_learning_data(run_dir, cfg)
@@ -678,7 +681,7 @@ def tool_benchmark(run_dir: Path | RunDir, settings: LearningConfig | None = Non
                   "tools": {n: {"score": hand_scores[a][n], "score_tool_trained": tool_scores[a][n],
                                 "success": truth.get(n),
                                 "trials": counts[a].get(n, (0, 0))[1],
-                                "parameters": parameters(n)} for n in names}}
+                                "parameters": catalog.parameters(n)} for n in names}}
     meta = {"networks": {"hand_trained": "models/hand_100.json",
                          "tool_trained": "models/tool_100.json"},
             "criterion": "strict", "success_threshold": 0.5, "tools": len(names),

@@ -125,7 +125,7 @@ def regression_predictions(run_dir: Path, *, settings: LearningConfig | None = N
     }
 
 
-def _ok_trials(run_dir: Path) -> tuple[dict, np.ndarray, list[str]]:
+def ok_trial_effects(run_dir: Path) -> tuple[dict, np.ndarray, list[str]]:
     from ..storage.rundir import as_run
     from ..storage.schema import ok_mask
 
@@ -143,7 +143,7 @@ def _ok_trials(run_dir: Path) -> tuple[dict, np.ndarray, list[str]]:
 def effect_summary(run_dir: Path) -> dict:
     """Per cell ``<manipulator>/<object>/<action>`` of the run's ok trials: their count,
     the mean and the sample sd (0 for one trial) of dx and dy [m], rounded to 1e-12 m."""
-    _, values, keys = _ok_trials(run_dir)
+    _, values, keys = ok_trial_effects(run_dir)
     cells: dict[str, list[int]] = {}
     for i, key in enumerate(keys):
         cells.setdefault(key, []).append(i)
@@ -160,94 +160,12 @@ def trial_effects(run_dir: Path, probe: dict[str, float] | None = None) -> dict:
     """Per ok trial id: [init_x, init_y, dx, dy] [m] rounded to 1e-12 m (the pairs of the
     noise-aware comparison), and with ``probe`` (:func:`noise_probe`) a fifth value: how
     far the trial's effect moved under the probe's nudge [m], unrounded."""
-    cols, values, _ = _ok_trials(run_dir)
+    cols, values, _ = ok_trial_effects(run_dir)
     out = {}
     for t, v in sorted(zip(cols["trial_id"], values, strict=True)):
         out[t] = np.round(v, 12).tolist()
         if probe is not None and t in probe:
             out[t].append(float(probe[t]))
-    return out
-
-
-def _nudged_runner(noise):
-    """A TrialRunner whose trials place their object PROBE_NUDGE further in x and nearer
-    in y (TrialRunner.run, MuJoCo's warnings and all, around a nudged draw)."""
-    import dataclasses
-
-    from ..sim import trial
-
-    class Nudged(trial.TrialRunner):
-        def _run(self, spec, observer=None):
-            n = trial.draw_noise(spec, self.noise)
-            n = dataclasses.replace(n, x=n.x + PROBE_NUDGE, y=n.y - PROBE_NUDGE)
-            return self.execute(spec, n, observer)
-
-    return Nudged(noise)
-
-
-_PROBE = None  # this process's nudged runner
-
-
-def _probe_worker(noise, family_dir: str | None, pool: bool = False) -> None:
-    """One process's nudged runner, set up as a campaign's worker (one BLAS thread, the
-    run's tool family; in a pool process, the driver's signals)."""
-    global _PROBE
-    from ..pipeline.campaign import _init_pool_worker, _init_worker
-
-    (_init_pool_worker if pool else _init_worker)(noise, False, family_dir)
-    _PROBE = _nudged_runner(noise)
-
-
-def _probe_batch(specs) -> list[tuple[str, str, float, float]]:
-    assert _PROBE is not None
-    out = []
-    for spec in specs:
-        row = _PROBE.run(spec).row()
-        out.append((spec.trial_id, row["status"], row["dx"], row["dy"]))
-    return out
-
-
-def noise_probe(run_dir: Path, workers: int = 1, progress=None) -> dict[str, float] | None:
-    """How much each ok trial of a campaign run amplifies numerical noise: the largest
-    change of its dx, dy [m] when simulated again with its object nudged by PROBE_NUDGE
-    (inf where the nudged trial is no longer ok). None for a run that is not a campaign
-    (an import has no simulation). ``progress(done, total)`` is called per batch."""
-    from ..config import config_from_table
-    from ..pipeline.campaign import scene_batches, trial_specs
-    from ..storage.rundir import as_run
-
-    run = as_run(run_dir)
-    manifest = run.manifest()
-    if manifest is None or manifest.kind != "campaign" or not manifest.config:
-        return None
-    config = config_from_table(manifest.config, f"{run.root}/manifest.json")
-    cols, values, _ = _ok_trials(run)
-    ok = dict(zip(cols["trial_id"], values[:, 2:], strict=True))
-    specs = [s for s in trial_specs(config) if s.trial_id in ok]
-    batches = scene_batches(specs, size=10)
-    family = str(run.tools_dir) if run.tools_dir.is_dir() else None
-    out: dict[str, float] = {}
-
-    def take(rows) -> None:
-        for tid, status, dx, dy in rows:
-            moved = np.abs(np.asarray([dx, dy]) - ok[tid]).max() if status == "ok" else np.inf
-            out[tid] = float(moved)
-        if progress is not None:
-            progress(len(out), len(specs))
-
-    if progress is not None:
-        progress(0, len(specs))
-    if workers <= 1:
-        _probe_worker(config.noise, family)
-        for batch in batches:
-            take(_probe_batch(batch))
-        return out
-    from ..pipeline import signals
-
-    with signals.spawn_pool(workers, _probe_worker, (config.noise, family, True)) as pool:
-        signals.check()  # a stop while it started: the pool is stopped as it unwinds
-        for rows in pool.imap_unordered(_probe_batch, batches):
-            take(rows)
     return out
 
 
@@ -523,7 +441,6 @@ __all__ = [
     "GROUP_Z",
     "RegressionReport",
     "effect_summary",
-    "noise_probe",
     "signed_rank_z",
     "trial_effects",
     "compare_golden",

@@ -8,8 +8,8 @@
   once) and ``ray`` (the
   same trials as Ray tasks; optional extra).
 - A config's ``[tool_family]`` adds its generated tools after the listed manipulators
-  (family.py); prepare_run writes them into RUN/assets/tools and workers load them from
-  there.
+  (sim/tool_family.py); prepare_run writes them into RUN/assets/tools and returns the
+  run's ToolCatalog, which every worker receives with its set-up.
 - Results go to ``RUN/trials/part-*.parquet``, written atomically by this process alone
   every few trials; a campaign killed at any moment (even ``kill -9``) loses at most the
   trials not yet written, and the same command finishes it: trials already in RUN are
@@ -46,7 +46,8 @@ from ..config import (
     flush_every,
 )
 from ..core.errors import ConfigError, DatasetError, Interrupted, SimulationError, WriteError
-from ..core.names import manipulator
+from ..core.names import MANIPULATORS
+from ..models.catalog import ToolCatalog
 from ..sim.trial import TrialRunner, TrialSpec
 from ..storage.rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from ..storage.schema import (
@@ -88,7 +89,7 @@ def trial_specs(config: ExperimentConfig) -> list[TrialSpec]:
     for man in campaign_manipulators(config):
         family_tool = man not in c.manipulators
         reps = (c.tool_repetitions if c.tool_repetitions is not None
-                and (family_tool or manipulator(man).is_tool) else c.repetitions)
+                and (family_tool or MANIPULATORS[man].is_tool) else c.repetitions)
         for obj in c.objects:
             for action in c.actions:
                 for rep in range(reps):
@@ -112,16 +113,17 @@ def _rundir(run: RunDir | Path) -> RunDir:
     return run if isinstance(run, RunDir) else RunDir(Path(run))
 
 
-def prepare_run(run: RunDir | Path, config: ExperimentConfig) -> RunDir:
-    """Create RUN or check that it holds this very experiment; write the manifest."""
+def prepare_run(run: RunDir | Path, config: ExperimentConfig) -> ToolCatalog:
+    """Create RUN or check that it holds this very experiment; write the manifest and
+    the tool family's models (RUN/assets/tools). Returns the run's catalog."""
     run = _rundir(run)
     run.claim(manifest(config), f"{config.name!r}")
     from ..sim.tool_family import prepare_family
 
-    prepare_family(config.tool_family, run.root)  # RUN/assets/tools, and the names known here
+    catalog = prepare_family(config.tool_family, run.root)
     if config.source and Path(config.source).is_file():
         run.write_config(Path(config.source))
-    return run
+    return catalog
 
 
 def done_trial_ids(run: RunDir | Path) -> set[str]:
@@ -145,7 +147,8 @@ _RUNNER: TrialRunner | None = None
 _RECORD = False
 
 
-def _init_worker(noise: NoiseConfig, record: bool = False, family_dir: str | None = None) -> None:
+def init_worker(noise: NoiseConfig, record: bool = False,
+                 catalog: ToolCatalog | None = None) -> None:
     """Per worker: one TrialRunner, and one BLAS/OpenMP thread.
 
     Each worker is one core's worth of work: BLAS threads would oversubscribe the
@@ -156,22 +159,18 @@ def _init_worker(noise: NoiseConfig, record: bool = False, family_dir: str | Non
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
-    if family_dir is not None:  # the run's tool family (RUN/assets/tools), in this process too
-        from ..sim.tool_family import use_tools_dir
-
-        use_tools_dir(Path(family_dir))
-    _RUNNER = TrialRunner(noise)
+    _RUNNER = TrialRunner(noise, catalog)  # the run's manipulators, its generated tools too
     _RECORD = record
 
 
-def _init_pool_worker(noise: NoiseConfig, record: bool = False,
-                      family_dir: str | None = None) -> None:
+def init_pool_worker(noise: NoiseConfig, record: bool = False,
+                      catalog: ToolCatalog | None = None) -> None:
     """A worker process: Ctrl-C is the driver's to handle (it stops the pool), and
     SIGTERM ends the worker quietly (the default action, no traceback), as SIGHUP does
     unless the driver was started ignoring it (nohup: then the worker ignores it too)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    _init_worker(noise, record, family_dir)
+    init_worker(noise, record, catalog)
 
 
 def _run_one(spec: TrialSpec) -> dict:
@@ -221,7 +220,7 @@ def _run_batch(specs: list[TrialSpec]) -> list[dict]:
 
 
 def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
-           record: bool = False, family_dir: str | None = None) -> Iterator[dict]:
+           record: bool = False, catalog: ToolCatalog | None = None) -> Iterator[dict]:
     """The trials' rows, in the order they finish, from ``workers`` local workers.
 
     The driver is one of them: it runs scene batches itself between collecting the
@@ -230,7 +229,7 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     All take the next batch from the same queue (balanced_batches); each pool process
     has at most two batches handed to it, so the tail stays shared.
     """
-    _init_worker(noise, record, family_dir)  # the driver's own runner
+    init_worker(noise, record, catalog)  # the driver's own runner
     if workers == 1:
         for spec in specs:
             yield _run_one(spec)
@@ -238,7 +237,7 @@ def _local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     batches = deque(balanced_batches(specs, workers))
     finished: queue.SimpleQueue = queue.SimpleQueue()  # rows, or a worker's exception
     in_flight = 0
-    pool = signals.spawn_pool(workers - 1, _init_pool_worker, (noise, record, family_dir))
+    pool = signals.spawn_pool(workers - 1, init_pool_worker, (noise, record, catalog))
     with pool:
         signals.check()  # a stop while it started: the pool is stopped as it unwinds
 
@@ -278,7 +277,7 @@ RAY_NO_WORKER_SECONDS = env_number("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", 300.0, 
 
 
 def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
-         record: bool = False, family_dir: str | None = None) -> Iterator[dict]:
+         record: bool = False, catalog: ToolCatalog | None = None) -> Iterator[dict]:
     """Trials as batches on ``workers`` Ray actors, surviving lost actors and nodes.
 
     A batch's rows are yielded only when the whole batch came back, so an actor that
@@ -314,8 +313,8 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
 
     @ray.remote(num_cpus=1, max_restarts=0)
     class Worker:
-        def __init__(self, noise, record, family_dir):
-            _init_worker(noise, record, family_dir)  # Ray handles its workers' signals
+        def __init__(self, noise, record, catalog):
+            init_worker(noise, record, catalog)  # Ray handles its workers' signals
 
         def ready(self):
             from ..core.numerics import status
@@ -341,7 +340,7 @@ def _ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     options = {"runtime_env": {"env_vars": pinned_variables()}} if status().pinned else {}
 
     def start_actor() -> None:
-        actor = Worker.options(**options).remote(noise, record, family_dir)
+        actor = Worker.options(**options).remote(noise, record, catalog)
         starting[actor.ready.remote()] = actor
 
     def kill(actor) -> None:
@@ -470,7 +469,7 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
                   limit: int | None, progress: bool, record: bool) -> CampaignSummary:
     from ..core.progress import Progress
 
-    prepare_run(run, config)
+    catalog = prepare_run(run, config)
     specs = trial_specs(config)
     done = done_trial_ids(run)
     todo = [s for s in specs if s.trial_id not in done]
@@ -533,12 +532,7 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
     bar = Progress(len(specs), "collect", "trial", initial=len(done) - rerun, enabled=progress)
     execute = EXECUTORS[executor]
     n_workers = min(workers, max(1, len(todo)))
-    from ..sim.tool_family import active_folder
-
-    folder = active_folder()  # the run's tool family, for the workers
-    extra = {} if folder is None else {"family_dir": str(folder)}
-    rows = (execute(todo, config.noise, n_workers, record=True, **extra) if record
-            else execute(todo, config.noise, n_workers, **extra))
+    rows = execute(todo, config.noise, n_workers, record=record, catalog=catalog)
     try:
         for row in rows:
             signals.check()  # a stop whose exception a library swallowed ends here

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..config import ExperimentConfig
 from ..core.errors import ConfigError, DatasetError, DisplayError, RenderError
+from ..models.catalog import ToolCatalog
 from ..sim.scene import ROBOT, TABLE_Z, Scene
 from ..sim.trial import TrialRunner, TrialSpec
 from ..storage.schema import ok_trials
@@ -384,7 +385,7 @@ def replay_trial(run_dir: Path, trial_id: str, out: Path, camera: str | None = N
         raise DatasetError(f"{trial_id}: the stored seed {stored['seed']} is not the config's "
                            f"{spec.seed}; the run is inconsistent")
     film = TrialFilm(size, fps, camera, overlay, title=trial_id)
-    runner = runner or TrialRunner(config.noise)
+    runner = runner or TrialRunner(config.noise, ToolCatalog.of_run(run_dir))
     try:
         # the camera and the renderer before the trial: the trial turns any error inside
         # it into a status
@@ -522,7 +523,7 @@ def report_clips(run_dir, progress: bool = True) -> list[dict]:
     except (OSError, json.JSONDecodeError, KeyError, TypeError):
         old = {}
     wanted = clip_trials(config, run.trials())
-    runner = TrialRunner(config.noise)
+    runner = TrialRunner(config.noise, ToolCatalog.of_run(run))
     clips = []
     with Progress(len(wanted), "clips", "clip", enabled=progress) as bar:
         for row in wanted:

@@ -22,6 +22,7 @@ from ..analysis.report import accuracy_table, effects_figure, selection_table, w
 from ..config import ExperimentConfig, load_config
 from ..core.errors import Interrupted
 from ..core.io import atomic_write_bytes, atomic_write_json, make_dirs, writing
+from ..models.catalog import ToolCatalog
 from ..storage.published import check_real_path
 from ..storage.rundir import RunDir, check_output_dir
 from ..storage.schema import ok_trials
@@ -41,7 +42,8 @@ class ReproduceSummary:
     report: Path | None = None
 
 
-def _imagination(config: ExperimentConfig, run: RunDir, progress: bool) -> str:
+def _imagination(config: ExperimentConfig, run: RunDir, catalog: ToolCatalog,
+                 progress: bool) -> str:
     from ..vision.imagination import fingerprint, imagine, write_imagination
     from .campaign import campaign_manipulators
 
@@ -60,7 +62,7 @@ def _imagination(config: ExperimentConfig, run: RunDir, progress: bool) -> str:
     for folder in (views_dir, *(views_dir / s for s in shapes)):  # before rendering
         check_output_dir(folder)
     summary = imagine(shapes, config.views, size=config.image_size, seed=config.seed,
-                      progress=progress)
+                      progress=progress, catalog=catalog)
     write_imagination(summary, views_dir)
     atomic_write_json(stamp_path, stamp)
     failed = f", {len(summary.failures)} failed (views/view_errors.csv)" if summary.failures else ""
@@ -281,7 +283,7 @@ def _tool_benchmark(out: RunDir, metrics: dict, stages: dict[str, str]) -> list[
     figures into RUN/report; the report section's lines, or None without a family."""
     from ..analysis.report import benchmark_scatter, family_sheet, tool_benchmark_section
     from ..learning.experiments import tool_benchmark
-    from ..sim.tool_family import read_family
+    from ..models.catalog import read_family
 
     made = tool_benchmark(out)
     if made is None:
@@ -344,8 +346,8 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
 
     stages = summary.stages
     # check (and claim) OUT first, so a foreign run is refused before anything renders
-    prepare_run(run, config)
-    stages["imagination"] = _imagination(config, run, progress)
+    catalog = prepare_run(run, config)
+    stages["imagination"] = _imagination(config, run, catalog, progress)
     at[0] = "campaign"
     signals.check()  # between stages: a stop whose exception was swallowed ends here
     camp = run_campaign(config, run, workers=workers, progress=progress)

@@ -20,7 +20,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..core.errors import UnsafeActionError
-from ..core.names import Action, manipulator
+from ..core.names import Action
+from ..models.catalog import ToolCatalog
 
 #: How far the initial approach point lies above the final one [m].
 APPROACH_LIFT = 0.05
@@ -97,18 +98,18 @@ class ActionPlan:
     segments: tuple[Segment, ...]
 
 
-def tool_offsets(manipulator_name: str) -> tuple[float, float]:
+def tool_offsets(manipulator_name: str, catalog: ToolCatalog | None = None) -> tuple[float, float]:
     """(z shift, draw clearance) [m] of a tool: the built-in ones' above, a generated
-    tool's from its geometry (family.check_tool, recorded in the run's family.csv)."""
+    tool's from its geometry (tool_family.check_tool, recorded in the run's family.csv)."""
     if manipulator_name in TOOL_Z_SHIFT:
         return TOOL_Z_SHIFT[manipulator_name], TOOL_DRAW_CLEARANCE[manipulator_name]
-    from .tool_family import plan_offsets
+    tool = (catalog or ToolCatalog.builtin()).generated(manipulator_name)
+    return tool.z_shift, tool.draw_clearance
 
-    return plan_offsets(manipulator_name)
 
-
-def safety_limits(manipulator_name: str) -> SafetyLimits:
-    return TOOL_SAFETY if manipulator(manipulator_name).is_tool else HAND_SAFETY
+def safety_limits(manipulator_name: str, catalog: ToolCatalog | None = None) -> SafetyLimits:
+    is_tool = (catalog or ToolCatalog.builtin()).is_tool(manipulator_name)
+    return TOOL_SAFETY if is_tool else HAND_SAFETY
 
 
 def check_safe(action: Action, target, limits: SafetyLimits) -> None:
@@ -138,6 +139,7 @@ def plan_action(
     offset=(0.0, 0.0, 0.0),
     time_scale: float = 1.0,
     roll_extra: float = 0.0,
+    catalog: ToolCatalog | None = None,
 ) -> ActionPlan:
     """The plan of ``action`` on an object centred at ``object_centre`` [m].
 
@@ -146,13 +148,15 @@ def plan_action(
         time_scale: multiplies the roll's trajectory time (timing jitter).
         roll_extra: a tap's or push's roll ends this much further along its way [m]
             (a held tool's carry-through, NoiseConfig.tool_roll_extra).
+        catalog: the run's manipulators (default: the built-in ones).
     Raises:
         UnsafeActionError: the final approach point breaks the safety limits.
     """
     action = Action.parse(action)
-    man = manipulator(manipulator_name)
+    catalog = catalog or ToolCatalog.builtin()
+    man = catalog.manipulator(manipulator_name)
     c = np.asarray(object_centre, dtype=float) + np.asarray(offset, dtype=float)
-    z_shift, draw_clearance = tool_offsets(man.name) if man.is_tool else (0.0, 0.0)
+    z_shift, draw_clearance = tool_offsets(man.name, catalog) if man.is_tool else (0.0, 0.0)
     if man.is_tool:
         c = c + np.array([0.0, 0.0, z_shift])
     roll_velocity = None
@@ -178,7 +182,7 @@ def plan_action(
         x_stop = float(approach[0] + DRAW_TRAVEL)
         if not man.is_tool:
             x_stop = min(x_stop, DRAW_HAND_X_LIMIT)
-    check_safe(action, approach, safety_limits(man.name))
+    check_safe(action, approach, safety_limits(man.name, catalog))
     above = approach + (0.0, 0.0, APPROACH_LIFT)
     segments = [
         Segment("move", TRANSIT_TIME, target=tuple(above)),

@@ -17,8 +17,9 @@ import numpy as np
 from dm_control import mjcf
 
 from ..core.errors import AssetError, ConfigError
-from ..core.names import OBJECTS, manipulator, object_kind
+from ..core.names import OBJECTS, object_kind
 from ..models import assets
+from ..models.catalog import ToolCatalog
 from ..models.postures import (
     ARM_HOME_DEG,
     ARM_JOINTS,
@@ -87,6 +88,8 @@ class Scene:
     physics: mjcf.Physics
     manipulator: str
     object: str | None
+    #: the manipulator is a held tool (built in or generated), not a hand posture
+    is_tool: bool = False
     #: geom ids of the hand (palm and fingers) and of the held tool
     hand_geoms: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     tool_geoms: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
@@ -119,14 +122,14 @@ class Scene:
     @property
     def effector_site(self) -> str:
         """Name of the site the actions move: the palm, or the held tool's working point."""
-        if manipulator(self.manipulator).is_tool:
+        if self.is_tool:
             return f"{ROBOT}{self.manipulator}/effector"
         return ROBOT + "palm"
 
     @property
     def manipulator_geoms(self) -> np.ndarray:
         """The geoms of the silhouette: the hand, or the tool alone."""
-        return self.tool_geoms if manipulator(self.manipulator).is_tool else self.hand_geoms
+        return self.tool_geoms if self.is_tool else self.hand_geoms
 
     def set_joint_targets(self, targets_rad: dict[str, float], qpos: bool = True) -> None:
         """Set actuator targets (and, with ``qpos``, the joint angles) by joint name [rad]."""
@@ -138,7 +141,7 @@ class Scene:
 
     def set_posture(self, arm_deg=ARM_HOME_DEG, neck_deg=NECK_HOME_DEG) -> None:
         """Put the robot at rest: given arm and neck [deg], torso 0, the manipulator's fingers."""
-        grip = "grasp" if manipulator(self.manipulator).is_tool else self.manipulator
+        grip = "grasp" if self.is_tool else self.manipulator
         q = {j: 0.0 for j in TORSO_JOINTS}
         q |= {j: np.radians(v) for j, v in zip(NECK_JOINTS, neck_deg, strict=True)}
         q |= {j: np.radians(v) for j, v in zip(ARM_JOINTS, arm_deg, strict=True)}
@@ -194,6 +197,7 @@ def build_scene(
     overview_camera: bool = False,
     grasp_compliance: float = 0.0,
     tool_model: str | os.PathLike | None = None,
+    catalog: ToolCatalog | None = None,
 ) -> Scene:
     """Compose and compile a scene.
 
@@ -209,10 +213,11 @@ def build_scene(
             hand; above 0 it turns in the fist about the vertical and the horizontal
             normal to the shaft, on springs of stiffness 1 / compliance (GRASP_DAMPING_RATIO).
         tool_model: the held tool's MJCF file; default: assets/tools/<name>.xml for a
-            built-in tool, the run's RUN/assets/tools/<name>.xml for a family tool
-            (family.use_run_family).
+            built-in tool, the run's RUN/assets/tools/<name>.xml for a family tool.
+        catalog: the run's manipulators (default: the built-in ones).
     """
-    man = manipulator(manipulator_name)
+    catalog = catalog or ToolCatalog.builtin()
+    man = catalog.manipulator(manipulator_name)
     if object_name is not None:
         object_kind(object_name)
     arena = mjcf.RootElement(model="scene")
@@ -235,9 +240,7 @@ def build_scene(
     if man.is_tool:
         mount = robot.find("site", "tool_mount")
         if tool_model is None and man.family:
-            from .tool_family import model_path
-
-            tool_model = model_path(man.name)
+            tool_model = catalog.model_path(man.name)
         frame = mount.attach(_load(tool_model or assets.tools_dir() / f"{man.name}.xml"))
         if grasp_compliance > 0:
             k = 1.0 / grasp_compliance
@@ -286,6 +289,7 @@ def build_scene(
         physics=physics,
         manipulator=man.name,
         object=object_name,
+        is_tool=man.is_tool,
         hand_geoms=geoms_of(hand_bodies, True),
         tool_geoms=geoms_of(tool_bodies, True),
         object_geoms=geoms_of(obj_bodies, True),

@@ -10,10 +10,9 @@ reason; the first ``count`` accepted candidates are the family, named ``<prefix>
 
 Where tools live: ``RUN/assets/tools/<name>.xml`` and the parameter table
 ``RUN/assets/tools/family.csv`` (every candidate, accepted or rejected, with its reason),
-written by :func:`write_family`, never into the repository. :func:`use_run_family`
-makes a run's family known to this process: the vocabulary accepts the names
-(vocabulary.use_family), scenes load the models from the run, and the action plans
-take each tool's own height and draw clearance.
+written by :func:`write_family`, never into the repository. The run's
+models/catalog.ToolCatalog reads them back: scenes load the models from the run, and the
+action plans take each tool's own height and draw clearance.
 
 Geometry. A tool's frame is the hand's ``tool_mount`` (props.py). During the actions
 the controller holds the tool at ``control.tool_rotation()``: tool x -> world
@@ -33,8 +32,8 @@ from pathlib import Path
 import numpy as np
 
 from ..config import ToolFamilyConfig
-from ..core.errors import ConfigError, DatasetError, ToolGeometryError
-from ..core.names import use_family
+from ..core.errors import ConfigError, ToolGeometryError
+from ..models.catalog import COLUMNS, PARAMETERS, ToolCatalog
 from ..models.props import ToolSpec, angled_tip, tool_xml
 from ..storage.rundir import ToolsDir, as_run
 
@@ -60,10 +59,6 @@ _SKIM = 0.005
 _SAFETY_FLOOR = 0.01
 _COLOURS = ("0.75 0.35 0.35 1", "0.35 0.6 0.75 1", "0.6 0.5 0.25 1", "0.45 0.65 0.4 1",
             "0.6 0.4 0.7 1", "0.8 0.55 0.3 1")
-COLUMNS = ("candidate", "name", "status", "reason", "head", "shaft_length", "head_length",
-           "head_angle", "blade_drop", "radius", "mass", "z_shift", "draw_clearance")
-#: The parameters of a tool (family.csv columns, in metres and degrees).
-PARAMETERS = ("head", "shaft_length", "head_length", "head_angle", "blade_drop", "radius", "mass")
 
 
 @dataclass(frozen=True)
@@ -322,94 +317,21 @@ def write_family(family: ToolFamily, run_dir: Path) -> Path:
     return tools.root
 
 
-def read_family(folder: Path | ToolsDir) -> list[dict]:
-    """The rows of a family.csv (values as written: strings)."""
-    path = _tools(folder).table
-    try:
-        with path.open(newline="") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as exc:
-        raise DatasetError(f"cannot read {path}: {exc.strerror or exc}") from None
-    if rows and set(COLUMNS) - set(rows[0]):
-        raise DatasetError(f"{path} lacks columns {sorted(set(COLUMNS) - set(rows[0]))}")
-    return rows
 
 
-def _tools(folder: Path | ToolsDir) -> ToolsDir:
-    return folder if isinstance(folder, ToolsDir) else ToolsDir(Path(folder))
-
-
-# --- the family this process knows -----------------------------------------------------
-
-_ACTIVE: dict[str, dict] = {}
-
-
-def use_tools_dir(folder: Path | None) -> tuple[str, ...]:
-    """Make the family in ``folder`` (RUN/assets/tools) this process's: its names join the
-    vocabulary, its models and plan offsets are used. None, or a folder without a
-    family.csv: only the built-in tools."""
-    _ACTIVE.clear()
-    if folder is None or not _tools(folder).table.is_file():
-        use_family(())
-        return ()
-    tools = _tools(folder)
-    for row in read_family(tools):
-        if row["status"] != "accepted":
-            continue
-        _ACTIVE[row["name"]] = {"model": tools.model(row["name"]),
-                                "z_shift": float(row["z_shift"]),
-                                "draw_clearance": float(row["draw_clearance"]),
-                                "parameters": {k: row[k] if k == "head" else float(row[k])
-                                               for k in PARAMETERS}}
-    use_family(_ACTIVE)
-    return tuple(_ACTIVE)
-
-
-def use_run_family(run_dir: Path | None) -> tuple[str, ...]:
-    """use_tools_dir of the run's RUN/assets/tools (no family: only the built-in tools)."""
-    return use_tools_dir(None if run_dir is None else as_run(run_dir).tools)
-
-
-def prepare_family(cfg: ToolFamilyConfig | None, run_dir: Path) -> tuple[str, ...]:
-    """Generate the family of ``cfg`` into the run (unless it holds these very files) and
-    make it this process's; returns its names. None: the built-in tools only."""
+def prepare_family(cfg: ToolFamilyConfig | None, run_dir: Path) -> ToolCatalog:
+    """Generate the family of ``cfg`` into the run (unless it holds these very files);
+    returns the run's catalog. None: the built-in manipulators only."""
     if cfg is None:
-        return use_run_family(None)
+        return ToolCatalog.builtin()
     family = generate_family(cfg)
     tools = as_run(run_dir).tools
     table = family_table(family)
     same = tools.table.is_file() and tools.table.read_bytes() == table
     if not same or not all(tools.model(n).is_file() for n in family.names):
         write_family(family, run_dir)
-    return use_tools_dir(tools)
-
-
-def active_folder() -> Path | None:
-    """The folder of this process's family (for worker processes), or None."""
-    if not _ACTIVE:
-        return None
-    return next(iter(_ACTIVE.values()))["model"].parent
-
-
-def model_path(name: str) -> Path:
-    """The MJCF of a family tool of this process."""
-    try:
-        return _ACTIVE[name]["model"]
-    except KeyError:
-        raise ConfigError(f"{name!r} is not a tool of this run's family; known: "
-                          f"{', '.join(_ACTIVE) or 'none'}") from None
-
-
-def plan_offsets(name: str) -> tuple[float, float]:
-    """(z shift, draw clearance) [m] of a family tool for actions.plan_action."""
-    model_path(name)
-    return _ACTIVE[name]["z_shift"], _ACTIVE[name]["draw_clearance"]
-
-
-def parameters(name: str) -> dict:
-    model_path(name)
-    return dict(_ACTIVE[name]["parameters"])
+    return ToolCatalog.from_tools_dir(tools)
 
 
 __all__ = ["ToolFamily", "FamilyTool", "generate_family", "check_tool", "write_family",
-           "prepare_family", "use_run_family", "use_tools_dir", "FAMILY_FILE"]
+           "prepare_family", "FAMILY_FILE"]

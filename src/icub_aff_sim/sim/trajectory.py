@@ -12,7 +12,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from ..core.names import manipulator
 from ..models.postures import ARM_JOINTS, TORSO_JOINTS
 from .scene import Scene
 from .trial import TrialRunner
@@ -40,7 +39,7 @@ class TrajectoryRecorder:
         self._qadr = np.array([scene.joint_qpos_adr(j) for j in JOINTS])
         self._site = m.site(scene.effector_site).id
         self._oadr = scene.object_qpos_adr()
-        toucher = (scene.tool_geoms.tolist() if manipulator(scene.manipulator).is_tool
+        toucher = (scene.tool_geoms.tolist() if scene.is_tool
                    else TrialRunner._hand_collision(scene))
         self._toucher = set(toucher)
         self._object = set(scene.object_geoms.tolist())

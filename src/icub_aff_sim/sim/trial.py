@@ -23,8 +23,8 @@ import numpy as np
 
 from ..config import NoiseConfig
 from ..core.errors import IcubAffSimError, UnsafeActionError
-from ..core.names import manipulator
 from ..core.numerics import note_unpinned
+from ..models.catalog import ToolCatalog
 from ..models.postures import ARM_HOME_DEG, FINGER_JOINTS, FINGER_LIMITS_DEG, hand_posture
 from ..storage.schema import TrialStatus
 from .actions import ActionPlan, plan_action, with_waypoint_errors
@@ -211,10 +211,12 @@ class TrialNoise:
                 TABLE_Z + OBJECT_REFERENCE_HEIGHT)
 
 
-def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
-    """Draw every random value of the trial ``spec`` from its seed (no simulation)."""
+def draw_noise(spec: TrialSpec, noise: NoiseConfig,
+               catalog: ToolCatalog | None = None) -> TrialNoise:
+    """Draw every random value of the trial ``spec`` from its seed (no simulation);
+    ``catalog``: the run's manipulators (default: the built-in ones)."""
     rng = np.random.default_rng(spec.seed)
-    is_tool = manipulator(spec.manipulator).is_tool
+    is_tool = (catalog or ToolCatalog.builtin()).is_tool(spec.manipulator)
     # the original draws, always in the same order so a trial's numbers depend on its seed alone
     region = noise.tool_region if is_tool else noise.hand_region
     x = rng.uniform(region[0], region[1])
@@ -260,14 +262,15 @@ def draw_noise(spec: TrialSpec, noise: NoiseConfig) -> TrialNoise:
     )
 
 
-def trial_plan(spec: TrialSpec, drawn: TrialNoise) -> ActionPlan:
+def trial_plan(spec: TrialSpec, drawn: TrialNoise,
+               catalog: ToolCatalog | None = None) -> ActionPlan:
     """The plan the robot executes: made from its estimate of the object, with the
     controller's errors at the waypoints. Raises UnsafeActionError like plan_action."""
     time_scale = float(np.clip(drawn.time_scale / drawn.speed_scale,
                                1.0 / SPEED_FACTOR_LIMIT, SPEED_FACTOR_LIMIT))
     plan = plan_action(spec.action, spec.manipulator, np.array(drawn.estimated_centre),
                        offset=np.array(drawn.offset), time_scale=time_scale,
-                       roll_extra=drawn.roll_extra)
+                       roll_extra=drawn.roll_extra, catalog=catalog)
     return with_waypoint_errors(plan, drawn.approach_error, drawn.roll_error)
 
 
@@ -331,18 +334,21 @@ def _fingers(scene: Scene, offsets_deg: tuple[tuple[str, float], ...]) -> dict[s
 class TrialRunner:
     """Runs trials, reusing one compiled scene per (manipulator, object) in this process."""
 
-    def __init__(self, noise: NoiseConfig | None = None):
+    def __init__(self, noise: NoiseConfig | None = None, catalog: ToolCatalog | None = None):
         note_unpinned()  # a process not started with the pinned numerics: say so, once
         self.noise = noise or NoiseConfig()
+        #: the run's manipulators: the built-in ones and its generated tools
+        self.catalog = catalog or ToolCatalog.builtin()
         self._scenes: dict[tuple[str, str], tuple[Scene, CartesianController, dict]] = {}
         # per scene: its controller and the object's nominal parameters and geoms
 
     def _scene(self, man: str, obj: str):
         key = (man, obj)
         if key not in self._scenes:
-            scene = build_scene(man, obj, grasp_compliance=self.noise.grasp_compliance
-                                if manipulator(man).is_tool else 0.0)
-            rot = tool_rotation() if manipulator(man).is_tool else HAND_ROTATION
+            is_tool = self.catalog.is_tool(man)
+            scene = build_scene(man, obj, catalog=self.catalog,
+                                grasp_compliance=self.noise.grasp_compliance if is_tool else 0.0)
+            rot = tool_rotation() if is_tool else HAND_ROTATION
             ctl = CartesianController(scene, rotation=rot)
             m = scene.model
             body = int(m.geom_bodyid[scene.object_geoms[0]])  # the object's own body
@@ -352,11 +358,11 @@ class TrialRunner:
                 "inertia": m.body_inertia[body].copy(),
                 "body": body,
                 # geoms whose contact with the object counts as a touch
-                "toucher_geoms": set(scene.tool_geoms.tolist() if manipulator(man).is_tool
+                "toucher_geoms": set(scene.tool_geoms.tolist() if is_tool
                                      else self._hand_collision(scene)),
                 "object_geoms": set(scene.object_geoms.tolist()),
                 # every geom of the held tool, with its nominal pose in the tool's frame
-                "tool_geom_pose": _tool_geom_pose(scene) if manipulator(man).is_tool else None,
+                "tool_geom_pose": _tool_geom_pose(scene) if is_tool else None,
             }
             self._scenes[key] = (scene, ctl, nominal)
         return self._scenes[key]
@@ -390,7 +396,7 @@ class TrialRunner:
         return result
 
     def _run(self, spec: TrialSpec, observer: Observer | None = None) -> TrialResult:
-        return self.execute(spec, draw_noise(spec, self.noise), observer)
+        return self.execute(spec, draw_noise(spec, self.noise, self.catalog), observer)
 
     def execute(self, spec: TrialSpec, drawn: TrialNoise,
                 observer: Observer | None = None) -> TrialResult:
@@ -416,7 +422,7 @@ class TrialRunner:
                              mass=float(m.body_mass[nominal["body"]]))
 
         try:
-            plan = trial_plan(spec, drawn)
+            plan = trial_plan(spec, drawn, self.catalog)
         except UnsafeActionError as exc:
             result.status, result.reason = TrialStatus.UNSAFE, str(exc)
             result.init = (float(x), float(y))  # placed there; never acted: final stays NaN
@@ -550,7 +556,7 @@ class TrialRunner:
         and the trial is not attempted; else the shortened plan, "" and a note for the
         row's reason. A plan the carry-through does not change (a draw) keeps ``plan``
         and ``unreachable``."""
-        nominal = trial_plan(spec, replace(drawn, roll_extra=0.0))
+        nominal = trial_plan(spec, replace(drawn, roll_extra=0.0), self.catalog)
         if nominal == plan:
             return plan, unreachable, ""
         # the roll's end is the last waypoint, the carry-through moves nothing else
@@ -560,7 +566,7 @@ class TrialRunner:
 
         def roll_end(extra: float) -> tuple[ActionPlan, tuple, object]:
             ctl.configuration.update(q)
-            p = nominal if extra == 0.0 else trial_plan(spec, replace(drawn, roll_extra=extra))
+            p = nominal if extra == 0.0 else trial_plan(spec, replace(drawn, roll_extra=extra), self.catalog)
             end = p.segments[-1].target
             return p, end, _reach(ctl, end)
 

@@ -39,8 +39,9 @@ import numpy as np
 
 from ..config import MAX_VIEWS
 from ..core.errors import ConfigError, FeatureError, RenderError
-from ..core.names import MANIPULATORS, OBJECTS, POSTURES, check_shape
+from ..core.names import MANIPULATORS, OBJECTS, POSTURES
 from ..models import eye
+from ..models.catalog import ToolCatalog
 from ..models.postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS
 from ..sim.scene import EYE_CAMERA, ROBOT, TABLE_Z, Scene, build_scene
 from . import features
@@ -327,9 +328,9 @@ def _single_joint_views() -> list[dict[str, float]]:
     return out
 
 
-def published_view_count(shape: str) -> int:
+def published_view_count(shape: str, catalog: ToolCatalog | None = None) -> int:
     """How many views the published list has for ``shape`` (at least 12 for tools, objects)."""
-    check_shape(shape)
+    (catalog or ToolCatalog.builtin()).check_shape(shape)
     if shape in PUBLISHED_VIEWS:
         return len(PUBLISHED_VIEWS[shape])
     return PUBLISHED_VIEW_COUNTS.get(shape, 12)
@@ -345,7 +346,8 @@ def check_views(n_views: int | str) -> int | str:
                         "described, ~0.15 s a view", kind=f"a count or {PUBLISHED!r}")
 
 
-def view_plan(shape: str, n_views: int | str, seed: int) -> list[View]:
+def view_plan(shape: str, n_views: int | str, seed: int,
+              catalog: ToolCatalog | None = None) -> list[View]:
     """The viewpoints of ``shape``, a pure function of (shape, n_views, seed).
 
     ``n_views="published"``: hands get the published perturbations (15, 15, 13), tools
@@ -355,11 +357,12 @@ def view_plan(shape: str, n_views: int | str, seed: int) -> list[View]:
     :data:`TOOL_OVER_TABLE_SHARE` held with the trials' tool orientation, the working
     point at seeded places of :data:`TOOL_REGION` and heights :data:`TOOL_HEIGHT` over
     the table; the others at :data:`TOOL_TOWARD_EYE_POSES`. Objects: seeded positions in
-    :data:`OBJECT_REGION` and seeded yaws.
+    :data:`OBJECT_REGION` and seeded yaws. ``catalog``: the run's manipulators (default:
+    the built-in ones).
     """
-    check_shape(shape)
+    (catalog or ToolCatalog.builtin()).check_shape(shape)
     check_views(n_views)
-    n = published_view_count(shape) if n_views == PUBLISHED else int(n_views)
+    n = published_view_count(shape, catalog) if n_views == PUBLISHED else int(n_views)
     rng = np.random.default_rng([seed, sum(map(ord, shape)), len(shape)])
     if shape in OBJECTS:
         x0, x1, y0, y1 = OBJECT_REGION
@@ -449,8 +452,10 @@ class RenderedView:
 class Imaginer:
     """Renders the silhouettes of one shape from the left eye. Makes its own EGL context."""
 
-    def __init__(self, shape: str, width: int = 320, height: int = 240):
-        check_shape(shape)
+    def __init__(self, shape: str, width: int = 320, height: int = 240,
+                 catalog: ToolCatalog | None = None):
+        catalog = catalog or ToolCatalog.builtin()
+        catalog.check_shape(shape)
         if width < 16 or height < 16 or width > 4096 or height > 4096:
             raise ConfigError(f"image size must be within 16..4096 px, got {width}x{height}")
         self.shape = shape
@@ -461,6 +466,7 @@ class Imaginer:
             shape if self.is_object else None,
             table=self.is_object,
             image_size=(width, height),
+            catalog=catalog,
         )
         m = self.scene.model
         self.camera = m.camera(EYE_CAMERA).id
@@ -676,25 +682,28 @@ def imagine(
     size: tuple[int, int] = eye.EYE_IMAGE_SIZE,
     seed: int = 0,
     progress: bool = True,
+    catalog: ToolCatalog | None = None,
 ) -> Imagination:
-    """Render and describe the views of every shape (``n_views``: a count or "published").
+    """Render and describe the views of every shape (``n_views``: a count or "published";
+    ``catalog``: the run's manipulators, default the built-in ones).
 
     Names and the view count are checked before anything renders. Writes nothing: see
     :func:`write_imagination`.
     """
+    catalog = catalog or ToolCatalog.builtin()
     import time
 
     from ..core.progress import Progress
 
     for shape in shapes:
-        check_shape(shape)
+        catalog.check_shape(shape)
     check_views(n_views)
     start = time.perf_counter()
-    plans = {shape: view_plan(shape, n_views, seed) for shape in dict.fromkeys(shapes)}
+    plans = {shape: view_plan(shape, n_views, seed, catalog) for shape in dict.fromkeys(shapes)}
     result = Imagination()
     bar = Progress(sum(map(len, plans.values())), "imagine", "view", enabled=progress)
     for shape, plan in plans.items():
-        imaginer = Imaginer(shape, *size)
+        imaginer = Imaginer(shape, *size, catalog=catalog)
         try:
             for rv in imaginer.views(plan):
                 result.views.append(rv)
