@@ -13,7 +13,7 @@ OBJECT_VIEWS = {"pear": 12, "ylego": 12}
 IDS = {"straight": 1, "arched": 2, "bent": 3, "pear": 4, "lemon": 5, "wball": 6, "ylego": 7,
        "hook": 8, "stick": 9, "rake": 10}
 ACTIONS = ("tapFromRight", "tapFromLeft", "draw", "push")
-# The 12 descriptors per shape: the first five near the published means (REFERENCE
+# The 12 descriptors per shape: the first five near the published means (docs/reference.md
 # section 4); tools placed on the hand that resembles them: the stick beside the straight
 # hand, the rake beside the arched hand, the hook in between, so knowledge transfers.
 PROTOTYPES = {
@@ -28,7 +28,7 @@ PROTOTYPES = {
 }
 SPREAD = np.array([0.02, 0.03, 0.02, 0.02, 0.02, 0.01, 0.002, 0.008, 0.002, 0.002, 0.002, 0.0005])
 # (mean dx, sd dx, mean dy, sd dy) [m] per manipulator and action: the real robot's pear
-# cells of REFERENCE section 8. Draw moves the object toward the robot only with the
+# cells of docs/reference.md section 8. Draw moves the object toward the robot only with the
 # arched and bent hands and the rake.
 EFFECTS = {
     ("straight", "draw"): (-0.003, 0.008, 0.005, 0.012),

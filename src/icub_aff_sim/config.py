@@ -80,7 +80,7 @@ class NoiseConfig:
 
 @dataclass(frozen=True)
 class LearningConfig:
-    """How the affordance network learns from a run (REFERENCE sections 5-7); the
+    """How the affordance network learns from a run (docs/reference.md sections 5-7); the
     defaults are the paper's. Not part of the config's digest: it shapes the networks,
     not the trials, so changing it retrains on the same run."""
 

@@ -60,7 +60,7 @@ def test_descriptors_show_the_pattern_of_the_real_robot(run):
     df = pq.read_table(out / "views.parquet").to_pandas()
     mean = df.groupby("shape").mean(numeric_only=True)
     ecc, conv, comp = mean["eccentricity"], mean["convexity"], mean["compactness"]
-    # the straight hand is elongated and convex, arched and bent are not (REFERENCE 4)
+    # the straight hand is elongated and convex, arched and bent are not (docs/reference.md section 4)
     assert ecc["straight"] < min(ecc["arched"], ecc["bent"])
     assert conv["straight"] > max(conv["arched"], conv["bent"])
     # the stick is the most elongated, most convex tool; the rake and hook are concave

@@ -8,7 +8,7 @@ lies within OFF_AXIS_SD real standard deviations of the real mean (never less th
 OFF_AXIS_FLOOR). The report counts both axes' means so: the agreement judges neither's
 size, and a 4 cm error of the hands' end-effector (issue 8) hid behind it for four
 sessions (the curled hands' taps moved the object away from the robot, 2.5-2.8 sd off).
-The real figures (REFERENCE section 8) ship with the package (data/real_effects.csv).
+The real figures (docs/reference.md section 8) ship with the package (data/real_effects.csv).
 """
 
 from __future__ import annotations
@@ -167,7 +167,7 @@ def off_axis_line(rows: list[FidelityRow], worst: int = 4) -> str:
             f"{len(rows)}" + (f"; furthest off it: {far}" if far else ""))
 
 
-# --- the imagination against the real robot's views (REFERENCE section 4) -------------
+# --- the imagination against the real robot's views (docs/reference.md section 4) -------------
 
 #: The five shape descriptors whose published means and spreads are compared.
 SHAPE_DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")

@@ -1,7 +1,7 @@
 """The experiment's names: actions, manipulators and objects, with the published ids.
 
 Knows nothing of MuJoCo or files. Ids follow the published 2017 dataset
-(REFERENCE section 2): straight 1, arched ("fortyfive") 2, bent 3, pear 4, lemon 5,
+(docs/reference.md section 2): straight 1, arched ("fortyfive") 2, bent 3, pear 4, lemon 5,
 wball 6, ylego 7, hook 8, stick 9, rake 10; actions tapFromRight 1, tapFromLeft 2,
 draw 3, push 4.
 """
@@ -110,7 +110,7 @@ OBJECTS: dict[str, ObjectKind] = {
 
 SHAPES: tuple[str, ...] = (*MANIPULATORS, *OBJECTS)
 
-# The 13 descriptors of REFERENCE section 4, in order; the network uses all but
+# The 13 descriptors of docs/reference.md section 4, in order; the network uses all but
 # convexity_defects.
 DESCRIPTORS: tuple[str, ...] = (
     "convexity",

@@ -50,7 +50,7 @@ from .metrics import (
 )
 from .network import AffordanceNetwork, training_fingerprint
 
-#: The paper's effect noise for hand data [m] (REFERENCE section 5); tool data had none.
+#: The paper's effect noise for hand data [m] (docs/reference.md section 5); tool data had none.
 HAND_EFFECT_NOISE = LearningConfig.hand_effect_noise
 MIN_ROWS = 10  # fewer expanded rows than this: an experiment is not available
 METRICS_FORMAT_VERSION = 1

@@ -1,4 +1,4 @@
-"""Pure metrics of the affordance network, as the 2017 paper measured it (REFERENCE section 7).
+"""Pure metrics of the affordance network, as the 2017 paper measured it (docs/reference.md section 7).
 
 Effect prediction accuracy, the action-only baseline (what knowing the action alone
 predicts), tool selection with the strict ("two vs three") and generous ("two vs two")
@@ -23,7 +23,7 @@ from .network import EFFECT_EDGES, AffordanceNetwork
 EXPERIMENTS: tuple[str, ...] = ("hand_hand", "tool_tool", "hand_tool")
 SELECTIONS: tuple[str, ...] = ("hand_tool", "tool_tool", "hand_hand")
 CRITERIA: tuple[str, ...] = ("strict", "generous")
-#: Published accuracies (REFERENCE section 7), per axis averaged.
+#: Published accuracies (docs/reference.md section 7), per axis averaged.
 PAPER_ACCURACY: dict[str, float] = {"hand_hand": 0.72, "tool_tool": 0.58, "hand_tool": 0.53}
 _ONE = {"stick": 1.0, "hook": 1.0, "rake": 1.0}
 #: Published tool selection, strict criterion: HT = trained on hands, TT = on tools.

@@ -1,4 +1,4 @@
-"""AffordanceNetwork: the Bayesian network of the 2017 paper (REFERENCE section 6).
+"""AffordanceNetwork: the Bayesian network of the 2017 paper (docs/reference.md section 6).
 
 z-score of the 24 shape features with the training statistics, PCA per block
 (manipulator, object; scikit-learn), equal-frequency bins (the median for 2 bins),

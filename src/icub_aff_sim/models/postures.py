@@ -1,7 +1,7 @@
 """Hand postures: the robot's joint values and how they map onto the mk3 hand's finger joints.
 
 The 2017 experiment logged the 9 hand joints j7..j15 of the classic iCub hand
-(REFERENCE section 2). Our hand is the ``left_hand_mk3`` of icub-models, with 11 finger
+(docs/reference.md section 2). Our hand is the ``left_hand_mk3`` of icub-models, with 11 finger
 joints and one pinky for ring and little. The mapping, joint by joint:
 
 =====================  ==========================================  ====================
@@ -80,7 +80,7 @@ ARM_JOINTS: tuple[str, ...] = (
 TORSO_JOINTS: tuple[str, ...] = ("torso_pitch", "torso_roll", "torso_yaw")
 NECK_JOINTS: tuple[str, ...] = ("neck_pitch", "neck_roll", "neck_yaw")
 
-#: Home posture of the acting arm (REFERENCE section 3) [deg].
+#: Home posture of the acting arm (docs/reference.md section 3) [deg].
 ARM_HOME_DEG: tuple[float, ...] = (-50.0, 60.0, 0.0, 40.0, 0.0, 0.0, 0.0)
 #: Head during the hand imagination: neck pitch -30, looking down at the hand [deg].
 NECK_HOME_DEG: tuple[float, ...] = (-30.0, 0.0, 0.0)
@@ -126,7 +126,7 @@ class HandPosture:
         return {k: math.radians(v) for k, v in self.finger_targets_deg().items()}
 
 
-#: The three postures, with the values measured on the robot (REFERENCE section 2).
+#: The three postures, with the values measured on the robot (docs/reference.md section 2).
 POSTURES: dict[str, HandPosture] = {
     "straight": HandPosture("straight", 0, 10, 55, 33, 10, 10, 10, 10, 5),
     "arched": HandPosture("arched", 0, 11, 55, 34, 76, 71, 81, 38, 123),

@@ -87,7 +87,7 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1", stalk=0.02),
     # A Lego-like block: 6.4 x 4.8 x 3.2 cm body (half sizes below), 3 x 4 studs on its
     # top at a Duplo brick's 16 mm pitch. The width is measured from the real robot's 13
-    # views (the only record of its size besides REFERENCE's "~6 cm"): their silhouettes'
+    # views (the only record of its size besides docs/reference.md's "~6 cm"): their silhouettes'
     # aspect ratio (minor / major axis of the second moments) runs 0.57-0.92, median
     # 0.81; the former 6.4 x 3.2 cm block seen from the eye gives 0.47-0.66 whatever its
     # yaw, so no pose makes it look like them (eccentricity 0.55, compactness 0.69,

@@ -363,7 +363,7 @@ def _palm_sites(palm_el: ET.Element) -> None:
     curling toward -z. The ``palm`` site is iKin's end-effector frame (in the palm, 4 cm
     behind the base of the fingers, :func:`_dh_frame_in_palm`), whose axes are the palm
     frame's to 3 deg: x toward the fingertips, y from thumb to little finger, z out of
-    the back of the hand. With the hand orientation of REFERENCE section 3 (columns x=(-1,0,0),
+    the back of the hand. With the hand orientation of docs/reference.md section 3 (columns x=(-1,0,0),
     y=(0,0,-1), z=(0,-1,0) in the root frame) the fingers point forward, the thumb up and
     the palm faces inward (+y), so the hand is thin across y where the taps approach the
     object at 5 cm, and curled fingers reach behind the object when drawing.

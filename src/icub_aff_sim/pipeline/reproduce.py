@@ -150,7 +150,7 @@ def _view_fidelity_section(run: RunDir) -> list[str]:
         "## The silhouettes against the real iCub's",
         "",
         "Descriptor means over each shape's views beside the published means and spreads "
-        f"(REFERENCE section 4); within tolerance: hands within {HAND_TOLERANCE} of the "
+        f"(docs/reference.md section 4); within tolerance: hands within {HAND_TOLERANCE} of the "
         f"published mean, tools and objects within {SD_TOLERANCE:g} published sd.",
         "",
         "```",

@@ -1,6 +1,6 @@
 """The four actions as end-effector plans relative to the object, and the safety check.
 
-Pure geometry (no MuJoCo): REFERENCE section 3. Every action (1) goes to an initial
+Pure geometry (no MuJoCo): docs/reference.md section 3. Every action (1) goes to an initial
 approach point 5 cm above the final approach point, (2) goes down to the final
 approach point, (3) pauses 1 s, (4) performs the "roll" motion through the object,
 (5) lifts off and returns home. Positions are root-frame [m], relative to the object's
@@ -36,7 +36,7 @@ DRAW_SPEED = 0.10
 DRAW_TIME = 2.5
 DRAW_Y_SHIFT = -0.03
 #: How far the draw really travels [m]. The robot was commanded 0.10 m/s for 2.5 s
-#: (25 cm), but its effects (REFERENCE section 8: the rake, which catches the object at
+#: (25 cm), but its effects (docs/reference.md section 8: the rake, which catches the object at
 #: once, moved it ~10-11 cm) show that the arm covered about 13 cm before its Cartesian
 #: controller ran out of reach near the body; the simulated target stops there too.
 DRAW_TRAVEL = 0.13
@@ -63,7 +63,7 @@ TOOL_Z_SHIFT = {"stick": -0.015, "hook": -0.015, "rake": 0.0}
 
 @dataclass(frozen=True)
 class SafetyLimits:
-    """Target limits the robot checks before acting (REFERENCE section 3), root frame [m]."""
+    """Target limits the robot checks before acting (docs/reference.md section 3), root frame [m]."""
 
     x_min: float = -0.51
     x_max: float = -0.23

@@ -53,7 +53,7 @@ REACH_POSTURE_COST = 1e-3
 #: A target is reached when the IK reference is this close [m], [rad].
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.10
-#: The hand orientation of the experiment (REFERENCE section 3): columns x=(-1,0,0),
+#: The hand orientation of the experiment (docs/reference.md section 3): columns x=(-1,0,0),
 #: y=(0,0,-1), z=(0,-1,0) in the root frame; for our palm site: fingers forward, thumb
 #: up, palm facing inward (+y).
 HAND_ROTATION = np.column_stack([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])

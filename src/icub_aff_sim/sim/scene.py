@@ -1,6 +1,6 @@
 """Compose one MuJoCo scene with dm_control's PyMJCF: table, iCub, manipulator, object.
 
-The world frame of every scene is the iCub root frame (REFERENCE section 1): origin at
+The world frame of every scene is the iCub root frame (docs/reference.md section 1): origin at
 the waist, x backward, y to the robot's right, z up; objects in front have x < 0.
 Keyframes of attached models are not remapped by PyMJCF, so postures are set by joint
 name (:meth:`Scene.set_posture`), never through the robot's own keys.
@@ -30,7 +30,7 @@ from ..models.postures import (
     hand_posture,
 )
 
-#: Height of the table top in the root frame [m]. Not published; REFERENCE section 1
+#: Height of the table top in the root frame [m]. Not published; docs/reference.md section 1
 #: puts it 0.15-0.18 m below the waist (the safety floor z >= -0.13 m sits 3 cm above it).
 TABLE_Z = -0.16
 #: Table top extent in the root frame [m]: 1.2 m out from the robot, whose waist it meets

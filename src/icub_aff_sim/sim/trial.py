@@ -40,7 +40,7 @@ from .scene import TABLE_X, TABLE_Y, TABLE_Z, Scene, build_scene
 #: Settling time after placing the object and after returning home [s].
 SETTLE_TIME = 0.3
 #: Height of the object point the plans are relative to, above the table [m]. The robot
-#: located objects on the table plane; REFERENCE section 1 derives the table height from
+#: located objects on the table plane; docs/reference.md section 1 derives the table height from
 #: exactly that (safety floor z >= -0.13 m = table + the 4 cm approach offset).
 OBJECT_REFERENCE_HEIGHT = 0.0
 #: Fastest the object may move [m/s]: a hand moving at the iCub's speeds gives it well
@@ -146,7 +146,7 @@ class TrialResult:
         }
 
 
-#: The phases a trial's observer is told of, in order (REFERENCE section 3): settle
+#: The phases a trial's observer is told of, in order (docs/reference.md section 3): settle
 #: (object placed, arm at home; again at the end), approach (to the initial and final
 #: approach points), pause, roll (the motion through the object), return (lift, home).
 PHASES: tuple[str, ...] = ("settle", "approach", "pause", "roll", "return")

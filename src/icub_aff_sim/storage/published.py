@@ -1,6 +1,6 @@
 """The published plain-text format of the 2017 dataset: import into a run, export from one.
 
-The published hand-posture dataset folder (REFERENCE section 9) holds, among others:
+The published hand-posture dataset folder (docs/reference.md section 9) holds, among others:
 
 - ``cont_desc_noheader.txt`` / ``tool_cont_desc_noheader.txt``: one view per line,
   ``ID d1 .. d12`` (the 12 network descriptors, no convexityDefects);
@@ -8,7 +8,7 @@ The published hand-posture dataset folder (REFERENCE section 9) holds, among oth
   ``manipulatorID objectID actionName initX initY initU initV finalX finalY finalU finalV``
   (x, y in the root frame [m], u, v image pixels [px]).
 
-Ids follow REFERENCE section 2 (vocabulary.py). Import writes a run directory (trials
+Ids follow docs/reference.md section 2 (vocabulary.py). Import writes a run directory (trials
 part file, views table, manifest) that every later stage reads like a simulated run;
 export writes those four files from any run, so the original MATLAB code can read it.
 
@@ -353,7 +353,7 @@ def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> E
     tool_cont_desc_noheader.txt and tool_cont_eff_noheader.txt for tools, each pair
     only when the run has views or ok trials of that kind. Each descriptor file holds
     its manipulators' views, then the objects' views (those of its view set), ids per
-    REFERENCE section 2. Only ok trials are written. Our runs do not record image
+    docs/reference.md section 2. Only ok trials are written. Our runs do not record image
     positions, so the u, v pixel columns (initU initV finalU finalV) are written as 0.
     Shapes without a published id (ycup, say) cannot be written; they and their trials
     are left out and listed in the summary's notes. Numbers are written with full

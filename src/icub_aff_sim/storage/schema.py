@@ -2,7 +2,7 @@
 
 Owns the on-disk form of the views table (one row per rendered view: shape, view and
 the 13 descriptors), the trials table and the affordance table (trials x views, the
-view augmentation of REFERENCE section 5). A write goes to a temporary name in the same folder and is then
+view augmentation of docs/reference.md section 5). A write goes to a temporary name in the same folder and is then
 renamed, so a killed run never leaves half a file.
 """
 
@@ -205,7 +205,7 @@ AFFORDANCE_H_COLUMNS: tuple[str, ...] = tuple(f"H_{d}" for d in NETWORK_DESCRIPT
 AFFORDANCE_O_COLUMNS: tuple[str, ...] = tuple(f"O_{d}" for d in NETWORK_DESCRIPTORS)
 
 #: Columns of the affordance table (RUN/affordances.parquet), one row per
-#: (trial, manipulator view, object view): H(12) O(12) A dx dy of REFERENCE section 5,
+#: (trial, manipulator view, object view): H(12) O(12) A dx dy of docs/reference.md section 5,
 #: plus where each row came from. Effects [m], with the optional uniform noise added.
 AFFORDANCE_SCHEMA = pa.schema(
     [(c, pa.float64()) for c in (*AFFORDANCE_H_COLUMNS, *AFFORDANCE_O_COLUMNS)]
@@ -240,7 +240,7 @@ def expand_affordances(
     trials: pa.Table, views: pa.Table, effect_noise: float = 0.0, seed: int = 0
 ) -> pa.Table:
     """The affordance table: every ok trial x every view of its manipulator x every view
-    of its object (REFERENCE section 5), in trial order, then manipulator view, then
+    of its object (docs/reference.md section 5), in trial order, then manipulator view, then
     object view.
 
     ``effect_noise`` [m]: half-width of the uniform noise added to each effect component

@@ -1,4 +1,4 @@
-"""The 13 shape descriptors of a binary silhouette (REFERENCE section 4), and mask loading.
+"""The 13 shape descriptors of a binary silhouette (docs/reference.md section 4), and mask loading.
 
 Owns turning a mask or a mask image into the ``vocabulary.DESCRIPTORS`` dict. Everything
 is measured on the largest external contour of the mask; lengths are in pixels [px],

@@ -4,7 +4,7 @@ Every view is what the iCub's left eye camera (``scene.EYE_CAMERA``: iKin's eye 
 on the head, the left camera's intrinsics at 320x240, :mod:`icub_aff_sim.eye`) sees:
 
 - hands: the arm at the imagination pose (shoulder -50/60/0, elbow 40, wrist 0/0/0)
-  perturbed as in the published views (REFERENCE section 2: 15, 15 and 13 per posture),
+  perturbed as in the published views (docs/reference.md section 2: 15, 15 and 13 per posture),
   the head at the logged joints (neck pitch -30, roll 0, yaw +30, eyes 0);
 - tools: held in the hand, a share of the views over the trials' tool region with the
   trials' tool orientation, the others held up pointing toward the eye
@@ -46,7 +46,7 @@ from ..models.postures import ARM_HOME_DEG, ARM_JOINTS, NECK_JOINTS
 from ..sim.scene import EYE_CAMERA, ROBOT, TABLE_Z, Scene, build_scene
 from . import features
 
-#: The published views of the hand imagination (REFERENCE section 2; the joints logged
+#: The published views of the hand imagination (docs/reference.md section 2; the joints logged
 #: in the dataset's hands_2017-03-27 file): per posture, (joint = value [deg]) changes
 #: from the imagination pose, in the published order.
 PUBLISHED_VIEWS: dict[str, tuple[dict[str, float], ...]] = {
@@ -78,7 +78,7 @@ PUBLISHED_VIEWS: dict[str, tuple[dict[str, float], ...]] = {
         {"l_shoulder_pitch": -60, "l_wrist_pitch": -40, "l_wrist_yaw": -8},
     ),
 }
-#: Views per tool and object in the published data (REFERENCE section 4), at least 12.
+#: Views per tool and object in the published data (docs/reference.md section 4), at least 12.
 PUBLISHED_VIEW_COUNTS: dict[str, int] = {
     "stick": 13, "rake": 13, "hook": 13, "pear": 12, "lemon": 12, "wball": 12, "ylego": 13, "ycup": 12,
 }
