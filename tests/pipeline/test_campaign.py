@@ -48,7 +48,7 @@ def test_reference_run_is_complete_and_ok(reference, tmp_path):
     assert reference.num_rows == 4
     assert set(reference.column("status").to_pylist()) == {"ok"}
     rows = {r["trial_id"]: r for r in reference.to_pylist()}
-    # with the robot's own noise (issue 12) this seed's rake draw lands short of the object:
+    # with the robot's own noise (experiments/paper.toml's [noise]) this seed's rake draw lands short of the object:
     # a full simulation, not an effect to pin (tests/test_trial.py pins the directions)
     assert rows["rake-ylego-draw-000"]["sim_time"] > 5.0
     assert rows["straight-ylego-tapFromLeft-000"]["dy"] > 0.05
@@ -170,22 +170,6 @@ def test_shipped_configs_are_valid():
         [v + d for v, d in zip(paper.noise.hand_region, (-0.04, 0.04, -0.04, 0.04), strict=True)])
     assert (soak.noise.friction_range, soak.noise.mass_range) == ((0.4, 1.6), (0.5, 1.5))
     assert parse_config(TINY).campaign.actions == ("tapFromLeft", "draw")
-
-
-@pytest.mark.slow
-def test_ray_campaign_survives_losing_a_node():
-    """A real two-node Ray cluster (CPU-less head, two 1-CPU nodes) in a loopback-only
-    namespace; one worker node removed mid-campaign: every trial exactly once, exit 0
-    (benchmarks/ray_lost_node.py; minutes on a busy 2-core machine, hence slow)."""
-    pytest.importorskip("ray", reason="ray is in the test extras; install with .[test]")
-    from loopback import unavailable
-
-    if (why := unavailable()) is not None:
-        pytest.skip(why)
-    script = Path(__file__).parents[2] / "benchmarks" / "ray_lost_node.py"
-    done = subprocess.run([sys.executable, str(script), "--repetitions", "1"], capture_output=True,
-                          text=True, timeout=1800)
-    assert done.returncode == 0 and "PASS" in done.stdout, done.stdout[-3000:]
 
 
 @pytest.mark.parametrize("name", ["paper", "smoke", "tools", "soak"])

@@ -11,9 +11,11 @@ once, and prints how long it took and how many trials the lost batch cost.
 
 The whole thing runs inside a network namespace with only loopback (``unshare -n``,
 then ``ip link set lo up``): the script re-executes itself there, so Ray's traffic
-stays on 127.0.0.1 (NOTES-API.md). Needs root for unshare.
+stays on 127.0.0.1 (tests/loopback.py says why). Needs root for unshare. Minutes on a
+busy 2-core machine (``--repetitions 1``: 48 trials). Run by
+tests/acceptance/test_ray_lost_node.py (``pytest -m slow``), or by hand:
 
-    python benchmarks/ray_lost_node.py [--repetitions 2] [--add-back]
+    python tests/acceptance/ray_lost_node.py [--repetitions 2] [--add-back]
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = """
 [experiment]
 name = "ray-lost-node"
