@@ -3,7 +3,7 @@
 What it fits: one scale factor per kind of manipulator (hands, tools) that multiplies
 that kind's noise magnitudes, which keep the proportions of SHAPES below (the physical
 sources and their relative sizes, from the evidence in experiments/paper.toml). The
-target is the median over cells and both axes of (sim sd / real sd) = 1 (REFERENCE
+target is the median over cells and both axes of (sim sd / real sd) = 1 (docs/reference.md
 section 8; fidelity.spread_ratios), found by bisection on log(scale). The kinds do not
 share a magnitude (hand trials read only the hand half of each pair, tool trials only
 the tool half and the grasp), so each is fitted on its own manipulators' trials alone.
@@ -17,12 +17,15 @@ trial ids and seeds as the paper campaign). It runs all 10 repetitions by defaul
 bias the median ratio low (the tools' effects are a mixture of hits and near-misses, and
 the sd of 4 or 6 draws of a mixture is usually below its sd: the same tool magnitudes gave
 0.40 on 4 repetitions and 0.60 on 10, see the log), so ``--repetitions 4`` is for a quick
-look, not a fit. Each evaluation is one line of JSON in ``--log``.
+look, not a fit. Each evaluation is one line of JSON in ``--log`` (studies/calibrate_noise.log
+by default). Each evaluation is a campaign of one kind's trials (``run_campaign`` into a
+scratch run): 30 s to 4 min on a shared 2-core machine at 4-10 repetitions (the log's
+``seconds``), so a fit of 5 iterations takes 5-20 min per kind.
 
 Run:
-    python benchmarks/calibrate_noise.py --kind tools [--workers 2] [--iterations 5]
-    python benchmarks/calibrate_noise.py --sensitivity          # each source alone
-    python benchmarks/calibrate_noise.py --kind hands --scale 1  # evaluate, no fit
+    python studies/calibrate_noise.py --kind tools [--workers 2] [--iterations 5]
+    python studies/calibrate_noise.py --sensitivity          # each source alone
+    python studies/calibrate_noise.py --kind hands --scale 1  # evaluate, no fit
 
 It prints the fitted magnitudes as [noise] lines for experiments/paper.toml.
 """
@@ -34,6 +37,8 @@ import dataclasses
 import json
 import math
 import os
+import shutil
+import tempfile
 import time
 from collections import Counter
 from pathlib import Path
@@ -42,8 +47,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from icub_aff_sim.analysis.fidelity import fidelity, spread_summary  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
-from icub_aff_sim.pipeline.campaign import _local, trial_specs  # noqa: E402
-from icub_aff_sim.storage.schema import trials_table, write_trials_part  # noqa: E402
+from icub_aff_sim.pipeline.campaign import run_campaign  # noqa: E402
+from icub_aff_sim.storage.schema import read_trials  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "hook")}
@@ -56,7 +61,7 @@ SHAPES = {
     # the most spread; a wider vision error, yaw, a grasp roll or a compliant grasp made
     # the tool miss or give way and broke cells before they added spread. Not scaled:
     # grasp_slide_mean and tool_roll_extra (where the tool acts, from the config; the
-    # second round's --set lines of the log chose them with vision_sd 0.035)
+    # log's last --set lines chose them with vision_sd 0.035)
     "tools": {"vision_sd": 0.035, "vision_lateral_sd": 0.006, "tracking_sd": 0.006,
               "speed_sd": 0.6, "grasp_yaw_sd": 8.0, "grasp_slide_sd": 0.02},
 }
@@ -81,15 +86,28 @@ def scaled(kind: str, scale: float) -> dict[str, float]:
     return {k: v * scale for k, v in SHAPES[kind].items()}
 
 
+def kind_config(config, kind: str, noise, repetitions: int):
+    """``config`` narrowed to ``kind``'s manipulators and ``repetitions``, with ``noise``:
+    the same trial ids and seeds as the paper campaign's (a trial's seed is the experiment
+    seed and its id), a subset of its trials."""
+    campaign = dataclasses.replace(config.campaign, manipulators=KINDS[kind],
+                                   repetitions=repetitions, tool_repetitions=None)
+    return dataclasses.replace(config, campaign=campaign, noise=noise, tool_family=None)
+
+
 def evaluate(config, kind: str, noise, repetitions: int, workers: int) -> dict:
-    specs = [s for s in trial_specs(config)
-             if s.manipulator in KINDS[kind] and s.repetition < repetitions]
-    start = time.perf_counter()
-    rows = list(_local(specs, noise, workers))
-    seconds = time.perf_counter() - start
-    if OUT is not None:
-        write_trials_part(trials_table(rows), OUT / "trials" / "part-0.parquet")
-    fid = [r for r in fidelity(trials_table(rows)) if r.cell[0] in KINDS[kind]]
+    with tempfile.TemporaryDirectory(prefix="calibrate-noise-") as tmp:
+        run = Path(tmp) / "run"
+        start = time.perf_counter()
+        run_campaign(kind_config(config, kind, noise, repetitions), run, workers=workers,
+                     progress=False)
+        seconds = time.perf_counter() - start
+        table = read_trials(run)
+        if OUT is not None:
+            shutil.rmtree(OUT / "trials", ignore_errors=True)
+            shutil.copytree(run / "trials", OUT / "trials")
+    rows = table.to_pylist()
+    fid = [r for r in fidelity(table) if r.cell[0] in KINDS[kind]]
     summary = {s.kind: s for s in spread_summary(fid)}[kind]
     have = [r for r in fid if r.agree is not None]
     return {
@@ -120,7 +138,8 @@ def toml_lines(noise) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", type=Path, default=ROOT / "experiments" / "paper.toml")
     parser.add_argument("--kind", choices=[*KINDS, "both"], default="both")
     parser.add_argument("--repetitions", type=int, default=10)
@@ -135,7 +154,7 @@ def main() -> None:
                         help="evaluate the kind with these magnitudes (repeatable; no fit)")
     parser.add_argument("--out", type=Path, default=None,
                         help="also write the last evaluation's trials to OUT/trials (for `fidelity OUT`)")
-    parser.add_argument("--log", type=Path, default=ROOT / "benchmarks" / "calibrate_noise.log")
+    parser.add_argument("--log", type=Path, default=ROOT / "studies" / "calibrate_noise.log")
     args = parser.parse_args()
     global OUT
     OUT = args.out
