@@ -45,15 +45,15 @@ $(VENV)/.installed: $(RUN_LOCK) pyproject.toml | $(VENV)/bin/activate
 venv: $(VENV)/.installed
 
 test: $(VENV)/.installed-test
-	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks studies tools
 	$(VENV)/bin/pytest -q
 
 reproduce: $(VENV)/.installed
 	$(VENV)/bin/icub-aff-sim reproduce --config experiments/paper.toml --out runs/paper
 
 lint: $(VENV)/.installed-test
-	$(VENV)/bin/ruff check src tests benchmarks
-	$(VENV)/bin/ruff format --check src tests benchmarks
+	$(VENV)/bin/ruff check src tests benchmarks studies tools
+	$(VENV)/bin/ruff format --check src tests benchmarks studies tools
 
 # uv is pinned too, in a venv of its own: a newer uv may resolve or format differently.
 $(LOCK_VENV)/.uv-$(UV_VERSION):

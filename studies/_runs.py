@@ -1,5 +1,5 @@
-"""What the sim-to-real benchmarks share: their two arguments, a simulated run and the
-imported real run, and a scratch copy of the simulated run (so a benchmark never writes
+"""What the sim-to-real studies share: their two arguments, a simulated run and the
+imported real run, and a scratch copy of the simulated run (so a study never writes
 into the run it measures)."""
 
 from __future__ import annotations
@@ -10,8 +10,9 @@ from pathlib import Path
 
 
 def sim_and_real(doc: str) -> argparse.Namespace:
-    """The command line ``SIM REAL`` of a benchmark whose docstring is ``doc``."""
-    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    """The command line ``SIM REAL`` of a study whose docstring is ``doc``."""
+    parser = argparse.ArgumentParser(description=doc,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("sim", type=Path, help="a simulated run (make reproduce)")
     parser.add_argument("real", type=Path, help="the imported real run (import-published)")
     return parser.parse_args()

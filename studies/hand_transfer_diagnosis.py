@@ -17,9 +17,9 @@ robot's), prints:
 
 The network's fitted arrays are read as they are saved (``AffordanceNetwork.to_dict``).
 Writes nothing into SIM (a copy is made). Run:
-``python benchmarks/hand_transfer_diagnosis.py SIM_RUN REAL_RUN`` (REAL_RUN: an
-``icub-aff-sim import-published`` of the published dataset). Measured on the paper run
-and the real run in assets/icub_mjcf/README.md ("Third round").
+``python studies/hand_transfer_diagnosis.py SIM_RUN REAL_RUN`` (REAL_RUN: an
+``icub-aff-sim import-published`` of the published dataset). About 3 s on the paper run
+(``make reproduce``) and the imported real run; findings: docs/studies/.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ import numpy as np
 from _runs import scratch_copy, sim_and_real
 from icub_aff_sim.core.names import NETWORK_DESCRIPTORS, TOOLS, Action
 from icub_aff_sim.learning.experiments import learning_data, object_views, run_name, transfer_runs
-from icub_aff_sim.learning.metrics import _argmax_credit, criterion_met
+from icub_aff_sim.learning.metrics import criterion_met
 from icub_aff_sim.learning.network import N_FEATURES, AffordanceNetwork
 from icub_aff_sim.storage.schema import shape_views
 
@@ -52,6 +52,13 @@ def _contributions(net: AffordanceNetwork, h: np.ndarray, sign: float) -> np.nda
     return sign * z * np.asarray(pca["components"])[0]
 
 
+def argmax_credit(p: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Per row, 1 where the true bin is the argmax of ``p``, 1/k where it is one of k tied
+    maxima: the credit ``metrics.accuracy`` gives a row (ties scored by their expected credit)."""
+    top = p == p.max(axis=1, keepdims=True)
+    return top[np.arange(len(p)), truth] / top.sum(axis=1)
+
+
 def _cell_accuracy(net: AffordanceNetwork, rows, n_cells: int) -> np.ndarray:
     """Accuracy per axis of ``rows`` if every row's manipulator cell were each cell."""
     h, o, a, e = rows.arrays()
@@ -65,7 +72,7 @@ def _cell_accuracy(net: AffordanceNetwork, rows, n_cells: int) -> np.ndarray:
         codes = np.array(np.unravel_index(cell, (net.component_bins,) * k))
         parents = np.column_stack([ev[:, 0], np.tile(codes, (len(ev), 1)), ev[:, 1 + k :]])
         flat = np.ravel_multi_index(tuple(parents.T), shape)
-        out[cell] = np.mean([_argmax_credit(c[flat], truth[:, i]).mean() for i, c in enumerate(cpd)])
+        out[cell] = np.mean([argmax_credit(c[flat], truth[:, i]).mean() for i, c in enumerate(cpd)])
     return out
 
 

@@ -1,11 +1,11 @@
-"""The robot's own tool silhouettes, swapped in for ours, through issue 7's downstream checks.
+"""The robot's own tool silhouettes, swapped in for ours, through the tool views' downstream checks.
 
-What those must-shows would read if our tool views were exactly the real iCub's.
+What those checks would read if our tool views were exactly the real iCub's.
 
-Issue 7 asks for tool silhouettes like the robot's (means within one published sd) and,
+The tool views aim at silhouettes like the robot's (means within one published sd) and,
 on the same run, a hand-trained (HT) network whose strict draw selection of each tool is
 within 0.25 of the simulator's measured draw success, with its accuracy on the tool rows
-above the action-only baseline. This benchmark swaps the robot's published views in for
+above the action-only baseline. This study swaps the robot's published views in for
 ours (an oracle: the best any rendering could do at matching them) and prints, for each
 learning seed:
 
@@ -20,8 +20,9 @@ Then, per view of the stick (the robot's and ours), the share of (view x object 
 queries the HT network selects for draw, with the view's squareness, eccentricity and
 third-order moment along its length (the wedge's side).
 
-Run: ``python benchmarks/oracle_views.py SIM_RUN REAL_RUN [--seeds N]`` (REAL_RUN: an
+Run: ``python studies/oracle_views.py SIM_RUN REAL_RUN [--seeds N]`` (REAL_RUN: an
 ``icub-aff-sim import-published`` of the published dataset). Writes nothing in either run.
+About 7 s at 3 seeds on the paper run; findings: docs/calibration/ and docs/studies/.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ from icub_aff_sim.learning.metrics import view_selection
 
 TOOLS = ("stick", "hook", "rake")
 OBJECTS = ("pear", "ylego")
-#: issue 7: the HT draw selection within this of the measured draw success
+#: the aim: the HT draw selection within this of the measured draw success
 TOLERANCE = 0.25
 
 
@@ -81,7 +82,8 @@ def _per_view(run: Path, seed: int, who: str) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("sim", type=Path, help="a simulated run (make reproduce)")
     parser.add_argument("real", type=Path, help="the imported real run (import-published)")
     parser.add_argument("--seeds", type=int, default=3, help="learning seeds 0..N-1 (default 3)")

@@ -1,18 +1,21 @@
-"""The pear's proportions against the real robot's pear views (issues 7 and 8).
+"""The pear's proportions against the real robot's pear views.
 
 For each (widest radius, length, neck) of the pear's profile, renders the lying pear's
 views (12 per seed, the imagination's plan) and compares them with the real run's
 pear views: the aspect ratio of each silhouette (minor over major axis of its second
 moments, from nu20, nu11, nu02) by a two-sample KS test, and the five descriptor means
-in published sds (REFERENCE section 4). With ``--transfer RUN``, also the sim-hand-
+in published sds (docs/reference.md section 4). With ``--transfer RUN``, also the sim-hand-
 trained network's accuracy on the real robot's tool rows (``transfer``'s hand -> tool)
 when RUN's views of the pear are replaced by these (the first seed's: 2017, the
 paper's, by default): a copy of RUN's trials with the new views, so it measures the
 views alone (the pear's geometry also changes its trials; only a campaign measures
 both: assets/objects/README.md).
 
-    PYTHONPATH=src MUJOCO_GL=egl python benchmarks/pear_proportions.py REAL_RUN \
+    PYTHONPATH=src MUJOCO_GL=egl python studies/pear_proportions.py REAL_RUN \
         --grid 0.031:0.075:0.55 0.028:0.080:0.55 ... [--seeds 2017 1 2 3 4 5] [--transfer RUN]
+
+About 10-20 s per grid point on 2 cores (12 views rendered per seed, 6 seeds by default),
+a few seconds more with ``--transfer``. Findings: docs/calibration/.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from icub_aff_sim.storage.schema import read_views, write_views
 from icub_aff_sim.vision import imagination
 
 DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
-#: published sds of the pear's descriptors (REFERENCE section 4)
+#: published sds of the pear's descriptors (docs/reference.md section 4)
 PEAR_SD = (0.009, 0.100, 0.044, 0.091, 0.036)
 
 
@@ -84,8 +87,9 @@ def views_transfer(run: Path, real: Path, pear: pd.DataFrame) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("real", type=Path)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("real", type=Path, help="the imported real run (import-published)")
     ap.add_argument("--grid", nargs="+", required=True, help="radius:length:neck [m, m, -]")
     ap.add_argument("--seeds", nargs="+", type=int, default=[2017, 1, 2, 3, 4, 5])
     ap.add_argument("--transfer", type=Path, help="a run whose trials the views are tried on")

@@ -9,10 +9,11 @@ applied in place; each variant's trials are judged against the golden file:
 - draw:    the draw travels 1 cm further (actions.DRAW_TRAVEL + 0.01);
 - pear:    the pear 20 % heavier (its mass scale x 1.2, inertia with it).
 
-    python benchmarks/regress_sensitivity.py --out /tmp/regress-study [--config experiments/paper.toml]
+    python studies/regress_sensitivity.py --out /tmp/regress-study [--config experiments/paper.toml]
 
 Prints, per variant, the verdict and the lines regress prints. About 2 minutes a variant
-on one core; variants run two at a time.
+on one core; variants run two at a time (about 5 minutes in all on 2 cores, the golden
+run's reproduce first when OUT holds none). Findings: docs/numerics.md.
 """
 
 from __future__ import annotations
@@ -63,7 +64,8 @@ def _collect(variant: str, config: Path, out: Path, views: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--config", type=Path, default=ROOT / "experiments" / "paper.toml")
     p.add_argument("--variant", choices=VARIANTS, help=argparse.SUPPRESS)

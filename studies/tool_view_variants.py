@@ -1,6 +1,6 @@
 """Tool views: which way of seeing the held tools matches the real robot's silhouettes?
 
-The real stick's, rake's and hook's descriptors (REFERENCE section 4) come from the
+The real stick's, rake's and hook's descriptors (docs/reference.md section 4) come from the
 2016 iCub tool dataset's camera segmentations. Ours are renders from the left eye. This
 script renders the published number of views (13) of each tool under each variant
 below, at the paper's seed, and prints per tool the means of the five shape descriptors
@@ -17,12 +17,13 @@ with their distance in published sd, and the count within 1 sd (of 15 per varian
 
 Then, for scale, the descriptors of a drawn triangle and trapezoid: the real stick's
 silhouettes are wedges about 1:4 (squareness 0.54 +- 0.03, nu30 up to 0.3).
-Run: ``python benchmarks/tool_view_variants.py`` (about 30 s). The numbers are in
-assets/icub_mjcf/README.md.
+Run: ``python studies/tool_view_variants.py`` (about 30 s; no arguments). Findings:
+docs/calibration/.
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -43,7 +44,7 @@ PUBLISHED = published_descriptors()
 
 class LyingTool(im.Imaginer):
     """The tool lying flat on the table (its bar or tip in the table plane), the arm at
-    the imagination pose, the head gazing at the tool's middle."""
+    the imagination pose, the head gazing at the tool's middle (``Imaginer.pose``)."""
 
     region = (-0.55, -0.35, -0.30, -0.05)
 
@@ -67,12 +68,9 @@ class LyingTool(im.Imaginer):
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, (rp.T @ rot).reshape(-1))
         m.body_quat[body] = quat
-        mujoco.mj_forward(m, d)
-        gaze = im.gaze_at(np.array([x, y, TABLE_Z]))
-        self._set_eye_tilt(gaze.tilt_deg)
-        sc.set_posture(arm_deg=im.ARM_HOME_DEG, neck_deg=gaze.neck_deg)
-        mujoco.mj_forward(m, d)
-        return gaze
+        # then the imagination's own pose: the arm at view.arm_deg (the home pose, as here),
+        # the head gazing at the middle of the tool's geoms, the eye tilted with it
+        return super().pose(view)
 
 
 def describe_views(shape: str, closing: int = 0, with_hand: bool = False, lying=None) -> list[dict]:
@@ -110,6 +108,8 @@ def polygon(points) -> np.ndarray:
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__,
+                            formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     defaults = (im.TOOL_WITH_HAND, im.TOOL_OCCLUDED_BY_ROBOT)
     variants = [("default (tool alone, behind the robot's body)", {}),
                 ("tool alone, closing 15 px", {"closing": 15}),

@@ -11,10 +11,11 @@ sim-hand-trained network, its action-only baseline and the real-hand-trained ref
 then their means and spreads, and in how many (run, seed) pairs the sim network reaches
 the reference of the same seed.
 
-Run: ``python benchmarks/transfer_seeds.py REAL_RUN SIM_RUN [SIM_RUN ...] [--seeds N]``
+Run: ``python studies/transfer_seeds.py REAL_RUN SIM_RUN [SIM_RUN ...] [--seeds N]``
 (REAL_RUN: an ``icub-aff-sim import-published`` of the published dataset; SIM_RUN:
 ``reproduce`` runs of the paper config, one per campaign seed). Writes nothing into the
-runs (each is copied first).
+runs (each is copied first). About 10 s per simulated run at 5 seeds (43 s for 4 runs);
+findings: docs/studies/.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ from icub_aff_sim.learning.experiments import transfer_runs
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("real", type=Path, help="the imported real run (import-published)")
     parser.add_argument("sims", type=Path, nargs="+", help="simulated runs (reproduce), one per campaign seed")
     parser.add_argument("--seeds", type=int, default=5, help="learning seeds 0..N-1 (default 5, at least 2)")

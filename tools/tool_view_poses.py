@@ -17,7 +17,7 @@ of each tool's silhouette visible behind the robot's body (not used for the cons
 are chosen by these geometric criteria only, never by their descriptors. Prints the
 poses as the constant's Python source, and the search's yield.
 
-    python benchmarks/tool_view_poses.py [--count N] [--seed S] [--left-or-below] [--clear-of-body]
+    python tools/tool_view_poses.py [--count N] [--seed S] [--left-or-below] [--clear-of-body]
                                          [--min-visible F]
 
 (about 2 min; 16 min with --left-or-below; with both, 23-27 min per 12 poses)
@@ -56,7 +56,8 @@ def left_or_below(imaginer: im.Imaginer) -> bool:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--count", type=int, default=24)
     ap.add_argument("--seed", type=int, default=2017)
     ap.add_argument("--min-visible", type=float, default=0.0,
