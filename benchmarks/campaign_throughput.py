@@ -7,7 +7,7 @@ Run: ``python benchmarks/campaign_throughput.py [--repetitions 2] [--interleaved
 beside every figure: the machine's cores may be shared, and a busy machine makes the
 speedup over one worker meaningless.
 
-The yardstick, "bare physics of the same scenes" (issue 9): every trial of the campaign
+The yardstick, "bare physics of the same scenes": every trial of the campaign
 is run once more with ``mujoco.mj_step`` wrapped to record the physics state before its
 first step (``mjSTATE_INTEGRATION``: time, positions, velocities, actuator states,
 controls, warm start) and the control vector of every step; right after it (the model
@@ -21,10 +21,14 @@ process start or table writing. The campaign's ratio is that replay time over th
 campaign's whole wall time with one worker (scene builds included). Each campaign runs in
 a fresh process (``fresh_campaign``), as ``collect`` would.
 
-``--resting`` also prints the earlier, easier yardstick: ``mj_step`` of the resting
+``--resting`` also prints an easier yardstick: ``mj_step`` of the resting
 scene (arm at home, object placed) for each trial's simulated time. A resting scene's
 steps are cheaper than a trial's (no motion, few contacts), so that ratio understates
 the campaign. ``--physics-share`` times ``mj_step`` inside the trials themselves.
+
+About 2 min at the default 3 repetitions (144 trials) on 2 cores, under 1 min at
+``--repetitions 1``. Absolute times are printed for context only; the figures to compare
+across machines are the ratios.
 """
 
 from __future__ import annotations
@@ -247,7 +251,8 @@ def physics_share(config, limit: int) -> tuple[float, float, int, float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repetitions", type=int, default=3)
     parser.add_argument("--interleaved", type=int, default=0, metavar="N",
                         help="also time N trials against their replayed controls, alternated trial by trial")

@@ -6,6 +6,8 @@ processes build their scenes first and start stepping together (a barrier), so n
 steps alone while the other is still importing.
 
     python benchmarks/core_scaling.py [--steps N]
+
+About 15 s at the default 60,000 steps (two spawned processes each import MuJoCo).
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ def _at_once(ctx, k: int, n: int) -> list[float]:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=60_000)
     args = parser.parse_args()
     ctx = mp.get_context("spawn")

@@ -12,7 +12,9 @@ Measures, side by side in one run and on the same scenes and viewpoints:
 Prints silhouettes/s for both, the share of the full time spent beyond rendering
 (aim: under 25 %), and the wall time of ``imagine`` of the 10 shapes with the
 published views (aim: under 60 s on 2 cores), scene building included.
-Run: ``python benchmarks/imagination_throughput.py [--views published|N]``.
+Run: ``python benchmarks/imagination_throughput.py [--views published|N] [--repeats N]``.
+About 1 min with the published views and 3 repeats on 2 cores; ``--views 1 --repeats 1``
+checks it runs in about 20 s (the final ``imagine`` always renders the published views).
 """
 
 from __future__ import annotations
@@ -55,7 +57,8 @@ def bare_render(im: Imaginer, view) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--views", default="published")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()

@@ -15,7 +15,8 @@ hand views x 12 object views = 42,135 rows) it measures, in one process:
 
 Answers are asserted equal across paths. Aims: ours >= 10x faster than pgmpy's predict
 and than VariableElimination per row; evaluate on 42k rows < 2 s.
-Run: ``python benchmarks/network_speed.py [--per-row-sample 300]``.
+Run: ``python benchmarks/network_speed.py [--per-row-sample 300]``. About 30 s on 2 cores
+(the VariableElimination sample costs most: ``--per-row-sample 20`` for a quick look).
 """
 
 from __future__ import annotations
@@ -100,7 +101,8 @@ def timed(fn, repeat: int = 1):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--per-row-sample", type=int, default=300,
                         help="rows for the VariableElimination-per-row timing (default 300)")
     args = parser.parse_args()

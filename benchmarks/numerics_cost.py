@@ -6,7 +6,10 @@ none of the pinned variables (OpenBLAS, glibc's libm and NumPy choosing by CPU m
 alternating, each in a fresh run directory; prints trials per second of each and their
 ratio, with the load average beside it (a busy machine blurs small ratios).
 
-    python benchmarks/numerics_cost.py [--repetitions 1] [--rounds 3] [--workers 2]
+    python benchmarks/numerics_cost.py [--repetitions N] [--rounds N] [--workers N]
+
+Each campaign is a fresh ``collect`` of 48 trials per repetition: about 15 s with 2
+workers, so the defaults (1 repetition, 3 pairs) take about 1.5 min.
 """
 
 from __future__ import annotations
@@ -38,7 +41,8 @@ def _campaign(config: Path, workers: int, native: bool) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repetitions", type=int, default=1, help="of the paper design (48 trials each)")
     p.add_argument("--rounds", type=int, default=3, help="pinned/native pairs, alternating")
     p.add_argument("--workers", type=int, default=2)

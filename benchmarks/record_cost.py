@@ -1,10 +1,11 @@
 """Cost of ``collect --record``: the same campaign with and without per-step trajectories.
 
-Run: ``python benchmarks/record_cost.py [--repetitions 1] [--rounds 2]``. Uses the paper's
+Run: ``python benchmarks/record_cost.py [--repetitions N] [--rounds N]``. Uses the paper's
 design (6 manipulators x 2 objects x 4 actions) with fewer repetitions, one worker; the
 two campaigns alternate ``--rounds`` times and the fastest of each is compared (this
 machine is shared: the fastest round is the least disturbed). Checks that both give the
-same trials table and that every trajectory ends at its trial's final position.
+same trials table and that every trajectory ends at its trial's final position. About
+1.5 min at the defaults (1 repetition: 48 trials, 2 pairs) on one core.
 """
 
 from __future__ import annotations
@@ -54,7 +55,8 @@ def observer_time(config, count: int = 12) -> tuple[float, float, int]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repetitions", type=int, default=1)
     parser.add_argument("--rounds", type=int, default=2)
     args = parser.parse_args()

@@ -1,67 +1,53 @@
-"""Transfer from a simulated run to the real robot's: how long it takes, and what limits it.
+"""Transfer speed: ``transfer_runs(SIM, REAL)`` cold against warm, side by side in one run.
 
-Times ``transfer_runs(SIM, REAL)`` cold (a copy of SIM without the networks of the
-transfer: 2 of SIM's networks reused, B's two trained) and warm (every network reused),
-against the aim of < 10 s; then swaps the views of the two runs to separate the two
-things a sim-to-real transfer rests on:
+Cold: a scratch copy of SIM without the transfer's files (``transfer-*``, ``real``), so
+the transfer trains its two networks (SIM's own two are reused); warm: the same call
+again, every network reused. Both alternate ``--repeats`` times (the cold copy made
+afresh each time, outside the timing) and the fastest of each is kept (the machine may be shared: the fastest is the least disturbed).
+Prints both and the ratio cold / warm: what the reuse of trained networks saves.
 
-- SIM's trials with REAL's views: the simulated effects, as if our silhouettes were the
-  robot's. If this reaches the real-hand-trained figure, the effects are good enough
-  and the descriptors are what limits the transfer.
-- REAL's trials with SIM's views: the robot's own effects, seen through our silhouettes.
-
-Prints, for each, the accuracy per axis of the hand-trained network on REAL's tool rows
-beside its action-only baseline, and the draw selection on REAL's tools.
-Run: ``python benchmarks/transfer_speed.py SIM_RUN REAL_RUN`` (REAL_RUN: an
-``icub-aff-sim import-published`` of the published dataset).
+Run: ``python benchmarks/transfer_speed.py SIM_RUN REAL_RUN [--repeats 2]`` (SIM_RUN: a
+``make reproduce`` run; REAL_RUN: an ``icub-aff-sim import-published`` of the published
+dataset). Writes nothing into either run. About 10 s per repeat on 2 cores.
 """
 
 from __future__ import annotations
 
+import argparse
 import shutil
 import tempfile
 import time
 from pathlib import Path
 
-from _runs import scratch_copy, sim_and_real
 from icub_aff_sim.learning.experiments import transfer_runs
 
-AIM_SECONDS = 10.0
 
-
-def _line(name: str, r: dict) -> str:
-    acc, base = r["accuracy"]["hand_tool"], r["baseline_action_only"]["hand_tool"]
-    draw = r["selection"]["hand_tool"]["draw"]
-    order = " ".join(f"{t} {draw[t]:.2f}" for t in ("stick", "hook", "rake") if t in draw)
-    return (f"{name:<34} hand->tool {100 * acc:5.1f}% (action-only {100 * base:5.1f}%, "
-            f"gain {100 * (acc - base):+5.1f}); draw selection {order}")
-
-
-def main() -> None:
-    args = sim_and_real(__doc__)
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("sim", type=Path, help="a simulated run (make reproduce)")
+    parser.add_argument("real", type=Path, help="the imported real run (import-published)")
+    parser.add_argument("--repeats", type=int, default=2, help="cold/warm pairs (default 2)")
+    args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be at least 1, got {args.repeats}")
+    cold, warm = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        a = scratch_copy(args.sim, tmp, "transfer-*", "real")
-        t = time.perf_counter()
-        cold = transfer_runs(a, args.real)
-        t_cold = time.perf_counter() - t
-        t = time.perf_counter()
-        transfer_runs(a, args.real)
-        t_warm = time.perf_counter() - t
-        print(f"transfer {args.sim} -> {args.real}: cold {t_cold:.2f} s, warm {t_warm:.2f} s "
-              f"(aim < {AIM_SECONDS:g} s: {'met' if max(t_cold, t_warm) < AIM_SECONDS else 'NOT met'})")
-        print(_line("sim trials, sim views (as is)", cold))
-        ref = dict(cold, accuracy=cold["reference"],
-                   baseline_action_only=cold["reference_baseline_action_only"],
-                   selection=cold["reference_selection"])
-        print(_line("real trials, real views (reference)", ref))
-        for name, trials, views in (("sim trials, real views", args.sim, args.real),
-                                    ("real trials, sim views", args.real, args.sim)):
-            run = tmp / name.replace(" ", "_").replace(",", "")
-            shutil.copytree(Path(trials) / "trials", run / "trials")
-            shutil.copytree(Path(views) / "views", run / "views")
-            print(_line(name, transfer_runs(run, args.real)))
+        for i in range(args.repeats):
+            copy = Path(tmp) / f"sim-{i}"
+            shutil.copytree(args.sim, copy, ignore=shutil.ignore_patterns("transfer-*", "real"))
+            t = time.perf_counter()
+            transfer_runs(copy, args.real)
+            cold.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            transfer_runs(copy, args.real)
+            warm.append(time.perf_counter() - t)
+            shutil.rmtree(copy)
+    c, w = min(cold), min(warm)
+    print(f"transfer {args.sim} -> {args.real}, fastest of {args.repeats}: cold {c:.2f} s, "
+          f"warm {w:.2f} s; cold / warm {c / w:.1f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
