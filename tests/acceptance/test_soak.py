@@ -1,0 +1,65 @@
+"""The physics soak: experiments/soak.toml (the paper's design with every noise widened,
+2,016 trials) collected with two workers gives at most 0.5 % unstable trials, no error,
+no object off the table, no ok push that moves the object toward the robot, and no
+non-ok row with a finite effect (they record NaN). About 10 min on 2 cores."""
+
+import math
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from icub_aff_sim.config import load_config
+from icub_aff_sim.pipeline.campaign import run_campaign
+from icub_aff_sim.storage.schema import read_trials
+
+SOAK = Path(__file__).parents[2] / "experiments" / "soak.toml"
+#: The soak's bound on unstable trials (experiments/soak.toml).
+MAX_UNSTABLE = 0.005
+#: An ok push that brings the object this much closer to the robot is a glitch [m].
+PUSH_TOWARD_ROBOT = 0.05
+
+
+def soak_problems(rows: list[dict], expected: int) -> list[str]:
+    """What is wrong with a soak's trial rows, one line each (none: it passes)."""
+    problems = []
+    ids = [r["trial_id"] for r in rows]
+    if len(ids) != expected or len(set(ids)) != expected:
+        problems.append(f"{len(ids)} rows, {len(set(ids))} unique trial ids of {expected}")
+    counts = Counter(r["status"] for r in rows)
+    if counts["unstable"] > MAX_UNSTABLE * len(rows):
+        problems.append(f"{counts['unstable']} unstable of {len(rows)} "
+                        f"(at most {100 * MAX_UNSTABLE:.1f} %)")
+    problems += [f"{r['trial_id']}: error: {r['reason'][:160]}" for r in rows
+                 if r["status"] == "error"]
+    problems += [f"{r['trial_id']}: {r['reason'][:160]}" for r in rows
+                 if "left the table" in r["reason"]]
+    problems += [f"{r['trial_id']}: an ok push moved the object {100 * r['dx']:.1f} cm toward "
+                 "the robot" for r in rows
+                 if r["status"] == "ok" and r["action"] == "push" and r["dx"] > PUSH_TOWARD_ROBOT]
+    problems += [f"{r['trial_id']}: {r['status']} with a finite effect" for r in rows
+                 if r["status"] != "ok" and not (math.isnan(r["dx"]) and math.isnan(r["dy"]))]
+    return problems
+
+
+def test_the_check_finds_what_it_should():
+    ok = {"status": "ok", "reason": "", "action": "draw", "dx": 0.04, "dy": 0.0}
+    rows = [dict(ok, trial_id=f"t{i}") for i in range(300)]
+    assert soak_problems(rows, 300) == []
+    bad = rows[:296] + [
+        dict(ok, trial_id="u1", status="unstable", dx=math.nan, dy=math.nan),
+        dict(ok, trial_id="u2", status="unstable", dx=0.01, dy=math.nan),
+        dict(ok, trial_id="p", action="push", dx=0.08),
+        dict(ok, trial_id="t0", reason="the object left the table"),
+    ]
+    found = soak_problems(bad, 300)
+    assert len(found) == 5, found  # a repeated id, 2 unstable of 300, u2's dx, the push, the table
+
+
+@pytest.mark.slow
+def test_the_soak_is_stable(tmp_path):
+    config = load_config(SOAK)
+    run_campaign(config, tmp_path, workers=2, progress=False)
+    rows = read_trials(tmp_path).to_pylist()
+    assert len(rows) == 2016
+    assert soak_problems(rows, 2016) == []
