@@ -3,8 +3,8 @@
 What it fits: one scale factor per kind of manipulator (hands, tools) that multiplies
 that kind's noise magnitudes, which keep the proportions of SHAPES below (the physical
 sources and their relative sizes, from the evidence in experiments/paper.toml). The
-target is the median over cells and both axes of (sim sd / real sd) = 1 (docs/reference.md
-section 8; fidelity.spread_ratios), found by bisection on log(scale). The kinds do not
+target is the median over cells and both axes of (sim sd / real sd) = 1 (section 8
+of docs/reference.md; fidelity.spread_ratios), found by bisection on log(scale). The kinds do not
 share a magnitude (hand trials read only the hand half of each pair, tool trials only
 the tool half and the grasp), so each is fitted on its own manipulators' trials alone.
 Every iteration also counts the cells whose means agree and the trial statuses (an

@@ -1,6 +1,6 @@
 """Tool views: which way of seeing the held tools matches the real robot's silhouettes?
 
-The real stick's, rake's and hook's descriptors (docs/reference.md section 4) come from the
+The real stick's, rake's and hook's descriptors (section 4 of docs/reference.md) come from the
 2016 iCub tool dataset's camera segmentations. Ours are renders from the left eye. This
 script renders the published number of views (13) of each tool under each variant
 below, at the paper's seed, and prints per tool the means of the five shape descriptors
