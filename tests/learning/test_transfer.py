@@ -309,7 +309,7 @@ def test_the_robots_stick_wedges_read_as_a_curled_hand(real_run):
     left: nu30 > 0) with every object view, the 6 vertical ones with none. That is the
     stick's 0.54 against the 0 of 20 draws it made, and why silhouettes like the robot's
     put a stick's draw selection near 0.54 whatever it measured (issue 7;
-    benchmarks/oracle_views.py)."""
+    studies/oracle_views.py)."""
     data = learning_data(real_run, write_cache=False)
     net = trained_network(real_run, "hand_100", data.hand, None)
     views = load_views(real_run)
