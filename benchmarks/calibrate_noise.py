@@ -42,7 +42,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from icub_aff_sim.analysis.fidelity import fidelity, spread_summary  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
-from icub_aff_sim.pipeline.campaign import _local, trial_specs  # noqa: E402
+from icub_aff_sim.pipeline.campaign import trial_specs  # noqa: E402
+from icub_aff_sim.pipeline.executors import run_local  # noqa: E402
 from icub_aff_sim.storage.schema import trials_table, write_trials_part  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -85,7 +86,7 @@ def evaluate(config, kind: str, noise, repetitions: int, workers: int) -> dict:
     specs = [s for s in trial_specs(config)
              if s.manipulator in KINDS[kind] and s.repetition < repetitions]
     start = time.perf_counter()
-    rows = list(_local(specs, noise, workers))
+    rows = list(run_local(specs, noise, workers))
     seconds = time.perf_counter() - start
     if OUT is not None:
         write_trials_part(trials_table(rows), OUT / "trials" / "part-0.parquet")

@@ -18,7 +18,8 @@ from ..models.catalog import ToolCatalog
 from ..sim.trial import TrialRunner, draw_noise
 from ..storage.rundir import as_run
 from . import signals
-from .campaign import init_pool_worker, init_worker, scene_batches, trial_specs
+from .campaign import trial_specs
+from .executors import init_pool_worker, init_worker, scene_batches
 
 
 def _nudged_runner(noise, catalog):
