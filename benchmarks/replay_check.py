@@ -19,7 +19,8 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from icub_aff_sim.pipeline.replay import read_video, replay_trial  # noqa: E402
+from icub_aff_sim.pipeline.film import read_video  # noqa: E402
+from icub_aff_sim.pipeline.replay import replay_trial  # noqa: E402
 from icub_aff_sim.storage.schema import read_trials  # noqa: E402
 
 #: (manipulator, action) pairs: every manipulator twice, every action three times.

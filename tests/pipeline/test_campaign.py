@@ -48,8 +48,9 @@ def test_reference_run_is_complete_and_ok(reference, tmp_path):
     assert reference.num_rows == 4
     assert set(reference.column("status").to_pylist()) == {"ok"}
     rows = {r["trial_id"]: r for r in reference.to_pylist()}
-    # with the robot's own noise (issue 12) this seed's rake draw lands short of the object:
-    # a full simulation, not an effect to pin (tests/test_trial.py pins the directions)
+    # with the robot's own noise (docs/calibration/noise.md) this seed's rake draw lands short
+    # of the object: a full simulation, not an effect to pin (tests/sim/test_trial.py pins the
+    # directions)
     assert rows["rake-ylego-draw-000"]["sim_time"] > 5.0
     assert rows["straight-ylego-tapFromLeft-000"]["dy"] > 0.05
 

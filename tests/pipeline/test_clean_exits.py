@@ -117,7 +117,7 @@ def test_interrupted_collect_saves_what_it_has_and_says_how_to_resume(sig, statu
                             stderr=subprocess.PIPE, text=True)
     # the driver runs trials from its first second (the spawned worker joins ~2 s later):
     # after 8 s some trials are done and, at the 5-10 trials/s of 2 workers on 2 cores,
-    # most of the 192 are not (the 25 s of session 3 let a faster VM finish them all)
+    # most of the 192 are not (at 25 s a faster VM finishes them all)
     time.sleep(8)
     os.killpg(proc.pid, sig)
     out, err = proc.communicate(timeout=60)

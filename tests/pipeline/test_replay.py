@@ -17,9 +17,14 @@ import pytest
 from icub_aff_sim.cli import main
 from icub_aff_sim.config import load_config, parse_config
 from icub_aff_sim.core.progress import Progress
-from icub_aff_sim.pipeline.campaign import NOT_ATTEMPTED, run_campaign
-from icub_aff_sim.pipeline.replay import read_video
-from icub_aff_sim.storage.schema import read_trajectories, read_trials, recorded_trial_ids
+from icub_aff_sim.pipeline.campaign import run_campaign
+from icub_aff_sim.pipeline.film import read_video
+from icub_aff_sim.storage.schema import (
+    NOT_ATTEMPTED,
+    read_trajectories,
+    read_trials,
+    recorded_trial_ids,
+)
 
 ROOT = Path(__file__).parents[2]
 SMOKE = ROOT / "experiments" / "smoke.toml"

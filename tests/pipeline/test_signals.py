@@ -32,7 +32,7 @@ TRIALS = 8
 #: The smoke campaign's trials as a full run makes them (trial id -> [.., .., dx, dy, ..]).
 GOLDEN = json.loads((ROOT / "tests" / "data" / "regress_smoke.json").read_text())["trials"]
 #: Effects of other numerics than the pinned ones differ this much at most [m]
-#: (tests/test_noise.py: contacts amplify last-bit differences).
+#: (tests/sim/test_noise.py: contacts amplify last-bit differences).
 UNPINNED_EFFECT_TOLERANCE = 0.17
 RESUME = "run the same command again to resume"
 
@@ -212,7 +212,7 @@ def _rows_are_a_full_runs(out: Path) -> int:
 
 def test_sighup_while_trials_are_buffered_writes_them_and_says_so(tmp_path):
     """The terminal of a campaign started without nohup closes: the trials held for the
-    next part file are written, one line, exit 129 (they were lost without a word)."""
+    next part file are written, one line, exit 129 (not lost without a word)."""
     out = tmp_path / "run"
     proc = _start("collect", out, ICUB_AFF_SIM_FLUSH_EVERY="1000")  # all held in memory
     status, err = _stop_at(proc, signal.SIGHUP, "collect: 2/8", out)

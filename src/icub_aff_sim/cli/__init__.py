@@ -793,7 +793,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4
     """
-    from ..pipeline.replay import check_video_path, replay_trial, run_config, stored_trial
+    from ..pipeline.film import check_video_path
+    from ..pipeline.replay import replay_trial, run_config, stored_trial
     from ..storage.rundir import check_output_file
 
     run = _run(args.run)

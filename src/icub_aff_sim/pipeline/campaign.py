@@ -15,7 +15,7 @@
   skipped, so every trial id ends up in exactly one row. Ctrl-C, SIGTERM or SIGHUP
   (signals.py) at any moment write the finished trials first, then end with one line
   (Interrupted: how many trials RUN holds, and to run the command again).
-- With ``record``, each trial's per-step trajectory (trajectory.py, 25 Hz) goes to
+- With ``record``, each trial's per-step trajectory (sim/trajectory.py, 25 Hz) goes to
   ``RUN/trajectories/part-*.parquet``, written just before the trial rows of the same
   trials, so a trial row always has its trajectory; a rerun with ``record`` also
   records the trials already in RUN without one (re-simulated: the rows are equal).

@@ -103,7 +103,7 @@ def _clips_section(run: RunDir) -> list[str]:
 
 def draw_success(trials) -> dict[str, dict]:
     """Per manipulator: the fraction of ok draw trials that moved the object >= 2.5 cm
-    closer (evaluation.measured_success_counts, the draw row)."""
+    closer (learning.metrics.measured_success_counts, the draw row)."""
     from ..learning.metrics import measured_success_counts
 
     draws = measured_success_counts(trials).get("draw", {})
