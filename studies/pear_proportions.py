@@ -4,11 +4,7 @@ For each (widest radius, length, neck) of the pear's profile, renders the lying 
 views (12 per seed, the imagination's plan) and compares them with the real run's
 pear views: the aspect ratio of each silhouette (minor over major axis of its second
 moments, from nu20, nu11, nu02) by a two-sample KS test, and the five descriptor means
-<<<<<<< HEAD:studies/pear_proportions.py
-in published sds (docs/reference.md section 4). With ``--transfer RUN``, also the sim-hand-
-=======
 in published sds (section 4 of docs/reference.md). With ``--transfer RUN``, also the sim-hand-
->>>>>>> bench:studies/pear_proportions.py
 trained network's accuracy on the real robot's tool rows (``transfer``'s hand -> tool)
 when RUN's views of the pear are replaced by these (the first seed's: 2017, the
 paper's, by default): a copy of RUN's trials with the new views, so it measures the
@@ -41,11 +37,7 @@ from icub_aff_sim.storage.schema import read_views, write_views
 from icub_aff_sim.vision import imagination
 
 DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
-<<<<<<< HEAD:studies/pear_proportions.py
-#: published sds of the pear's descriptors (docs/reference.md section 4)
-=======
 #: published sds of the pear's descriptors (section 4 of docs/reference.md)
->>>>>>> bench:studies/pear_proportions.py
 PEAR_SD = (0.009, 0.100, 0.044, 0.091, 0.036)
 
 
