@@ -181,7 +181,7 @@ def test_an_unexpected_os_error_is_one_line(monkeypatch, capsys):
         """
         raise PermissionError(errno.EACCES, "Permission denied", "/srv/runs/x")
 
-    monkeypatch.setattr(cli, "_cmd_numerics", refused)
+    monkeypatch.setattr("icub_aff_sim.cli.system._cmd_numerics", refused)
     assert main(["numerics"]) == 2
     assert one_error_line(capsys, "numerics") == (
         "icub-aff-sim numerics: error: /srv/runs/x: permission denied; make it writable for "
