@@ -1,6 +1,7 @@
-"""The ``icub-aff-sim`` command: one subcommand per stage.
+"""The ``icub-aff-sim`` command: main, its exit statuses, stops and checks of the process.
 
-Every IcubAffSimError becomes one line on stderr and exit status 2; a run whose
+One subcommand per stage, each group of them in its own module (parser.py assembles
+them). Every IcubAffSimError becomes one line on stderr and exit status 2; a run whose
 work partly failed (some views could not be rendered) exits 3 after writing the rest.
 """
 
