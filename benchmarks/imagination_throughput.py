@@ -29,11 +29,13 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from icub_aff_sim.core.io import atomic_write_bytes  # noqa: E402
+from icub_aff_sim.pipeline.imagine import imagine  # noqa: E402
 from icub_aff_sim.vision import (
     features,  # noqa: E402
-    imagination,
+    silhouette,
 )
-from icub_aff_sim.vision.imagination import Imaginer, imagine, view_plan  # noqa: E402
+from icub_aff_sim.vision.silhouette import Imaginer  # noqa: E402
+from icub_aff_sim.vision.view_plan import view_plan  # noqa: E402
 
 SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego", "lemon", "wball"]
 
@@ -45,7 +47,7 @@ def bare_render(im: Imaginer, view) -> None:
     im.pose(view)
     im.renderer.update_scene(im.scene.data, camera=im.camera)
     im.renderer.render()
-    if im.is_hand and imagination.HAND_WRIST_CUT_M > 0:
+    if im.is_hand and silhouette.HAND_WRIST_CUT_M > 0:
         im.renderer.disable_segmentation_rendering()
         im.renderer.enable_depth_rendering()
         im.renderer.update_scene(im.scene.data, camera=im.camera)

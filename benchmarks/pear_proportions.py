@@ -30,8 +30,9 @@ from scipy.stats import ks_2samp
 
 from icub_aff_sim.learning.experiments import transfer_runs
 from icub_aff_sim.models import assets, props
+from icub_aff_sim.pipeline.imagine import imagine
 from icub_aff_sim.storage.schema import read_views, write_views
-from icub_aff_sim.vision import imagination
+from icub_aff_sim.vision import view_plan
 
 DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
 #: published sds of the pear's descriptors (docs/reference.md section 4)
@@ -51,18 +52,18 @@ def render(radius: float, length: float, neck: float, seeds: list[int]) -> pd.Da
         for f in assets.objects_dir().glob("*.xml"):
             shutil.copy(f, tmp / f.name)
         (tmp / "pear.xml").write_text(props.object_xml(spec))
-        orig_dir, orig_lying = assets.objects_dir, dict(imagination.OBJECTS_LYING)
+        orig_dir, orig_lying = assets.objects_dir, dict(view_plan.OBJECTS_LYING)
         assets.objects_dir = lambda: tmp
-        imagination.OBJECTS_LYING["pear"] = radius
+        view_plan.OBJECTS_LYING["pear"] = radius
         try:
             rows = []
             for seed in seeds:
-                res = imagination.imagine(["pear"], seed=seed, progress=False)
+                res = imagine(["pear"], seed=seed, progress=False)
                 rows += [{**r, "seed": seed} for r in res.rows]
         finally:
             assets.objects_dir = orig_dir
-            imagination.OBJECTS_LYING.clear()
-            imagination.OBJECTS_LYING.update(orig_lying)
+            view_plan.OBJECTS_LYING.clear()
+            view_plan.OBJECTS_LYING.update(orig_lying)
     finally:
         shutil.rmtree(tmp)
     return pd.DataFrame(rows)

@@ -1,14 +1,14 @@
-"""The arm poses of the tool views held toward the eye (``imagination.TOOL_TOWARD_EYE_POSES``).
+"""The arm poses of the tool views held toward the eye (``view_plan.TOOL_TOWARD_EYE_POSES``).
 
 A seeded search in the arm's joint space: left arm joints drawn uniformly within the
 model's ranges, the head at the logged joints, kept when the held stick's shaft points
-within ``imagination.TOOL_TOWARD_EYE_DEG`` of the left eye
-(``imagination.tool_line_of_sight``), no part of it nearer the eye than
-``imagination.TOOL_EYE_CLEARANCE_M``, and each of stick, rake and hook then rendered
+within ``view_plan.TOOL_TOWARD_EYE_DEG`` of the left eye
+(``view_plan.tool_line_of_sight``), no part of it nearer the eye than
+``view_plan.TOOL_EYE_CLEARANCE_M``, and each of stick, rake and hook then rendered
 whole (in the image, not clipped by its border) with the head gazing at it; with
 ``--left-or-below``, only poses whose working end is seen left of the fist or below it;
 with ``--clear-of-body``, only poses where no tool reaches into the robot's body
-(``imagination.tool_in_robot``) and each tool, also where the body hides it, lies whole
+(``view_plan.tool_in_robot``) and each tool, also where the body hides it, lies whole
 in the image (the constant: ``--left-or-below --clear-of-body --count 12``, seeds 2017
 then 2018; without ``--clear-of-body`` 20 of 24 poses held the tool through the chest);
 with ``--min-visible F``, only poses that leave at least F
@@ -35,12 +35,20 @@ import numpy as np  # noqa: E402
 
 from icub_aff_sim.models.postures import ARM_JOINTS  # noqa: E402
 from icub_aff_sim.sim.scene import ROBOT  # noqa: E402
-from icub_aff_sim.vision import imagination as im  # noqa: E402
+from icub_aff_sim.vision import features, silhouette  # noqa: E402
+from icub_aff_sim.vision.view_plan import (  # noqa: E402
+    TOOL_EYE_CLEARANCE_M,
+    TOOL_TOWARD_EYE_DEG,
+    TOOL_TOWARD_EYE_POSES_FILE,
+    View,
+    tool_in_robot,
+    tool_line_of_sight,
+)
 
 TOOLS = ("stick", "rake", "hook")
 
 
-def left_or_below(imaginer: im.Imaginer) -> bool:
+def left_or_below(imaginer: silhouette.Imaginer) -> bool:
     """Whether, in the view just rendered, the tool's working end is seen left of its
     fist end (shaft across the image) or below it (shaft up and down)."""
     sc = imaginer.scene
@@ -63,15 +71,15 @@ def main() -> None:
                     help="least share of each tool's silhouette the robot's body must leave visible")
     ap.add_argument("--clear-of-body", action="store_true",
                     help="keep only poses where no tool reaches into the robot's body "
-                         "(imagination.tool_in_robot) and each tool is whole in the image even where the body hides it")
+                         "(view_plan.tool_in_robot) and each tool is whole in the image even where the body hides it")
     ap.add_argument("--left-or-below", action="store_true",
                     help="keep only poses whose working end is seen left of the fist when the shaft runs "
                          "across the image, below it when it runs up and down")
     args = ap.parse_args()
-    imaginers = {t: im.Imaginer(t) for t in TOOLS}
-    im.TOOL_OCCLUDED_BY_ROBOT = False
-    bare = {t: im.Imaginer(t) for t in TOOLS}  # the whole tool, for the share the body hides
-    im.TOOL_OCCLUDED_BY_ROBOT = True
+    imaginers = {t: silhouette.Imaginer(t) for t in TOOLS}
+    silhouette.TOOL_OCCLUDED_BY_ROBOT = False
+    bare = {t: silhouette.Imaginer(t) for t in TOOLS}  # the whole tool, for the share the body hides
+    silhouette.TOOL_OCCLUDED_BY_ROBOT = True
     stick = imaginers["stick"].scene
     m = stick.model
     ids = [m.joint(ROBOT + j).id for j in ARM_JOINTS]
@@ -82,19 +90,19 @@ def main() -> None:
         while len(kept) < args.count:
             q = tuple(float(round(v, 1)) for v in rng.uniform(lo, hi))
             drawn += 1
-            angle, near = im.tool_line_of_sight(stick, q)
-            if angle > im.TOOL_TOWARD_EYE_DEG or near < im.TOOL_EYE_CLEARANCE_M:
+            angle, near = tool_line_of_sight(stick, q)
+            if angle > TOOL_TOWARD_EYE_DEG or near < TOOL_EYE_CLEARANCE_M:
                 continue
             aimed += 1
-            view = im.View(index=0, arm_deg=q, label="toward the eye")
+            view = View(index=0, arm_deg=q, label="toward the eye")
             seen = []
             for t in TOOLS:  # the stick first: most poses fail on it already
                 rv = next(imaginers[t].views([view]))
                 if rv.error is not None or (t == "stick" and args.left_or_below
                                             and not left_or_below(imaginers["stick"])):
                     break
-                if args.clear_of_body and (im.tool_in_robot(imaginers[t].scene) > 0
-                                           or im.features.touches_border(bare[t].render(view))):
+                if args.clear_of_body and (tool_in_robot(imaginers[t].scene) > 0
+                                           or features.touches_border(bare[t].render(view))):
                     break
                 if args.min_visible > 0:
                     seen.append(rv.mask.sum() / max(1, bare[t].render(view).sum()))
@@ -110,8 +118,8 @@ def main() -> None:
             imaginer.close()
     print(f"# {drawn} poses drawn, {aimed} aimed at the eye, {len(kept)} kept "
           f"({time.perf_counter() - start:.0f} s)")
-    print(f"# the rows of src/icub_aff_sim/data/{im.TOOL_TOWARD_EYE_POSES_FILE} "
-          "(imagination.TOOL_TOWARD_EYE_POSES):")
+    print(f"# the rows of src/icub_aff_sim/data/{TOOL_TOWARD_EYE_POSES_FILE} "
+          "(view_plan.TOOL_TOWARD_EYE_POSES):")
     print(",".join(ARM_JOINTS) + ",shaft_to_eye_deg,nearest_m")
     for q, angle, near, visible in kept:
         seen = "" if np.isnan(visible) else f"  # {visible:.2f} seen"

@@ -6,9 +6,9 @@ script renders the published number of views (13) of each tool under each varian
 below, at the paper's seed, and prints per tool the means of the five shape descriptors
 with their distance in published sd, and the count within 1 sd (of 15 per variant):
 
-- default: the tool views of ``imagination.view_plan`` (held over the trials' tool
+- default: the tool views of ``view_plan.view_plan`` (held over the trials' tool
   region, or up toward the eye: ``TOOL_OVER_TABLE_SHARE``, ``TOOL_TOWARD_EYE_POSES``),
-  alone in the mask, behind the robot's body (``imagination.TOOL_OCCLUDED_BY_ROBOT``);
+  alone in the mask, behind the robot's body (``silhouette.TOOL_OCCLUDED_BY_ROBOT``);
 - closing N: the same mask closed by an N px disc;
 - with hand, closing N: the fist in the silhouette (``TOOL_WITH_HAND``), closed by N px
   (``TOOL_CLOSING_PX``: the camera segmentation merging fist and shaft);
@@ -32,16 +32,19 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from icub_aff_sim.analysis.fidelity import SHAPE_DESCRIPTORS, published_descriptors  # noqa: E402
+from icub_aff_sim.models import eye  # noqa: E402
+from icub_aff_sim.models.postures import ARM_HOME_DEG  # noqa: E402
 from icub_aff_sim.sim.scene import ROBOT, TABLE_Z  # noqa: E402
-from icub_aff_sim.vision import features  # noqa: E402
-from icub_aff_sim.vision import imagination as im  # noqa: E402
+from icub_aff_sim.vision import features, silhouette  # noqa: E402
+from icub_aff_sim.vision.gaze import gaze_at  # noqa: E402
+from icub_aff_sim.vision.view_plan import View, published_view_count, view_plan  # noqa: E402
 
 TOOLS = ("stick", "rake", "hook")
 SEED = 2017  # experiments/paper.toml
 PUBLISHED = published_descriptors()
 
 
-class LyingTool(im.Imaginer):
+class LyingTool(silhouette.Imaginer):
     """The tool lying flat on the table (its bar or tip in the table plane), the arm at
     the imagination pose, the head gazing at the tool's middle."""
 
@@ -50,7 +53,7 @@ class LyingTool(im.Imaginer):
     def pose(self, view):
         sc = self.scene
         m, d = sc.model, sc.data
-        sc.set_posture(arm_deg=im.ARM_HOME_DEG, neck_deg=im.eye.LOGGED_NECK_DEG)
+        sc.set_posture(arm_deg=ARM_HOME_DEG, neck_deg=eye.LOGGED_NECK_DEG)
         mujoco.mj_forward(m, d)
         body = m.body(f"{ROBOT}{self.shape}/tool").id
         parent = m.body_parentid[body]
@@ -68,23 +71,23 @@ class LyingTool(im.Imaginer):
         mujoco.mju_mat2Quat(quat, (rp.T @ rot).reshape(-1))
         m.body_quat[body] = quat
         mujoco.mj_forward(m, d)
-        gaze = im.gaze_at(np.array([x, y, TABLE_Z]))
+        gaze = gaze_at(np.array([x, y, TABLE_Z]))
         self._set_eye_tilt(gaze.tilt_deg)
-        sc.set_posture(arm_deg=im.ARM_HOME_DEG, neck_deg=gaze.neck_deg)
+        sc.set_posture(arm_deg=ARM_HOME_DEG, neck_deg=gaze.neck_deg)
         mujoco.mj_forward(m, d)
         return gaze
 
 
 def describe_views(shape: str, closing: int = 0, with_hand: bool = False, lying=None) -> list[dict]:
-    im.TOOL_WITH_HAND = with_hand
-    im.TOOL_OCCLUDED_BY_ROBOT = lying is None
+    silhouette.TOOL_WITH_HAND = with_hand
+    silhouette.TOOL_OCCLUDED_BY_ROBOT = lying is None
     if lying is None:
-        imaginer = im.Imaginer(shape)
-        plan = im.view_plan(shape, "published", SEED)
+        imaginer = silhouette.Imaginer(shape)
+        plan = view_plan(shape, "published", SEED)
     else:
         LyingTool.region = lying
         imaginer = LyingTool(shape)
-        plan = [im.View(index=i, label="lying") for i in range(im.published_view_count(shape))]
+        plan = [View(index=i, label="lying") for i in range(published_view_count(shape))]
     imaginer.closing = closing
     try:
         return [rv.descriptors for rv in imaginer.views(plan) if rv.error is None]
@@ -110,7 +113,7 @@ def polygon(points) -> np.ndarray:
 
 
 def main() -> None:
-    defaults = (im.TOOL_WITH_HAND, im.TOOL_OCCLUDED_BY_ROBOT)
+    defaults = (silhouette.TOOL_WITH_HAND, silhouette.TOOL_OCCLUDED_BY_ROBOT)
     variants = [("default (tool alone, behind the robot's body)", {}),
                 ("tool alone, closing 15 px", {"closing": 15}),
                 ("tool alone, closing 31 px", {"closing": 31}),
@@ -131,7 +134,7 @@ def main() -> None:
             print(f"{name}: {total} of 15 tool means within 1 published sd")
             print("\n".join(lines), flush=True)
     finally:
-        im.TOOL_WITH_HAND, im.TOOL_OCCLUDED_BY_ROBOT = defaults
+        silhouette.TOOL_WITH_HAND, silhouette.TOOL_OCCLUDED_BY_ROBOT = defaults
     print("drawn shapes (120 px long, centred), for scale:")
     for name, pts in [("triangle 1:4", [(100, 105), (100, 135), (220, 120)]),
                       ("trapezoid 100 px, ends 30 and 4 px", [(110, 105), (110, 135), (210, 122), (210, 118)])]:

@@ -370,7 +370,7 @@ def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:
     """The views and image size of an ``[imagination]`` table."""
     where = _table(source, "imagination", img, {"views", "size"})
     views = img.get("views", 12)
-    if views != "published":  # the published view list of each shape (imagination.view_plan)
+    if views != "published":  # the published view list of each shape (view_plan.view_plan)
         if isinstance(views, str):
             raise ConfigError(f"{where} views must be a count or \"published\", got {views!r}")
         views = _int(f"{where} views", views, 1, MAX_VIEWS,

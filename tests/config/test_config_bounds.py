@@ -258,7 +258,7 @@ def test_noise_options_are_refused_by_the_parser(flag, value, tmp_path, capsys):
 
 def test_the_library_checks_the_same_limits(tmp_path):
     from icub_aff_sim.vision.features import MAX_SMOOTH, load_mask
-    from icub_aff_sim.vision.imagination import check_views
+    from icub_aff_sim.vision.view_plan import check_views
 
     assert check_views(MAX_VIEWS) == MAX_VIEWS
     with pytest.raises(ConfigError, match=f"--views must be at most {MAX_VIEWS:,}"):

@@ -289,14 +289,14 @@ def test_transfer_refuses_a_train_run_it_cannot_write_before_training(damage, me
 @pytest.mark.parametrize("loop", ["views", "views/pear"])
 def test_imagine_refuses_a_symlink_loop_in_views_before_rendering(loop, tmp_path, monkeypatch,
                                                                   capsys):
-    from icub_aff_sim.vision import imagination
+    from icub_aff_sim.pipeline import imagine
 
     run = tmp_path / "run"
     run.mkdir()
     if loop != "views":
         (run / "views").mkdir()
     (run / loop).symlink_to(Path(loop).name)
-    refuse_work(monkeypatch, imagination, "imagine")
+    refuse_work(monkeypatch, imagine, "imagine")
     assert main(["imagine", "pear", "--views", "1", "--out", str(run / "views")]) == 2
     line = one_error_line(capsys, "imagine")
     assert f"{run / loop} is a symbolic link that leads nowhere (a loop" in line

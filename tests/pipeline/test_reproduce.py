@@ -16,10 +16,10 @@ import pytest
 
 from icub_aff_sim.cli import main
 from icub_aff_sim.core import numerics
+from icub_aff_sim.pipeline.imagine import fingerprint
 from icub_aff_sim.pipeline.replay import read_video
 from icub_aff_sim.pipeline.reproduce import reproduce
 from icub_aff_sim.storage.schema import read_trials
-from icub_aff_sim.vision.imagination import fingerprint
 
 ROOT = Path(__file__).parents[2]
 GOLDEN = ROOT / "tests" / "data" / "regress_smoke.json"

@@ -6,11 +6,13 @@ import math
 import re
 
 import cv2
+import mujoco
 import numpy as np
 import pytest
 
 from icub_aff_sim.core.errors import FeatureError
 from icub_aff_sim.core.names import DESCRIPTORS
+from icub_aff_sim.models import eye
 from icub_aff_sim.vision.features import (
     _defect_depths_numpy,
     describe,
@@ -266,3 +268,54 @@ def test_unreadable_files(tmp_path):
 def test_bad_parameters(tmp_path, threshold, smooth):
     with pytest.raises(FeatureError):
         load_mask(tmp_path / "whatever.png", threshold=threshold, smooth=smooth)
+
+
+def test_disc_and_rectangle_of_known_size_give_the_hand_computed_descriptors():
+    disc = np.zeros((240, 320), np.uint8)
+    cv2.circle(disc, (160, 120), 40, 1, -1)
+    d = describe(disc)
+    # an 8-connected contour of a disc is longer than the circle by the mean chain step
+    # 8 (sqrt 2 - 1) / pi = 1.055 (over all directions): convexity and compactness
+    # are both (2 pi r / perimeter)^2 = 0.899
+    staircase = (math.pi / (8 * (math.sqrt(2) - 1))) ** 2
+    assert d["convexity"] == pytest.approx(staircase, abs=0.01)
+    assert d["compactness"] == pytest.approx(staircase, abs=0.02)
+    assert d["eccentricity"] == pytest.approx(1.0, abs=0.01)
+    assert d["circularity"] == pytest.approx(1.0, abs=0.03)
+    assert d["squareness"] == pytest.approx(math.pi / 4, abs=0.02)
+    rect = np.zeros((240, 320), np.uint8)
+    rect[100:141, 60:261] = 1  # 201 x 41 px
+    r = describe(rect)
+    w, h = 200.0, 40.0  # the contour runs through the outer pixels' centres
+    assert r["squareness"] == pytest.approx(1.0, abs=1e-6)
+    assert r["convexity"] == pytest.approx(1.0, abs=1e-6)
+    assert r["compactness"] == pytest.approx(4 * math.pi * w * h / (2 * (w + h)) ** 2, rel=1e-3)
+    assert r["circularity"] == pytest.approx(w * h / (math.pi * (w * w + h * h) / 4), rel=1e-3)
+    # the central moment nu20 of a w x h rectangle: (w^2 / 12) / (w h)
+    assert r["nu20"] == pytest.approx((w * w / 12) / (w * h), rel=0.02)
+
+
+def test_rendered_shapes_of_known_size_in_the_eye(tmp_path):
+    """A disc and a rectangle drawn by the eye camera keep the descriptors computed by hand."""
+    xml = f"""<mujoco><visual><global offwidth="640" offheight="480"/></visual><worldbody>
+      <camera name="c" pos="0 0 1" fovy="{eye.fovy_deg()}"/>
+      <geom name="disc" type="cylinder" size="0.1 0.001" pos="-0.25 0 0"/>
+      <geom name="box" type="box" size="0.12 0.03 0.001" pos="0.2 0 0"/></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    r = mujoco.Renderer(m, 240, 320)
+    r.enable_segmentation_rendering()
+    r.update_scene(d, camera="c")
+    seg = r.render()
+    r.close()
+    disc = describe(seg[..., 0] == m.geom("disc").id)
+    box = describe(seg[..., 0] == m.geom("box").id)
+    assert disc["eccentricity"] == pytest.approx(1.0, abs=0.02)
+    assert disc["circularity"] == pytest.approx(1.0, abs=0.05)
+    assert disc["squareness"] == pytest.approx(math.pi / 4, abs=0.03)
+    # 24 x 6 cm at 1 m through fy = 219: 52.6 x 13.1 px
+    w, h = 0.24 * eye.EYE_FY, 0.06 * eye.EYE_FY
+    assert box["squareness"] == pytest.approx(1.0, abs=0.03)
+    assert box["circularity"] == pytest.approx(w * h / (math.pi * (w * w + h * h) / 4), rel=0.08)
+    assert box["compactness"] == pytest.approx(4 * math.pi * w * h / (2 * (w + h)) ** 2, rel=0.08)

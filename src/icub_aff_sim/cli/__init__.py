@@ -77,8 +77,9 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     """
     from ..config import MAX_SEED
     from ..models.catalog import ToolCatalog
+    from ..pipeline.imagine import imagine, write_imagination
     from ..storage.rundir import check_output_dir
-    from ..vision.imagination import check_views, imagine, write_imagination
+    from ..vision.view_plan import check_views
 
     check_views(args.views)
     if not 0 <= args.seed <= MAX_SEED:

@@ -44,8 +44,8 @@ class ReproduceSummary:
 
 def _imagination(config: ExperimentConfig, run: RunDir, catalog: ToolCatalog,
                  progress: bool) -> str:
-    from ..vision.imagination import fingerprint, imagine, write_imagination
     from .campaign import campaign_manipulators
+    from .imagine import fingerprint, imagine, write_imagination
 
     shapes = list(dict.fromkeys(campaign_manipulators(config) + config.campaign.objects))
     views_dir = run.views_dir
