@@ -86,10 +86,10 @@ def test_fidelity_views_table_counts_what_matches(run, capsys):
     text = capsys.readouterr().out
     assert text.count("\n") == 1 + 50 + 2  # header, 10 shapes x 5 descriptors, counts
     hands = int(text.split("hands: ")[1].split(" of 15")[0])
-    assert hands == 15  # measured: 15 of 15 hand means within 0.05 (README)
+    assert hands == 15  # measured: 15 of 15 hand means within 0.05 (docs/calibration/hands.md)
     assert "of which the 2017 campaign's tools and objects (stick, rake, hook, pear, ylego)" in text
     campaign = int(text.split("(stick, rake, hook, pear, ylego): ")[1].split(" of 25")[0])
-    assert campaign >= 16  # measured: 16 of 25 at seed 0 and at the paper's seed 2017 (README)
+    assert campaign >= 16  # measured: 16 of 25 at seed 0 and at the paper's seed 2017 (docs/calibration/tools.md)
     assert main(["fidelity", "--views", str(out / "nothing")]) == 2
 
 
@@ -99,8 +99,9 @@ def test_the_ylego_looks_as_square_from_the_eye_as_the_real_one(run):
 
     out, _ = run
     rows = [r for r in view_fidelity(pq.read_table(out / "views.parquet")) if r.shape == "ylego"]
-    # measured at seed 0: all five means within 0.1-0.8 published sd; the former 6.4 x
-    # 3.2 cm footprint gave eccentricity 0.56 (1.2 sd) and compactness 0.71 (1.1 sd)
+    # measured at seed 0: all five means within 0.1-0.8 published sd; a 6.4 x 3.2 cm
+    # footprint gives eccentricity 0.56 (1.2 sd) and compactness 0.71 (1.1 sd)
+    # (docs/calibration/objects.md)
     assert [r.descriptor for r in rows if not r.within] == []
     # its 3 x 4 studs (a Duplo brick's 16 mm pitch) lie on its top face, as the trials' block's
     size = props.OBJECT_SPECS["ylego"].size

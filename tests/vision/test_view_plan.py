@@ -110,7 +110,7 @@ def test_tool_views_are_held_over_the_table_or_up_toward_the_eye():
 
 def test_the_toward_eye_poses_point_each_tool_at_the_eye():
     """Every pose of the pool still meets the search's criteria (benchmarks/tool_view_poses.py)
-    with today's model, and a tool seen that way is foreshortened: squatter than over the table."""
+    with the model as it is, and a tool seen that way is foreshortened: squatter than over the table."""
     stick = build_scene("stick", None, table=False)
     for pose in TOOL_TOWARD_EYE_POSES:
         angle, near = tool_line_of_sight(stick, pose)
