@@ -112,7 +112,7 @@ def polygon(points) -> np.ndarray:
 def main() -> None:
     argparse.ArgumentParser(description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
-    defaults = (im.TOOL_WITH_HAND, im.TOOL_OCCLUDED_BY_ROBOT)
+    defaults = (silhouette.TOOL_WITH_HAND, silhouette.TOOL_OCCLUDED_BY_ROBOT)
     variants = [("default (tool alone, behind the robot's body)", {}),
                 ("tool alone, closing 15 px", {"closing": 15}),
                 ("tool alone, closing 31 px", {"closing": 31}),

@@ -109,7 +109,7 @@ def test_tool_views_are_held_over_the_table_or_up_toward_the_eye():
 
 
 def test_the_toward_eye_poses_point_each_tool_at_the_eye():
-    """Every pose of the pool still meets the search's criteria (benchmarks/tool_view_poses.py)
+    """Every pose of the pool still meets the search's criteria (tools/tool_view_poses.py)
     with the model as it is, and a tool seen that way is foreshortened: squatter than over the table."""
     stick = build_scene("stick", None, table=False)
     for pose in TOOL_TOWARD_EYE_POSES:
@@ -158,7 +158,7 @@ def test_tool_in_robot_finds_a_tool_through_the_chest():
 
 
 def test_the_toward_eye_poses_hold_each_tool_clear_of_the_robot_and_whole_in_view(monkeypatch):
-    """The pool's other geometric criteria (benchmarks/tool_view_poses.py --clear-of-body):
+    """The pool's other geometric criteria (tools/tool_view_poses.py --clear-of-body):
     with the head gazing at it, no tool reaches into the robot's body and each is whole in
     the image, also where the body hides part of it."""
     seen = {t: Imaginer(t) for t in ("stick", "rake", "hook")}
