@@ -16,7 +16,8 @@ import pytest
 
 from icub_aff_sim.cli import main
 from icub_aff_sim.config import NoiseConfig
-from icub_aff_sim.sim.trial import TrialRunner, TrialSpec
+from icub_aff_sim.sim.spec import TrialSpec
+from icub_aff_sim.sim.trial import TrialRunner
 from icub_aff_sim.storage.rundir import RunDir
 
 ROOT = Path(__file__).parents[2]
@@ -136,7 +137,7 @@ def test_interrupted_collect_saves_what_it_has_and_says_how_to_resume(sig, statu
 def test_mujoco_warnings_go_into_the_reason_not_onto_the_terminal(capfd):
     import mujoco
 
-    from icub_aff_sim.sim.trial import TrialResult
+    from icub_aff_sim.sim.spec import TrialResult
 
     runner = TrialRunner()
     scene = runner._scene("straight", "pear")[0]

@@ -106,8 +106,8 @@ def test_invalid_family_settings_are_one_line_errors(key, value, message, tmp_pa
 
 
 def test_old_configs_keep_their_hash_and_tools_repeat_as_asked():
-    # pinned: a config without [tool_family] or tool_repetitions hashes as before they
-    # existed (these are main's hashes once issue 12's tool settings were added)
+    # pinned: the committed configs' digests; keys a config does not set ([tool_family],
+    # tool_repetitions) do not enter its digest
     assert load_config(ROOT / "experiments" / "paper.toml").digest() == "1de7770aaac2f6ac"
     assert load_config(ROOT / "experiments" / "smoke.toml").digest() == "abef69395cd59595"
     cfg = parse_config(BASE.replace("repetitions = 3", "repetitions = 3\ntool_repetitions = 2")
@@ -202,9 +202,9 @@ def test_select_ranks_the_family_too(tiny_run, capsys):
 
 
 def test_head_weights_steer_the_mix_and_leave_unweighted_families_as_they_were():
-    """[tool_family] head_weights (issue 9: enough tools that cannot draw): weights of 0
-    never draw that head; equal weights and no weights are both uniform, but no weights
-    keeps the original draw (the families of configs written before the key)."""
+    """[tool_family] head_weights (enough tools that cannot draw): weights of 0 never
+    draw that head; equal weights and no weights are both uniform, but no weights keeps
+    the unweighted draw (the families of configs without the key)."""
     sticks = _fresh(ToolFamilyConfig(count=6, seed=3, head_weights=(1.0, 0.0, 0.0, 0.0)))
     assert {t.spec.head for t in sticks.tools} == {"none"}
     heavy = _fresh(ToolFamilyConfig(count=24, seed=3, head_weights=(0.55, 0.1, 0.15, 0.2)))

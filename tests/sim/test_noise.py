@@ -1,4 +1,4 @@
-"""The robot's own noise (issue 12): each source changes what it should and nothing else."""
+"""The robot's own noise: each source changes what it should and nothing else."""
 
 import dataclasses
 import json
@@ -11,18 +11,18 @@ from icub_aff_sim.analysis.fidelity import CellEffect, FidelityRow, spread_ratio
 from icub_aff_sim.config import NoiseConfig, parse_config
 from icub_aff_sim.core import numerics
 from icub_aff_sim.core.errors import ConfigError
-from icub_aff_sim.sim.trial import (
+from icub_aff_sim.sim.noise import (
     NOISY_FINGER_JOINTS,
     Grasp,
-    TrialRunner,
-    TrialSpec,
     draw_noise,
     grasp_rotation,
     trial_plan,
 )
+from icub_aff_sim.sim.spec import TrialSpec
+from icub_aff_sim.sim.trial import TrialRunner
 
 DATA = Path(__file__).parents[1] / "data"
-#: the paper's noise of before issue 12: every new source at zero
+#: the paper's noise without the robot's own: every robot-noise source at zero
 QUIET = NoiseConfig().without_robot_noise()
 ONE_AT_A_TIME = {
     "vision_sd": (0.02, 0.03),

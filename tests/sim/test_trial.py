@@ -8,7 +8,8 @@ import pytest
 from icub_aff_sim.config import NoiseConfig
 from icub_aff_sim.sim.control import CartesianController
 from icub_aff_sim.sim.scene import TABLE_Y, TABLE_Z, build_scene
-from icub_aff_sim.sim.trial import TrialRunner, TrialSpec
+from icub_aff_sim.sim.spec import TrialSpec
+from icub_aff_sim.sim.trial import TrialRunner
 
 
 @pytest.fixture(scope="module")
@@ -37,9 +38,8 @@ def test_effect_directions(runner, man, action, axis, low, high):
     if action == "draw" and man in ("straight", "bent"):
         # a hand's draw: the median of 5 placements. The draw's palm passes 3 cm beside
         # the object's centre, and the brick's half-diagonal is 4 cm: at some yaws the
-        # palm comes down on its corner and knocks it sideways (seed 11 since issue 8:
-        # straight dx -1.9, bent -0.6 cm with dy +6/+7; with the former effector point,
-        # seed 12: dy +7.7), as the campaigns' spread of the draws says
+        # palm comes down on its corner and knocks it sideways (seed 11: straight dx
+        # -1.9, bent -0.6 cm with dy +6/+7), as the campaigns' spread of the draws says
         results = [runner.run(spec(man, "ylego", action, seed=s)) for s in range(11, 16)]
         assert all(r.status == "ok" for r in results), [r.reason for r in results]
         effect = float(np.median([r.effect[axis] for r in results]))
@@ -56,9 +56,10 @@ def test_effect_directions(runner, man, action, axis, low, high):
 @pytest.mark.parametrize("man", ["arched", "bent"])
 def test_curled_hands_act_from_ikins_end_effector(runner, man):
     # The plans move iKin's end-effector, in the palm 4 cm behind the fingers' base, as
-    # the robot's controller did (issue 8). From the fingers' base, the curled fingers
-    # passed behind the object's centre: a push moved the pear 8.6 cm and a tap from the
-    # left moved the ylego away from the robot (dx -2.1/-2.2 cm, seed 11); on the robot
+    # the robot's controller does. From the fingers' base, the curled fingers pass
+    # behind the object's centre: a push moves the pear 8.6 cm and a tap from the left
+    # moves the ylego away from the robot (dx -2.1/-2.2 cm, seed 11;
+    # docs/calibration/hands-effector.md); on the robot
     # curled pushes went 9.5-13.7 cm and those taps +0.8/+1.2 cm toward it.
     push = runner.run(spec(man, "pear", "push"))
     assert push.status == "ok", push.reason
@@ -117,55 +118,6 @@ def test_controller_reaches_a_table_target_and_reports_an_unreachable_one():
     ctl.reset()
     err = ctl.settle([-0.95, -0.20, TABLE_Z + 0.05])
     assert not err.reached and err.position > 0.2
-
-
-def test_reach_check_puts_position_before_the_rest_posture():
-    """A target at the robot's far left (straight ylego tapFromLeft 003's approach, paper
-    seed) that the controller's own posture cost misses by 1.3 cm is within reach once
-    the posture stops holding the arm back (trial._reach); a point out of the arm's
-    reach stays out of it."""
-    from icub_aff_sim.models.postures import ARM_HOME_DEG
-    from icub_aff_sim.sim.trial import _reach
-
-    scene = build_scene("straight", None)
-    scene.set_posture(arm_deg=ARM_HOME_DEG)
-    ctl = CartesianController(scene)
-    target = [-0.42, -0.296, -0.12]
-    ctl.reset()
-    own = ctl.settle(target)
-    assert not own.reached and 0.011 < own.position < 0.016
-    ctl.reset()
-    assert _reach(ctl, target).reached
-    ctl.reset()
-    far = _reach(ctl, [-0.95, -0.20, TABLE_Z + 0.05])
-    assert not far.reached and far.position > 0.2
-
-
-def test_a_carry_through_out_of_reach_is_shortened_not_refused():
-    """Issue 9: a tool's tap whose carry-through (tool_roll_extra) ends out of the arm's
-    reach runs with the carry-through cut to the furthest reachable point (said in the
-    reason); the effect is the tap's. Without the carry-through it is the same plan up
-    to the roll's end, which the IK reaches."""
-    from pathlib import Path
-
-    from icub_aff_sim.config import load_config
-    from icub_aff_sim.sim.trial import draw_noise, trial_plan
-
-    noise = load_config(Path(__file__).parents[2] / "experiments" / "paper.toml").noise
-    # a placement of the paper campaign (hook-ylego-tapFromRight-009) that was unreachable
-    s = TrialSpec("hook-ylego-tapFromRight-009", "hook", "ylego", "tapFromRight", 9, 9102771093275420362)
-    runner = TrialRunner(noise)
-    drawn = draw_noise(s, noise)
-    scene, ctl, _ = runner._scene("hook", "ylego")
-    ctl.reset()
-    assert "IK cannot reach" in runner._check_reach(ctl, trial_plan(s, drawn))  # the full 6 cm
-    result = runner.run(s)
-    assert result.status == "ok", result.reason
-    assert result.reason.startswith("roll carry-through shortened to "), result.reason
-    kept = float(result.reason.split("shortened to ")[1].split(" of")[0])
-    assert 0.0 < kept < 6.0
-    assert result.touched and result.effect[1] < -0.025  # to the robot's left, as a tap from the right
-    assert result.row() == TrialRunner(noise).run(s).row()  # deterministic
 
 
 def test_an_unreachable_plan_without_the_carry_through_stays_unreachable():

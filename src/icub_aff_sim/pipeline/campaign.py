@@ -48,7 +48,8 @@ from ..config import (
 from ..core.errors import ConfigError, DatasetError, Interrupted, SimulationError, WriteError
 from ..core.names import MANIPULATORS
 from ..models.catalog import ToolCatalog
-from ..sim.trial import TrialRunner, TrialSpec
+from ..sim.spec import TrialSpec
+from ..sim.trial import TrialRunner
 from ..storage.rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
 from ..storage.schema import (
     NOT_ATTEMPTED,

@@ -15,7 +15,8 @@ import numpy as np
 from ..config import config_from_table
 from ..learning.golden import PROBE_NUDGE, ok_trial_effects
 from ..models.catalog import ToolCatalog
-from ..sim.trial import TrialRunner, draw_noise
+from ..sim.noise import draw_noise
+from ..sim.trial import TrialRunner
 from ..storage.rundir import as_run
 from . import signals
 from .campaign import init_pool_worker, init_worker, scene_batches, trial_specs

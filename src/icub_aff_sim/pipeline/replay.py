@@ -28,7 +28,8 @@ from ..config import ExperimentConfig
 from ..core.errors import ConfigError, DatasetError, DisplayError, RenderError
 from ..models.catalog import ToolCatalog
 from ..sim.scene import ROBOT, TABLE_Z, Scene
-from ..sim.trial import TrialRunner, TrialSpec
+from ..sim.spec import TrialSpec
+from ..sim.trial import TrialRunner
 from ..storage.schema import ok_trials
 
 #: The control rate at which a trial's observer is called [Hz]: the highest frame rate.

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from ..models.postures import ARM_JOINTS, TORSO_JOINTS
+from .frames import HAND_ROTATION, min_jerk
 from .scene import ROBOT, Scene
 
 #: Joints the controller moves.
@@ -36,46 +37,15 @@ CONTROL_DT = 0.04
 SETTLE_DT = 0.1
 #: settle stops early once the reference is within this share of both tolerances.
 SETTLE_EARLY = 0.25
-#: Posture task cost of the reachability check's second try (trial._reach: a waypoint
+#: Posture task cost of the reachability check's second try (reach.reach: a waypoint
 #: the controller's own posture cost misses is settled once more from the same start
-#: with this one), a tenth of the controller's. The iCub's Cartesian solver (iKinSlv)
-#: makes the position a constraint (||x_d - x||^2 < 1e-4 .. 1e-5 m^2) and keeps its
-#: rest-posture term (weight 0.01) among the costs with the orientation, so the rest
-#: posture never costs it reach. With only the controller's own 1e-2 the check traded
-#: 1.0-2.0 cm of position for the posture at 9 of the paper's 240 hand trials (objects
-#: at y < -0.215 m; the wrist pitch at its 25 deg limit in all 9, the torso at 56-70 deg
-#: of pitch) and refused them; at 1e-3 or 0 (the same 480 trials) 6 of the 9 are within
-#: tolerance, the other 3 end 1.0-1.6 cm short at icub-models' joint limits (torso pitch
-#: 70, roll 30, wrist prosup -60, wrist pitch 25 deg). Used alone (no first try with
-#: 1e-2) it is no better everywhere: 9 tools' carry-throughs then end sooner (the IK,
-#: local, walks the shoulder yaw into its limit), hence the second try only.
+#: with this one), a tenth of the controller's: the iCub's Cartesian solver (iKinSlv)
+#: makes the position a constraint and its rest posture only a cost, so the posture
+#: never costs it reach. Measured on the paper's trials: docs/calibration/hands-effector.md.
 REACH_POSTURE_COST = 1e-3
 #: A target is reached when the IK reference is this close [m], [rad].
 POSITION_TOLERANCE = 0.01
 ORIENTATION_TOLERANCE = 0.10
-#: The hand orientation of the experiment (docs/reference.md section 3): columns x=(-1,0,0),
-#: y=(0,0,-1), z=(0,-1,0) in the root frame; for our palm site: fingers forward, thumb
-#: up, palm facing inward (+y).
-HAND_ROTATION = np.column_stack([[-1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, -1.0, 0.0]])
-
-
-def tool_rotation(yaw_deg: float = 60.0) -> np.ndarray:
-    """Effector orientation for a held tool: the hand orientation turned ``yaw_deg`` about z.
-
-    The shaft leaves the fist on the thumb side, so with the hand orientation unchanged it
-    would not point forward. Turned 60 deg, the shaft points forward and inward, the
-    rake's bar and the hook's tip stay horizontal, and every target of the tool region is
-    reachable (45 and 90 deg left parts of it out of reach).
-    """
-    a = np.radians(yaw_deg)
-    rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
-    return rz @ HAND_ROTATION
-
-
-def min_jerk(s: float) -> float:
-    """Minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 for s in [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 @dataclass

@@ -126,6 +126,15 @@ class Scene:
             return f"{ROBOT}{self.manipulator}/effector"
         return ROBOT + "palm"
 
+    def toucher_geoms(self) -> list[int]:
+        """The geoms whose contact with the object counts as a touch: the held tool's, or
+        the hand's colliding geoms (every geom of the hand's bodies that collides)."""
+        if self.is_tool:
+            return self.tool_geoms.tolist()
+        m = self.model
+        bodies = {m.geom_bodyid[g] for g in self.hand_geoms}
+        return [g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies and m.geom_contype[g] != 0]
+
     @property
     def manipulator_geoms(self) -> np.ndarray:
         """The geoms of the silhouette: the hand, or the tool alone."""

@@ -15,7 +15,7 @@ models/catalog.ToolCatalog reads them back: scenes load the models from the run,
 action plans take each tool's own height and draw clearance.
 
 Geometry. A tool's frame is the hand's ``tool_mount`` (props.py). During the actions
-the controller holds the tool at ``control.tool_rotation()``: tool x -> world
+the controller holds the tool at ``frames.tool_rotation()``: tool x -> world
 (-0.5, -0.87, 0), tool y -> world down, tool z -> world (0.87, -0.5, 0). The hand is
 a set of oriented boxes in the tool frame (the bounding boxes of its collision geoms
 from the forearm on, at the grasp posture), measured once per process from the model.
@@ -36,6 +36,7 @@ from ..core.errors import ConfigError, ToolGeometryError
 from ..models.catalog import COLUMNS, PARAMETERS, ToolCatalog
 from ..models.props import ToolSpec, angled_tip, tool_xml
 from ..storage.rundir import ToolsDir, as_run
+from .frames import tool_rotation
 
 #: The table of a family's candidates, in its folder (rundir.ToolsDir.table).
 FAMILY_FILE = ToolsDir(Path()).table.name
@@ -145,12 +146,6 @@ def tool_parts(spec: ToolSpec) -> list[tuple[np.ndarray, float]]:
     return [shaft, *head_parts(spec)]
 
 
-def _tool_rotation() -> np.ndarray:
-    from .control import tool_rotation
-
-    return tool_rotation()
-
-
 @cache
 def hand_boxes(forearm: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The hand's collision geoms (with ``forearm``, the wrist's and forearm's too, at
@@ -204,7 +199,7 @@ def check_tool(spec: ToolSpec) -> tuple[float, float]:
                 f"{spec.name}: its {spec.head} head hits the hand at the grasp (it comes "
                 f"{gap * 100:.1f} cm from the hand's collision geometry, margin "
                 f"{HAND_MARGIN * 100:.1f} cm)")
-    rot = _tool_rotation()
+    rot = tool_rotation()
     effector = np.array([0.0, 0.0, -spec.shaft_length])
     world = [((pts - effector) @ rot.T, r) for pts, r in tool_parts(spec)]
     below = max(float(-(w[:, 2] - r).min()) for w, r in world)
@@ -315,8 +310,6 @@ def write_family(family: ToolFamily, run_dir: Path) -> Path:
         atomic_write_bytes(tools.model(t.name), family.xml(t).encode())
     atomic_write_bytes(tools.table, family_table(family))
     return tools.root
-
-
 
 
 def prepare_family(cfg: ToolFamilyConfig | None, run_dir: Path) -> ToolCatalog:

@@ -14,7 +14,6 @@ import numpy as np
 
 from ..models.postures import ARM_JOINTS, TORSO_JOINTS
 from .scene import Scene
-from .trial import TrialRunner
 
 #: Joints sampled, in this order; columns ``q_<joint>`` [rad].
 JOINTS: tuple[str, ...] = TORSO_JOINTS + ARM_JOINTS
@@ -39,9 +38,7 @@ class TrajectoryRecorder:
         self._qadr = np.array([scene.joint_qpos_adr(j) for j in JOINTS])
         self._site = m.site(scene.effector_site).id
         self._oadr = scene.object_qpos_adr()
-        toucher = (scene.tool_geoms.tolist() if scene.is_tool
-                   else TrialRunner._hand_collision(scene))
-        self._toucher = set(toucher)
+        self._toucher = set(scene.toucher_geoms())
         self._object = set(scene.object_geoms.tolist())
         self._scene_key = id(scene)
 

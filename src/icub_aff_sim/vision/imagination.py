@@ -513,7 +513,8 @@ class Imaginer:
         solution that brings the tool's working point to ``view.effector_xyz``."""
         if view.effector_xyz is None:
             return view.arm_deg
-        from ..sim.control import CartesianController, tool_rotation
+        from ..sim.control import CartesianController
+        from ..sim.frames import tool_rotation
 
         sc = self.scene
         sc.set_posture()
