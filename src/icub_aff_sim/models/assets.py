@@ -89,6 +89,11 @@ def icub_mesh_dir() -> Path:
     return icub_share_dir() / "meshes" / "simmechanics"
 
 
+def icub_mesh(name: str) -> Path:
+    """The STL file of the iCub mesh ``name`` (as the URDF names it, without ``.stl``)."""
+    return icub_mesh_dir() / f"{name}.stl"
+
+
 def icub_urdf(robot: str) -> Path:
     """Path of the URDF of ``robot`` (e.g. ``iCubGazeboV2_5`` or ``left_hand_mk3``)."""
     path = icub_share_dir() / "robots" / robot / "model.urdf"
