@@ -124,8 +124,7 @@ def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...], data: tuple[st
                 numerics: bool = False) -> str:
     """A digest of the code of this package's ``modules`` (paths under icub_aff_sim
     without ``.py``, e.g. ``sim/trial``; a subpackage, e.g. ``sim``, stands for all its
-    modules), its
-    package ``data`` files (names under icub_aff_sim/data), every MJCF file under
+    modules), its package ``data`` files (names under icub_aff_sim/data), every MJCF file under
     :func:`assets_dir`, the installed versions of ``dists`` and, with ``numerics``, the
     process's numeric kernels and platform (numerics.NumericsStatus.identity): what a
     stage's results depend on beyond its config. 16 hex digits."""

@@ -63,8 +63,8 @@ FINGER_LIMITS_DEG: dict[str, tuple[float, float]] = {
 }
 
 #: The mk3 thumb has a rotation the classic hand lacks; 0 keeps the thumb in the
-#: plane of the palm, along the index finger (tried -30..-70: the thumb then sticks out
-#: of the silhouette and the straight hand loses its convexity) [deg].
+#: plane of the palm, along the index finger (at -30..-70 the thumb sticks out of the
+#: silhouette and the straight hand loses its convexity; docs/calibration/hands.md) [deg].
 THUMB_ROTATION_DEG = 0.0
 
 #: Acting-arm joints of the left arm, in the order of the model.

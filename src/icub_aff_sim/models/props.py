@@ -75,28 +75,22 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # A plastic toy pear: 7.5 cm tall, 6.2 cm across at its widest.
     # Its stalk matters: a pear the tool knocks onto its side during the approach and then
     # taps rolls about its axis; the stalk (2 cm, as on the toy) stops that roll at the next
-    # turn, as on a real table. Without it, 2 of the paper's 120 tool trials on the pear
-    # rolled it 40 cm and off the table; with it none did, and the cells' spreads stayed
-    # (benchmarks' soak; assets/objects/README.md).
+    # turn, as on a real table (without it, 2 of the paper's 120 tool trials on the pear
+    # roll it 40 cm and off the table; docs/calibration/objects.md).
     # Its lying views are rounder than the real robot's (aspect 0.74-0.85 against
-    # 0.61-0.81, q10-q90); a pear 1.4-1.5 times as long as wide (5.0 x 7.0, 5.6 x 8.0 cm)
-    # matches them (KS p 0.12, all five means within one sd; benchmarks/pear_proportions.py),
-    # but its trials cost the sim-hand-trained network's transfer to the real tools
-    # 1.2-3.2 points at seeds 2017 and 2018 (5.6 x 8.0 cm: 48.7 and 49.4 % against 50.1
-    # and 52.6 %) and 0-2 effect cells, so the proportions stay (assets/objects/README.md).
+    # 0.61-0.81, q10-q90); a pear 1.4-1.5 times as long as wide matches them
+    # (benchmarks/pear_proportions.py), but its trials cost the sim-hand-trained network's
+    # transfer to the real tools 1.2-3.2 points and 0-2 effect cells, so the pear has the
+    # toy's proportions (docs/calibration/objects.md).
     "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1", stalk=0.02),
     # A Lego-like block: 6.4 x 4.8 x 3.2 cm body (half sizes below), 3 x 4 studs on its
     # top at a Duplo brick's 16 mm pitch. The width is measured from the real robot's 13
-    # views (the only record of its size besides docs/reference.md's "~6 cm"): their silhouettes'
-    # aspect ratio (minor / major axis of the second moments) runs 0.57-0.92, median
-    # 0.81; the former 6.4 x 3.2 cm block seen from the eye gives 0.47-0.66 whatever its
-    # yaw, so no pose makes it look like them (eccentricity 0.55, compactness 0.69,
-    # circularity 0.58 against the real 0.79, 0.75, 0.63). Widths 3.2-6.4 cm and heights
-    # 1.9-4.8 cm were rendered over 6 seeds of 13 views (assets/objects/README.md): from
-    # 4.0 cm wide all five means come within one sd; 4.8 cm spreads the aspect nearly as
-    # the real views do (10th-90th percentile 0.72-0.84, the real 0.62-0.92; a square
-    # 6.4 cm footprint 0.89-0.94). The height and the 40 g stay (only the footprint
-    # changed); the trials were re-verified (48 of 48 cells, README there).
+    # views (the only record of its size besides docs/reference.md's "~6 cm"): their
+    # silhouettes' aspect ratio (minor / major axis of the second moments) runs 0.57-0.92,
+    # median 0.81, where a 3.2 cm wide block seen from the eye gives 0.47-0.66 whatever its
+    # yaw. From 4.0 cm wide all five descriptor means come within one sd; 4.8 cm spreads
+    # the aspect nearly as the real views do (10th-90th percentile 0.72-0.84, the real
+    # 0.62-0.92; docs/calibration/objects.md).
     "ylego": ObjectSpec("ylego", "box", (0.032, 0.024, 0.016), 0.04, 0.5, "0.95 0.85 0.1 1"),
     # A plastic lemon lying on its side: 7 cm long, 5 cm across.
     "lemon": ObjectSpec("lemon", "ellipsoid", (0.035, 0.025, 0.025), 0.05, 0.6, "0.95 0.9 0.2 1"),

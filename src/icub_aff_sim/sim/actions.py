@@ -4,7 +4,7 @@ Pure geometry (no MuJoCo): docs/reference.md section 3. Every action (1) goes to
 approach point 5 cm above the final approach point, (2) goes down to the final
 approach point, (3) pauses 1 s, (4) performs the "roll" motion through the object,
 (5) lifts off and returns home. Positions are root-frame [m], relative to the object's
-reference point (trial.py gives the centre of its footprint on the table plane, where
+reference point (sim/noise.py gives the centre of its footprint on the table plane, where
 the robot's vision located objects).
 
 With a tool the effector is the tool's working point (the stick's tip, the rake's
@@ -43,16 +43,11 @@ DRAW_TRAVEL = 0.13
 #: With the bare hand the draw ends sooner, where the arm meets its reach near the body
 #: [m]: calibrated so the arched and bent hands' draws (4-7 cm on the real robot) come
 #: out alike; a tool keeps the hand 20 cm further out, so only DRAW_TRAVEL applies.
-#: x of the hand's end-effector, iKin's (build_model.DH_FRAME_JOINT, in the palm, 4 cm
-#: behind the fingers' base) since issue 8; it was -0.33 for the former effector point at
-#: the fingers' base. Measured on the paper's seed (10 draws per cell; arched pear, arched
-#: ylego, bent pear, bent ylego, real +3.8, +6.9, +4.2, +4.5 cm): -0.29 gives +5.5, +7.2,
-#: +5.5, +6.8; -0.30 +4.8, +6.3, +4.9, +6.2; -0.31 +3.9, +5.5, +5.2, +5.4; -0.33 with the
-#: new effector +3.2, +3.9, +2.2, +4.0. Chosen -0.30 for the smallest largest miss (0.6
-#: real sd; -0.31: 0.8, -0.29: 0.9), before the transfer to the real tools was measured,
-#: which turned out to hang on it (sim hands -> real tools at learning seed 0: -0.29 54.7%,
-#: -0.30 53.4%, -0.31 49.1%, -0.33 48.9%; the share of the curled draws past +6 cm, the
-#: effect bins' edge: 0.46, 0.41, 0.32, 0.19, the robot's 0.35): assets/icub_mjcf/README.md.
+#: An x of the hand's end-effector (models/mounts.DH_FRAME_JOINT: iKin's, in the palm 4 cm
+#: behind the fingers' base). -0.30 gives the curled hands' draws the smallest largest miss
+#: of the real cells (0.6 real sd, paper seed), and the share of curled draws past the effect
+#: bins' edge (+6 cm) that the sim-hand-trained transfer to the real tools hangs on:
+#: docs/calibration/hands-effector.md.
 DRAW_HAND_X_LIMIT = -0.30
 #: Draw with a tool: the approach moves out by the head's extent toward the robot [m]
 #: (the rake's bar, turned 30 deg off the y axis, reaches 2.5 cm closer than its centre).

@@ -38,11 +38,9 @@ TABLE_Z = -0.16
 #: collision body here), and 1.4 m across, 1 m of it on the left arm's side. Not published;
 #: bounded below by the real robot's own data: its tool trials put objects as far out as
 #: x = -1.01 and as far left as y = -0.63 (published tool_exp positions), and moved them
-#: up to 61 cm (hook), 55 cm (stick). With the near edge 15 cm out, pears that a hand knocked
-#: onto their side and then drew rolled off it in the wide-noise soak (8 of 653 trials);
-#: with the left edge at y = -0.60 (a 1 m table), 2 of 2,016 soak pears that a tool knocked
-#: onto their side and then tapped at the fastest speed (2x) tumbled 45-51 cm and off it,
-#: displacements the real robot's tools also made (benchmarks/soak_report.py).
+#: up to 61 cm (hook), 55 cm (stick). On a smaller table, pears that a hand or a tool knocks
+#: onto their side and then draws or taps fast roll off it, displacements the real robot's
+#: tools also made (docs/calibration/objects.md).
 TABLE_X = (-1.25, -0.05)
 TABLE_Y = (-1.00, 0.40)
 TABLE_THICKNESS = 0.04
