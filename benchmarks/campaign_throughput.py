@@ -78,7 +78,7 @@ def bare_stepping(rows: list[dict]) -> float:
     runner = TrialRunner()
     total = 0.0
     for r in rows:
-        scene, _, _ = runner._scene(r["manipulator"], r["object"])
+        scene, _, _ = runner.scene(r["manipulator"], r["object"])
         m, d = scene.model, scene.data
         mujoco.mj_resetData(m, d)
         scene.set_posture()
@@ -104,7 +104,7 @@ def recorded_trial(runner: TrialRunner, spec) -> tuple[dict, np.ndarray | None, 
     """Run ``spec`` with mj_step wrapped: its row, the physics state before its first step,
     the controls of every step (steps x nu) and the state after its last step (None and
     no controls for a trial that never stepped: unsafe, unreachable)."""
-    scene, _, _ = runner._scene(spec.manipulator, spec.object)
+    scene, _, _ = runner.scene(spec.manipulator, spec.object)
     real = mujoco.mj_step
     start: list[np.ndarray] = []
     ctrls: list[np.ndarray] = []
@@ -158,7 +158,7 @@ def bare_replay(config, rows_expected: list[dict]) -> tuple[float, int, int, int
             raise AssertionError(f"{spec.trial_id}: the recorded run differs from the campaign's")
         if start is None:
             continue
-        scene, _, _ = runner._scene(spec.manipulator, spec.object)
+        scene, _, _ = runner.scene(spec.manipulator, spec.object)
         seconds, state = replay(scene, start, ctrls)
         total += seconds
         n += 1
@@ -188,7 +188,7 @@ def interleaved(config, limit: int) -> tuple[float, float, float, int]:
     specs = trial_specs(config)[:: max(1, len(trial_specs(config)) // limit)][:limit]
     t = time.perf_counter()
     for s in specs:
-        runner._scene(s.manipulator, s.object)
+        runner.scene(s.manipulator, s.object)
     build = time.perf_counter() - t
     trial_s = bare_s = 0.0
     n = 0
@@ -199,7 +199,7 @@ def interleaved(config, limit: int) -> tuple[float, float, float, int]:
         again, start, ctrls, end = recorded_trial(runner, s)
         if start is None:
             continue
-        scene, _, _ = runner._scene(s.manipulator, s.object)
+        scene, _, _ = runner.scene(s.manipulator, s.object)
         bare, state = replay(scene, start, ctrls)
         if not (_same_row(row, again) and np.array_equal(state, end)):
             raise AssertionError(f"{s.trial_id}: the replay is not the trial's motion")
@@ -221,7 +221,7 @@ def physics_share(config, limit: int) -> tuple[float, float, int, float, float]:
     all_specs = trial_specs(config)
     specs = all_specs[:: max(1, len(all_specs) // limit)][:limit]
     for s in specs:
-        runner._scene(s.manipulator, s.object)
+        runner.scene(s.manipulator, s.object)
     real_step = mujoco.mj_step
     inside = [0.0, 0]
 

@@ -140,7 +140,7 @@ def test_mujoco_warnings_go_into_the_reason_not_onto_the_terminal(capfd):
     from icub_aff_sim.sim.spec import TrialResult
 
     runner = TrialRunner()
-    scene = runner._scene("straight", "pear")[0]
+    scene = runner.scene("straight", "pear")[0]
 
     def diverging(spec, observer=None):  # a trial whose physics blows up (NaN in the state)
         scene.data.qpos[0] = np.nan

@@ -117,7 +117,7 @@ def test_finger_noise_moves_the_fingers_only():
     assert [j for j, _ in bent.finger_offsets_deg] == list(NOISY_FINGER_JOINTS)
     assert trial_plan(s, bent) == trial_plan(s, quiet)
     a = runner.execute(s, quiet)
-    scene = runner._scene("arched", "ylego")[0]
+    scene = runner.scene("arched", "ylego")[0]
     fingers_a = scene.data.ctrl[[scene.actuator_id(j) for j in NOISY_FINGER_JOINTS]].copy()
     b = runner.execute(s, bent)
     fingers_b = scene.data.ctrl[[scene.actuator_id(j) for j in NOISY_FINGER_JOINTS]].copy()
@@ -131,7 +131,7 @@ def test_grasp_moves_the_tool_not_the_controllers_belief():
     quiet = draw_noise(s, QUIET)
     loose = draw_noise(s, dataclasses.replace(QUIET, grasp_slide_sd=0.02, grasp_yaw_sd=10.0))
     assert trial_plan(s, loose) == trial_plan(s, quiet)  # the robot plans with the nominal tool
-    scene, _, nominal = runner._scene("rake", "ylego")
+    scene, _, nominal = runner.scene("rake", "ylego")
     geoms = nominal["tool_geom_pose"]["geoms"]
     site = scene.model.site(scene.effector_site).id
     site_pos = scene.model.site_pos[site].copy()
@@ -212,14 +212,14 @@ def test_a_compliant_grasp_adds_springs_at_the_grasp_and_changes_no_draw():
     s = spec("stick", "pear", "tapFromLeft", seed=9)
     soft = dataclasses.replace(QUIET, grasp_compliance=0.5)
     assert draw_noise(s, soft) == draw_noise(s, QUIET)
-    scene = TrialRunner(soft)._scene("stick", "pear")[0]
+    scene = TrialRunner(soft).scene("stick", "pear")[0]
     m = scene.model
     names = {m.joint(j).name for j in range(m.njnt)}
     assert {"icub/stick/grasp_yaw/", "icub/stick/grasp_tilt/"} <= names
     assert m.jnt_stiffness[m.joint("icub/stick/grasp_yaw/").id] == pytest.approx(2.0)
-    rigid = TrialRunner(QUIET)._scene("stick", "pear")[0]
+    rigid = TrialRunner(QUIET).scene("stick", "pear")[0]
     assert rigid.model.njnt == m.njnt - 2
-    assert TrialRunner(soft)._scene("bent", "pear")[0].model.njnt == rigid.model.njnt
+    assert TrialRunner(soft).scene("bent", "pear")[0].model.njnt == rigid.model.njnt
 
 
 def test_where_the_tool_acts_slide_mean_and_roll_extra():

@@ -42,7 +42,7 @@ def test_a_carry_through_out_of_reach_is_shortened_not_refused():
     s = TrialSpec("hook-ylego-tapFromRight-009", "hook", "ylego", "tapFromRight", 9, 9102771093275420362)
     runner = TrialRunner(noise)
     drawn = draw_noise(s, noise)
-    scene, ctl, _ = runner._scene("hook", "ylego")
+    scene, ctl, _ = runner.scene("hook", "ylego")
     ctl.reset()
     assert "IK cannot reach" in check_reach(ctl, trial_plan(s, drawn))  # the full 6 cm
     result = runner.run(s)

@@ -390,11 +390,11 @@ def replay_trial(run_dir: Path, trial_id: str, out: Path, camera: str | None = N
     try:
         # the camera and the renderer before the trial: the trial turns any error inside
         # it into a status
-        film.open(runner._scene(spec.manipulator, spec.object)[0])
+        film.open(runner.scene(spec.manipulator, spec.object)[0])
         with threadpool_limits(1):  # as the campaign's workers: the same rounding
             result = runner.run(spec, observer=film)
         if not film.frames:  # not attempted (unsafe, unreachable): show where it stood
-            scene = runner._scene(spec.manipulator, spec.object)[0]
+            scene = runner.scene(spec.manipulator, spec.object)[0]
             still = film.render(scene, f"not attempted: {result.status}")
             film.frames = [still] * max(1, round(fps))
             film.phases = [result.status] * len(film.frames)

@@ -82,7 +82,9 @@ class TrialRunner:
         self._scenes: dict[tuple[str, str], tuple[Scene, CartesianController, dict]] = {}
         # per scene: its controller and the object's nominal parameters and geoms
 
-    def _scene(self, man: str, obj: str):
+    def scene(self, man: str, obj: str) -> tuple[Scene, CartesianController, dict]:
+        """The compiled scene of (``man``, ``obj``), built on first use, with its
+        controller and the object's nominal parameters and geoms."""
         key = (man, obj)
         if key not in self._scenes:
             is_tool = self.catalog.is_tool(man)
@@ -141,7 +143,7 @@ class TrialRunner:
                 observer: Observer | None = None) -> TrialResult:
         """Run ``spec`` with the noise already drawn for it (:func:`draw_noise`);
         ``observer``: see :meth:`run`."""
-        scene, ctl, nominal = self._scene(spec.manipulator, spec.object)
+        scene, ctl, nominal = self.scene(spec.manipulator, spec.object)
         m, d = scene.model, scene.data
         x, y, yaw = drawn.x, drawn.y, drawn.yaw
         f_scale, m_scale = drawn.friction_scale, drawn.mass_scale
