@@ -36,8 +36,8 @@ def _apply(variant: str) -> None:
     if variant == "noise":
         original = trial.draw_noise
 
-        def nudged(spec, noise):
-            n = original(spec, noise)
+        def nudged(spec, noise, catalog=None):
+            n = original(spec, noise, catalog)
             return dataclasses.replace(n, x=n.x + 1e-9, y=n.y + 1e-9)
 
         trial.draw_noise = nudged
@@ -46,8 +46,8 @@ def _apply(variant: str) -> None:
     elif variant == "pear":
         original = trial.draw_noise
 
-        def heavier(spec, noise):
-            n = original(spec, noise)
+        def heavier(spec, noise, catalog=None):
+            n = original(spec, noise, catalog)
             return dataclasses.replace(n, mass_scale=n.mass_scale * 1.2) if spec.object == "pear" else n
 
         trial.draw_noise = heavier

@@ -89,6 +89,11 @@ def icub_mesh_dir() -> Path:
     return icub_share_dir() / "meshes" / "simmechanics"
 
 
+def icub_mesh(name: str) -> Path:
+    """The STL file of the iCub mesh ``name`` (as the URDF names it, without ``.stl``)."""
+    return icub_mesh_dir() / f"{name}.stl"
+
+
 def icub_urdf(robot: str) -> Path:
     """Path of the URDF of ``robot`` (e.g. ``iCubGazeboV2_5`` or ``left_hand_mk3``)."""
     path = icub_share_dir() / "robots" / robot / "model.urdf"
@@ -119,8 +124,7 @@ def fingerprint(modules: tuple[str, ...], dists: tuple[str, ...], data: tuple[st
                 numerics: bool = False) -> str:
     """A digest of the code of this package's ``modules`` (paths under icub_aff_sim
     without ``.py``, e.g. ``sim/trial``; a subpackage, e.g. ``sim``, stands for all its
-    modules), its
-    package ``data`` files (names under icub_aff_sim/data), every MJCF file under
+    modules), its package ``data`` files (names under icub_aff_sim/data), every MJCF file under
     :func:`assets_dir`, the installed versions of ``dists`` and, with ``numerics``, the
     process's numeric kernels and platform (numerics.NumericsStatus.identity): what a
     stage's results depend on beyond its config. 16 hex digits."""

@@ -37,7 +37,7 @@ from ..config import ExperimentConfig, check_limit, check_workers, flush_every
 from ..core.errors import ConfigError, DatasetError, Interrupted, WriteError
 from ..core.names import MANIPULATORS
 from ..models.catalog import ToolCatalog
-from ..sim.trial import TrialSpec
+from ..sim.spec import TrialSpec
 from ..storage.rundir import Manifest, RunDir
 from ..storage.schema import (
     NOT_ATTEMPTED,

@@ -22,7 +22,8 @@ from collections.abc import Callable, Iterable, Iterator
 from ..config import NoiseConfig, env_number
 from ..core.errors import ConfigError, SimulationError
 from ..models.catalog import ToolCatalog
-from ..sim.trial import TrialRunner, TrialSpec
+from ..sim.spec import TrialSpec
+from ..sim.trial import TrialRunner
 from . import signals
 
 # A worker process's own runner, set once by its pool's initializer (init_worker): the

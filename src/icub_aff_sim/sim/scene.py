@@ -38,11 +38,9 @@ TABLE_Z = -0.16
 #: collision body here), and 1.4 m across, 1 m of it on the left arm's side. Not published;
 #: bounded below by the real robot's own data: its tool trials put objects as far out as
 #: x = -1.01 and as far left as y = -0.63 (published tool_exp positions), and moved them
-#: up to 61 cm (hook), 55 cm (stick). With the near edge 15 cm out, pears that a hand knocked
-#: onto their side and then drew rolled off it in the wide-noise soak (8 of 653 trials);
-#: with the left edge at y = -0.60 (a 1 m table), 2 of 2,016 soak pears that a tool knocked
-#: onto their side and then tapped at the fastest speed (2x) tumbled 45-51 cm and off it,
-#: displacements the real robot's tools also made (benchmarks/soak_report.py).
+#: up to 61 cm (hook), 55 cm (stick). On a smaller table, pears that a hand or a tool knocks
+#: onto their side and then draws or taps fast roll off it, displacements the real robot's
+#: tools also made (docs/calibration/objects.md).
 TABLE_X = (-1.25, -0.05)
 TABLE_Y = (-1.00, 0.40)
 TABLE_THICKNESS = 0.04
@@ -125,6 +123,15 @@ class Scene:
         if self.is_tool:
             return f"{ROBOT}{self.manipulator}/effector"
         return ROBOT + "palm"
+
+    def toucher_geoms(self) -> list[int]:
+        """The geoms whose contact with the object counts as a touch: the held tool's, or
+        the hand's colliding geoms (every geom of the hand's bodies that collides)."""
+        if self.is_tool:
+            return self.tool_geoms.tolist()
+        m = self.model
+        bodies = {m.geom_bodyid[g] for g in self.hand_geoms}
+        return [g for g in range(m.ngeom) if m.geom_bodyid[g] in bodies and m.geom_contype[g] != 0]
 
     @property
     def manipulator_geoms(self) -> np.ndarray:
