@@ -33,7 +33,8 @@ def mixed_views_run(into: Path, trials_run: Path, views_from: dict[str, Path]) -
 
     from icub_aff_sim.core.errors import DatasetError
     from icub_aff_sim.storage.rundir import as_run
-    from icub_aff_sim.storage.schema import VIEW_COLUMNS, VIEW_SET_COLUMN, read_views, write_views
+    from icub_aff_sim.storage.schema import VIEW_COLUMNS, VIEW_SET_COLUMN, read_views
+    from icub_aff_sim.storage.tables import write_views
 
     def views(of: Path) -> pa.Table:
         table = read_views(as_run(of).require_run().views_table)

@@ -46,7 +46,7 @@ import numpy as np  # noqa: E402
 
 from icub_aff_sim.config import load_config  # noqa: E402
 from icub_aff_sim.sim.trial import TrialRunner  # noqa: E402
-from icub_aff_sim.storage.schema import read_trials  # noqa: E402
+from icub_aff_sim.storage.tables import read_trials  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 
 
 def _files(folder: Path) -> dict[str, bytes]:

@@ -31,10 +31,10 @@ import numpy as np
 
 from _runs import scratch_copy, sim_and_real
 from icub_aff_sim.core.names import NETWORK_DESCRIPTORS, TOOLS, Action
+from icub_aff_sim.learning.expansion import shape_views
 from icub_aff_sim.learning.experiments import learning_data, object_views, run_name, transfer_runs
 from icub_aff_sim.learning.metrics import _argmax_credit, criterion_met
 from icub_aff_sim.learning.network import N_FEATURES, AffordanceNetwork
-from icub_aff_sim.storage.schema import shape_views
 
 
 def _cells(net: AffordanceNetwork, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

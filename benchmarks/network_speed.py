@@ -35,12 +35,8 @@ from icub_aff_sim.core.names import ACTION_NAMES, DESCRIPTORS, Action  # noqa: E
 from icub_aff_sim.learning.experiments import evaluate_run  # noqa: E402
 from icub_aff_sim.learning.metrics import AffordanceRows, accuracy, pair_views  # noqa: E402
 from icub_aff_sim.learning.network import AffordanceNetwork  # noqa: E402
-from icub_aff_sim.storage.schema import (  # noqa: E402
-    trials_table,
-    views_table,
-    write_trials_part,
-    write_views,
-)
+from icub_aff_sim.storage.schema import trials_table, views_table, write_trials_part  # noqa: E402
+from icub_aff_sim.storage.tables import write_views  # noqa: E402
 
 HAND_VIEWS = {"straight": 15, "arched": 15, "bent": 13}
 OBJECT_VIEWS = {"pear": 12, "ylego": 12}

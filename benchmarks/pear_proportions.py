@@ -30,7 +30,8 @@ from scipy.stats import ks_2samp
 
 from icub_aff_sim.learning.experiments import transfer_runs
 from icub_aff_sim.models import assets, props
-from icub_aff_sim.storage.schema import read_views, write_views
+from icub_aff_sim.storage.schema import read_views
+from icub_aff_sim.storage.tables import write_views
 from icub_aff_sim.vision import imagination
 
 DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")

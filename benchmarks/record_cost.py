@@ -22,7 +22,8 @@ import pyarrow.compute as pc  # noqa: E402
 # the paper config at a reduced repetition count: the same scenes as campaign_throughput.py
 from campaign_throughput import config_with  # noqa: E402 (a sibling script of benchmarks/)
 from icub_aff_sim.pipeline.campaign import run_campaign  # noqa: E402
-from icub_aff_sim.storage.schema import read_trajectories, read_trials  # noqa: E402
+from icub_aff_sim.sim.trajectory_table import read_trajectories  # noqa: E402
+from icub_aff_sim.storage.tables import read_trials  # noqa: E402
 
 
 def observer_time(config, count: int = 12) -> tuple[float, float, int]:

@@ -20,7 +20,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from icub_aff_sim.pipeline.replay import read_video, replay_trial  # noqa: E402
-from icub_aff_sim.storage.schema import read_trials  # noqa: E402
+from icub_aff_sim.storage.tables import read_trials  # noqa: E402
 
 #: (manipulator, action) pairs: every manipulator twice, every action three times.
 PAIRS = [("straight", "tapFromRight"), ("straight", "tapFromLeft"), ("arched", "draw"),

@@ -127,7 +127,7 @@ def test_hand_view_distances_in_pooled_real_sd():
 
 
 def test_cli_fidelity_real_views(tmp_path, capsys):
-    from icub_aff_sim.storage.schema import write_views
+    from icub_aff_sim.storage.tables import write_views
 
     real = _views([("straight", {"compactness": 0.50, "convexity": 0.8}),
                    ("straight", {"compactness": 0.52, "convexity": 0.9})])

@@ -11,7 +11,7 @@ import pytest
 
 from configs import campaign_toml
 from icub_aff_sim.core import numerics
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 
 x86_only = pytest.mark.skipif(not numerics.is_x86_64(), reason="the pinned kernels are x86-64's")
 

@@ -16,7 +16,7 @@ from icub_aff_sim.core.errors import WriteError
 from icub_aff_sim.core.io import atomic_write_bytes, atomic_write_json, describe_os_error
 from icub_aff_sim.pipeline import campaign
 from icub_aff_sim.storage import rundir
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 from synthetic import write_synthetic_published
 
 TINY = campaign_toml("tiny", 3, ["straight", "rake"], ["ylego"], ["tapFromLeft", "draw"])
@@ -195,7 +195,7 @@ def test_an_unexpected_os_error_is_one_line(monkeypatch, capsys):
 @pytest.fixture
 def manifest_run(tmp_path):
     """A folder that looks like a campaign run (its config and trials are never reached)."""
-    from icub_aff_sim.storage.rundir import Manifest
+    from icub_aff_sim.storage.manifest import Manifest
 
     run = tmp_path / "run"
     (run / "trials").mkdir(parents=True)

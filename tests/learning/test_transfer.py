@@ -25,6 +25,7 @@ import pytest
 
 from icub_aff_sim.cli import main
 from icub_aff_sim.core.names import DESCRIPTORS, NETWORK_DESCRIPTORS
+from icub_aff_sim.learning.expansion import shape_views
 from icub_aff_sim.learning.experiments import (
     evaluate_run,
     learning_data,
@@ -42,13 +43,8 @@ from icub_aff_sim.learning.metrics import (
     measured_success_counts,
     view_selection,
 )
-from icub_aff_sim.storage.schema import (
-    shape_views,
-    trials_table,
-    views_table,
-    write_trials_part,
-    write_views,
-)
+from icub_aff_sim.storage.schema import trials_table, views_table, write_trials_part
+from icub_aff_sim.storage.tables import write_views
 
 ROOT = Path(__file__).parents[2]
 ACTIONS = ("tapFromRight", "tapFromLeft", "draw", "push")

@@ -15,7 +15,7 @@ from icub_aff_sim.cli import main
 from icub_aff_sim.config import config_from_table, load_config, parse_config
 from icub_aff_sim.pipeline.campaign import run_campaign, trial_seed, trial_specs
 from icub_aff_sim.sim.trial import simulator_fingerprint
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 
 TINY = campaign_toml("tiny", 3, ["straight", "rake"], ["ylego"], ["tapFromLeft", "draw"])
 

@@ -19,7 +19,8 @@ from icub_aff_sim.config import load_config, parse_config
 from icub_aff_sim.core.progress import Progress
 from icub_aff_sim.pipeline.campaign import NOT_ATTEMPTED, run_campaign
 from icub_aff_sim.pipeline.replay import read_video
-from icub_aff_sim.storage.schema import read_trajectories, read_trials, recorded_trial_ids
+from icub_aff_sim.sim.trajectory_table import read_trajectories, recorded_trial_ids
+from icub_aff_sim.storage.tables import read_trials
 
 ROOT = Path(__file__).parents[2]
 SMOKE = ROOT / "experiments" / "smoke.toml"

@@ -18,7 +18,7 @@ from icub_aff_sim.cli import main
 from icub_aff_sim.core import numerics
 from icub_aff_sim.pipeline.replay import read_video
 from icub_aff_sim.pipeline.reproduce import reproduce
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 from icub_aff_sim.vision.imagination import fingerprint
 
 ROOT = Path(__file__).parents[2]

@@ -16,18 +16,21 @@ import pytest
 
 from icub_aff_sim.core.errors import DatasetError
 from icub_aff_sim.core.names import DESCRIPTORS, NETWORK_DESCRIPTORS
-from icub_aff_sim.storage.published import export_published, import_published
+from icub_aff_sim.learning.expansion import expand_affordances
+from icub_aff_sim.storage.published import import_published
+from icub_aff_sim.storage.published_export import export_published
 from icub_aff_sim.storage.schema import (
     AFFORDANCE_COLUMNS,
     VIEW_SET_COLUMN,
-    expand_affordances,
-    read_affordances,
-    read_trials,
     read_views,
     trials_table,
     views_table,
-    write_affordances,
     write_trials_part,
+)
+from icub_aff_sim.storage.tables import (
+    read_affordances,
+    read_trials,
+    write_affordances,
     write_views,
 )
 from synthetic import write_synthetic_published

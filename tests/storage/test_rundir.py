@@ -16,7 +16,9 @@ import pytest
 
 from icub_aff_sim.cli import main
 from icub_aff_sim.core.errors import DatasetError
-from icub_aff_sim.storage.rundir import FORMAT_VERSION, Manifest, RunDir, RunLockedError
+from icub_aff_sim.storage.lock import RunLockedError
+from icub_aff_sim.storage.manifest import FORMAT_VERSION, Manifest
+from icub_aff_sim.storage.rundir import RunDir
 from synthetic import write_synthetic_published
 
 HOLD = """
@@ -264,7 +266,7 @@ def test_where_a_folder_cannot_be_locked_a_removed_lock_file_stops_the_writer(tm
     import errno
     import fcntl
 
-    from icub_aff_sim.storage import rundir
+    from icub_aff_sim.storage import lock
 
     real = fcntl.flock
 
@@ -273,7 +275,7 @@ def test_where_a_folder_cannot_be_locked_a_removed_lock_file_stops_the_writer(tm
             raise OSError(errno.ENOLCK, "No locks available")
         return real(fd, op)
 
-    monkeypatch.setattr(rundir.fcntl, "flock", no_folder_locks)
+    monkeypatch.setattr(lock.fcntl, "flock", no_folder_locks)
     run = RunDir(tmp_path / "run")
     with run.lock("collect"):
         run.check_lock()  # its own lock file: fine

@@ -258,7 +258,7 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
         raise ConfigError(f"{args.run} has no ok trial to plot")
     paths = None
     if args.paths:
-        from ..storage.schema import read_trajectories
+        from ..sim.trajectory_table import read_trajectories
 
         table = read_trajectories(run, [r["trial_id"] for r in ok])
         if table.num_rows == 0:
@@ -384,7 +384,7 @@ def _cmd_export_published(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim export-published runs/paper --out runs/paper/published
     """
-    from ..storage.published import export_published
+    from ..storage.published_export import export_published
 
     run = _run(args.run)
     out = args.out or run.published_dir

@@ -24,14 +24,9 @@ from ..core.errors import ConfigError, DatasetError, ModelError
 from ..core.names import MANIPULATORS, OBJECTS, POSTURES, TOOLS, Action
 from ..models.catalog import ToolCatalog
 from ..storage.rundir import RunDir, as_run
-from ..storage.schema import (
-    expand_affordances,
-    ok_trials,
-    read_affordances,
-    read_views,
-    shape_views,
-    write_affordances,
-)
+from ..storage.schema import ok_trials, read_views
+from ..storage.tables import read_affordances, write_affordances
+from .expansion import expand_affordances, shape_views
 from .metrics import (
     CRITERIA,
     EXPERIMENTS,

@@ -48,15 +48,11 @@ from ..config import (
 from ..core.errors import ConfigError, DatasetError, Interrupted, SimulationError, WriteError
 from ..core.names import MANIPULATORS
 from ..models.catalog import ToolCatalog
+from ..sim.trajectory_table import recorded_trial_ids, trajectories_table, write_trajectories_part
 from ..sim.trial import TrialRunner, TrialSpec
-from ..storage.rundir import FORMAT_VERSION, Manifest, RunDir  # noqa: F401 (FORMAT_VERSION: public)
-from ..storage.schema import (
-    NOT_ATTEMPTED,
-    recorded_trial_ids,
-    trajectories_table,
-    trials_table,
-    write_trajectories_part,
-)
+from ..storage.manifest import FORMAT_VERSION, Manifest  # noqa: F401 (FORMAT_VERSION: public)
+from ..storage.rundir import RunDir
+from ..storage.schema import NOT_ATTEMPTED, trials_table
 from . import signals
 
 #: Results are flushed to a part file after this many trials or this many seconds

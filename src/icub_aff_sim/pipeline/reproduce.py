@@ -342,7 +342,7 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
                start: float, real: Path | None, summary: ReproduceSummary,
                at: list[str]) -> ReproduceSummary:
     from ..learning.experiments import evaluate_run
-    from ..storage.published import export_published
+    from ..storage.published_export import export_published
 
     stages = summary.stages
     # check (and claim) OUT first, so a foreign run is refused before anything renders

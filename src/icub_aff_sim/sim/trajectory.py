@@ -4,7 +4,7 @@ One sample per control period (25 Hz of simulated time): the time, the action's 
 the torso and arm joint angles, the effector's pose (the palm or the tool's working point,
 as simulated), the object's pose and whether the hand or tool touches the object. Samples
 are columns of plain lists, so they travel from a worker process as they are; the table
-at rest is dataset.TRAJECTORY_SCHEMA.
+at rest is trajectory_table.TRAJECTORY_SCHEMA.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The published plain-text format of the 2017 dataset: import into a run, export from one.
+"""The published plain-text format of the 2017 dataset: its ids, parsing, and import into a run.
 
 The published hand-posture dataset folder (docs/reference.md section 9) holds, among others:
 
@@ -8,9 +8,10 @@ The published hand-posture dataset folder (docs/reference.md section 9) holds, a
   ``manipulatorID objectID actionName initX initY initU initV finalX finalY finalU finalV``
   (x, y in the root frame [m], u, v image pixels [px]).
 
-Ids follow docs/reference.md section 2 (vocabulary.py). Import writes a run directory (trials
-part file, views table, manifest) that every later stage reads like a simulated run;
-export writes those four files from any run, so the original MATLAB code can read it.
+Ids follow docs/reference.md section 2 (core/names.py). Import writes a run directory
+(trials part file, views table, manifest) that every later stage reads like a simulated
+run; published_export.py writes those four files from any run, so the original MATLAB
+code can read it.
 
 An object may be described in both the hand and the tool file by different views
 (the two sets were recorded a year apart). Such views keep which file they came from
@@ -27,26 +28,15 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pyarrow as pa
 
 from ..core.errors import DatasetError, UnknownNameError
 from ..core.names import DESCRIPTORS, MANIPULATORS, NETWORK_DESCRIPTORS, OBJECTS, Action
-from .rundir import Manifest, RunDir
-from .schema import (
-    VIEW_SET_COLUMN,
-    atomic_write_bytes,
-    ok_trials,
-    read_views,
-    trials_table,
-    write_views,
-)
+from .manifest import Manifest
+from .rundir import HAND_DESC, HAND_EFF, PUBLISHED_FILES, TOOL_DESC, TOOL_EFF, RunDir
+from .schema import VIEW_SET_COLUMN, trials_table
+from .tables import write_views
 
-HAND_DESC = "cont_desc_noheader.txt"
-HAND_EFF = "cont_eff_noheader.txt"
-TOOL_DESC = "tool_cont_desc_noheader.txt"
-TOOL_EFF = "tool_cont_eff_noheader.txt"
-PUBLISHED_FILES = (HAND_DESC, HAND_EFF, TOOL_DESC, TOOL_EFF)
 TRIALS_PART_STAMP = "published"  # RUN/trials/part-published.parquet
 
 #: published numeric id -> our shape name (manipulators 1-3 and 8-10, objects 4-7)
@@ -69,17 +59,6 @@ class ImportSummary:
     hand_trials: int = 0
     tool_trials: int = 0
     views: dict[str, int] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
-
-
-@dataclass
-class ExportSummary:
-    """What export_published wrote, and what it had to leave out."""
-
-    out_dir: Path
-    files: list[Path] = field(default_factory=list)
-    hand_trials: int = 0
-    tool_trials: int = 0
     notes: list[str] = field(default_factory=list)
 
 
@@ -340,110 +319,6 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
     return summary
 
 
-# --- export ---------------------------------------------------------------------------
-
-def _fmt(x: float) -> str:
-    return repr(float(x))  # shortest text that reads back to the same double
-
-
-def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> ExportSummary:
-    """Write any run in the published plain-text format into ``out_dir``.
-
-    Writes cont_desc_noheader.txt and cont_eff_noheader.txt for hand postures, and
-    tool_cont_desc_noheader.txt and tool_cont_eff_noheader.txt for tools, each pair
-    only when the run has views or ok trials of that kind. Each descriptor file holds
-    its manipulators' views, then the objects' views (those of its view set), ids per
-    docs/reference.md section 2. Only ok trials are written. Our runs do not record image
-    positions, so the u, v pixel columns (initU initV finalU finalV) are written as 0.
-    Shapes without a published id (ycup, say) cannot be written; they and their trials
-    are left out and listed in the summary's notes. Numbers are written with full
-    precision, so import_published(export_published(run)) reproduces the run's numbers.
-
-    Existing files in ``out_dir`` are not overwritten unless ``overwrite`` is set.
-    """
-    from .rundir import check_output_dir
-
-    run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
-    out_dir = Path(out_dir)
-    check_output_dir(out_dir)
-    views_path = run.views_table
-    if not views_path.exists():
-        raise DatasetError(f"{run.root} has no views table ({views_path})")
-    views = read_views(views_path)
-    trials = run.trials()
-    summary = ExportSummary(out_dir)
-    existing = [f for f in PUBLISHED_FILES if (out_dir / f).exists()]
-    if existing and not overwrite:
-        raise DatasetError(f"{out_dir} already holds {', '.join(existing)}: refusing to "
-                           "overwrite (choose another --out, or --force)")
-
-    shapes = views.column("shape").to_pylist()
-    view_ids = views.column("view").to_pylist()
-    sets = (views.column(VIEW_SET_COLUMN).to_pylist() if VIEW_SET_COLUMN in views.column_names
-            else [""] * len(shapes))
-    values = np.column_stack([views.column(d).to_numpy(zero_copy_only=False)
-                              for d in NETWORK_DESCRIPTORS])
-    unknown = sorted({s for s in shapes if s not in SHAPE_TO_ID})
-    if unknown:
-        summary.notes.append(f"views of {', '.join(unknown)} left out: no published id")
-
-    ok_rows = ok_trials(trials).to_pylist()
-    skipped = [r for r in ok_rows if r["manipulator"] not in SHAPE_TO_ID
-               or r["object"] not in SHAPE_TO_ID]
-    ok_rows = [r for r in ok_rows if r["manipulator"] in SHAPE_TO_ID and r["object"] in SHAPE_TO_ID]
-    no_position = 0
-    for r in ok_rows:
-        if not all(math.isfinite(r[c]) for c in ("init_x", "init_y", "final_x", "final_y")):
-            # a trial that kept only its effect: write it as a move from (0, 0)
-            r["init_x"], r["init_y"], r["final_x"], r["final_y"] = 0.0, 0.0, r["dx"], r["dy"]
-            no_position += 1
-    if no_position:
-        summary.notes.append(f"{no_position} trials without initial/final positions written "
-                             "as moves from (0, 0)")
-    if skipped:
-        names = sorted({r["object"] for r in skipped} | {r["manipulator"] for r in skipped}
-                       - set(SHAPE_TO_ID))
-        summary.notes.append(f"{len(skipped)} trials with {', '.join(names)} left out: "
-                             "no published id")
-
-    files = {"hand": (HAND_DESC, HAND_EFF), "tool": (TOOL_DESC, TOOL_EFF)}
-    for kind, (desc_name, eff_name) in files.items():
-        manips = [m.name for m in MANIPULATORS.values() if m.kind == kind]
-        kind_trials = [r for r in ok_rows if r["manipulator"] in manips]
-        if not kind_trials and not any(s in manips for s in shapes):
-            continue
-        order = sorted(
-            (i for i, s in enumerate(shapes) if s in SHAPE_TO_ID and sets[i] in ("", kind)
-             and (s in manips or s in OBJECTS)),
-            key=lambda i: (shapes[i] in OBJECTS, SHAPE_TO_ID[shapes[i]], view_ids[i]),
-        )
-        desc_lines = [" ".join([str(SHAPE_TO_ID[shapes[i]]), *(_fmt(v) for v in values[i])])
-                      for i in order]
-        eff_lines = [" ".join([str(SHAPE_TO_ID[r["manipulator"]]), str(SHAPE_TO_ID[r["object"]]),
-                               r["action"], _fmt(r["init_x"]), _fmt(r["init_y"]), "0", "0",
-                               _fmt(r["final_x"]), _fmt(r["final_y"]), "0", "0"])
-                     for r in kind_trials]
-        for name, lines in ((desc_name, desc_lines), (eff_name, eff_lines)):
-            path = out_dir / name
-            atomic_write_bytes(path, "".join(line + "\n" for line in lines).encode())
-            summary.files.append(path)
-        setattr(summary, f"{kind}_trials", len(kind_trials))
-    if not summary.files:
-        raise DatasetError(f"{run.root} has neither views nor ok trials of hands or tools to export")
-    return summary
-
-
-__all__ = [
-    "ExportSummary",
-    "ImportSummary",
-    "PUBLISHED_FILES",
-    "export_published",
-    "import_published",
-    "parse_descriptors",
-    "parse_effects",
-]
-
-
 def real_source(path: Path) -> str:
     """What ``reproduce --real PATH`` names: ``"run"``, a run directory (trials/ and
     views/views.parquet, as import-published writes), or ``"published"``, a
@@ -465,3 +340,7 @@ def real_source(path: Path) -> str:
 def check_real_path(path: Path) -> None:
     """``reproduce --real PATH``, checked before any work (:func:`real_source`)."""
     real_source(path)
+
+
+__all__ = ["ID_TO_SHAPE", "ImportSummary", "PublishedTrial", "SHAPE_TO_ID", "check_real_path",
+           "import_published", "parse_descriptors", "parse_effects", "real_source"]

@@ -1,285 +1,44 @@
-"""The run directory: its layout, its manifest and the writer's lock.
+"""The run directory's layout: every path inside a run, and the run's own state.
 
 A run directory is what users keep, share and train on months later, so one class
 owns it:
 
 - **Layout**: every path inside a run is a property of :class:`RunDir` (``trials_dir``,
   ``views_table``, ``model(name)``, ...); no other module joins names onto a run's root.
-- **Manifest** (``manifest.json``): one schema for every kind of run (a simulated
-  campaign or an import of the published dataset) with a ``format_version`` checked on
-  every open: a newer or unknown version, or a file that is not a JSON object, is
-  refused in one line. Version 1 manifests (two schemas, before this module) are read
-  and rewritten as version 2 by the next writer.
-- **Lock** (``.lock``): whoever writes a run (collect, reproduce, import-published,
-  evaluate) holds an exclusive ``flock`` on it and writes its pid and host into it. A
-  second writer is refused at once, naming the holder. The kernel drops the lock of a
-  process that dies (even ``kill -9``), so a stale lock never blocks: the next writer
-  takes it over. The lock is re-entrant within one process (reproduce holds it while
-  its campaign stage takes it too).
+  :class:`ViewsDir` and :class:`ToolsDir` are the layouts of its views and generated
+  tools, and ``PUBLISHED_FILES`` the names in a published-format folder.
+- **Manifest** (manifest.py): read, checked and written here, once per command.
+- **Lock** (lock.py): :meth:`RunDir.lock` holds the writer's lock while a command writes.
 - **Trials table**: read once per command (:meth:`RunDir.trials`), and kept current by
   :meth:`RunDir.write_trials_part`, so later stages of the same command reuse it.
 """
 
 from __future__ import annotations
 
-import errno
-import fcntl
 import json
 import os
-import socket
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pyarrow as pa
 
-from .. import __version__
 from ..core.errors import ConfigError, DatasetError
 from ..core.io import atomic_write_bytes, atomic_write_json, make_dirs
-from .schema import AFFORDANCES_FILE, read_trial_parts, write_trials_part
+from .lock import check_lock, writer_lock
+from .manifest import Manifest
+from .schema import read_trial_parts, write_trials_part
 
-#: Version of the manifest schema (and of the run layout it describes).
-FORMAT_VERSION = 2
-#: Versions this code reads: 1 is upgraded on the next write.
-READABLE_VERSIONS = (1, 2)
-KINDS = ("campaign", "published")
-TRIAL_UNITS = "positions and effects in the iCub root frame [m]"
+#: The files of a published-format folder (docs/reference.md section 9): the hand
+#: postures' descriptors and effects, and the tools' (published.py reads and writes them).
+HAND_DESC = "cont_desc_noheader.txt"
+HAND_EFF = "cont_eff_noheader.txt"
+TOOL_DESC = "tool_cont_desc_noheader.txt"
+TOOL_EFF = "tool_cont_eff_noheader.txt"
+PUBLISHED_FILES = (HAND_DESC, HAND_EFF, TOOL_DESC, TOOL_EFF)
 
-
-class RunLockedError(DatasetError):
-    """Another process holds the run directory's writer's lock."""
-
-
-@dataclass(frozen=True)
-class Manifest:
-    """What a run holds and what made it (``manifest.json``).
-
-    ``config_hash`` identifies the experiment: a campaign's config digest, or a digest
-    of the imported files; a run is never mixed with another experiment.
-    """
-
-    kind: str  # "campaign" or "published"
-    experiment: str
-    config_hash: str
-    trials: int  # trials the run is meant to hold
-    config: dict | None = None  # the resolved experiment config (campaigns)
-    source: dict | None = None  # where imported data came from: dir, file digests, counts
-    #: what simulated the trials (campaigns: trial.simulator_fingerprint(), the physics'
-    #: code, assets and library versions); None for imports and older runs
-    simulator: str | None = None
-    package: str = "icub-aff-sim"
-    package_version: str = __version__
-    format_version: int = FORMAT_VERSION
-    trial_columns_units: str = TRIAL_UNITS
-
-    def as_json(self) -> dict:
-        return {"format_version": self.format_version, **asdict(self)}  # the version first
-
-    @classmethod
-    def from_json(cls, raw, where: Path) -> Manifest:
-        """Validate a parsed manifest; version 1 (either old schema) is upgraded."""
-        if not isinstance(raw, dict):
-            raise DatasetError(f"{where} is not a run manifest (a JSON object); got a JSON "
-                               f"{type(raw).__name__}: move it away or choose another --out")
-        version = raw.get("format_version")
-        if isinstance(version, bool) or not isinstance(version, int) or version not in READABLE_VERSIONS:
-            newer = isinstance(version, int) and not isinstance(version, bool) and version > FORMAT_VERSION
-            why = ("a newer icub-aff-sim wrote it: upgrade the package" if newer
-                   else "an unknown version")
-            raise DatasetError(f"{where} has manifest format version {version!r}; this "
-                               f"icub-aff-sim {__version__} reads {', '.join(map(str, READABLE_VERSIONS))} "
-                               f"({why})")
-        if version == 1:
-            raw = _upgrade_v1(raw)
-        known = {f for f in cls.__dataclass_fields__}
-        try:
-            kwargs = {k: v for k, v in raw.items() if k in known}
-            manifest = cls(**kwargs)
-        except TypeError as exc:
-            raise DatasetError(f"{where} is not a run manifest: {exc}") from None
-        if manifest.kind not in KINDS or not isinstance(manifest.config_hash, str):
-            raise DatasetError(f"{where} is not a run manifest: kind {manifest.kind!r}, config_hash "
-                               f"{manifest.config_hash!r}")
-        return manifest
-
-
-def _upgrade_v1(raw: dict) -> dict:
-    """The two version-1 schemas (campaign.py's and published.py's) as version 2."""
-    if raw.get("source") == "published":
-        trials = raw.get("trials") or {}
-        return {
-            "kind": "published", "experiment": "published",
-            "config_hash": raw.get("config_hash"),
-            "trials": int(sum(trials.values())) if isinstance(trials, dict) else 0,
-            "source": {"dir": raw.get("source_dir"), "files": raw.get("files"),
-                       "trials": trials, "views": raw.get("views")},
-            "package_version": raw.get("package_version", "?"),
-        }
-    return {
-        "kind": "campaign", "experiment": raw.get("experiment"),
-        "config_hash": raw.get("config_hash"), "trials": raw.get("trials", 0),
-        "config": raw.get("config"), "package_version": raw.get("package_version", "?"),
-    }
-
-
-# --- the writer's lock -------------------------------------------------------------------
-
-#: Locks this process holds: resolved lock path -> [file object, depth, folder fd, (dev, ino)].
-_HELD: dict[str, list] = {}
-#: errno values of a file system that cannot flock a folder (some network file systems).
-_NO_FOLDER_LOCK = (errno.EBADF, errno.EINVAL, errno.ENOLCK, errno.EOPNOTSUPP)
-
-
-def _read_nofollow(path: Path) -> str:
-    """The text of ``path`` if it is a regular file (never through a symbolic link)."""
-    import stat
-
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC | os.O_NONBLOCK)
-    except OSError:
-        return ""
-    with os.fdopen(fd, "rb") as f:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            return ""
-        return f.read(4096).decode(errors="replace")
-
-
-def _holder(path: Path) -> str:
-    try:
-        info = json.loads(_read_nofollow(path) or "{}")
-    except ValueError:
-        info = {}
-    if not isinstance(info, dict) or "pid" not in info:
-        return "another process (it left no pid)"
-    what = f" ({info['command']})" if info.get("command") else ""
-    return f"pid {info['pid']} on {info.get('host', '?')}{what}"
-
-
-def _locked(path: Path) -> RunLockedError:
-    return RunLockedError(f"{path.parent} is being written by {_holder(path)}; wait for it to "
-                          f"finish or stop it (its lock: {path})")
-
-
-def _open_lock_file(lock_path: Path) -> int:
-    """The lock file's descriptor, opened for writing only if it is a regular file of its
-    own inside the run: never through a symbolic link (which could point anywhere), a
-    hard link (another name of a file elsewhere) or onto a folder."""
-    import stat
-
-    try:
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
-                     | os.O_NONBLOCK, 0o666)
-    except OSError as exc:
-        if exc.errno == errno.ELOOP:
-            raise DatasetError(f"{lock_path} is a symbolic link: a run's lock is never followed "
-                               "out of the run; remove it (nothing holds it) and run again") from None
-        if exc.errno == errno.EISDIR:
-            raise DatasetError(f"{lock_path} is a folder, not a lock file: move it away and run "
-                               "again") from None
-        raise DatasetError(f"cannot open {lock_path}: {exc.strerror}") from None
-    st = os.fstat(fd)
-    if not stat.S_ISREG(st.st_mode) or st.st_nlink != 1:
-        os.close(fd)
-        what = "a hard link to another file" if stat.S_ISREG(st.st_mode) else "not a regular file"
-        raise DatasetError(f"{lock_path} is {what}: a run's lock is never written through it; "
-                           "remove it and run again")
-    os.set_blocking(fd, True)
-    return fd
-
-
-@contextmanager
-def writer_lock(lock_path: Path, command: str = "") -> Iterator[str | None]:
-    """Hold the exclusive lock at ``lock_path`` for the duration of the block.
-
-    Two locks: on the run's folder, which a second writer cannot remove while this one
-    holds it (deleting ``.lock`` defeats no one), and on the lock file, which says who
-    holds it; :func:`check_lock` tells a writer whose lock file was removed or replaced.
-    Yields None, or the description of a stale holder it took over. Raises
-    RunLockedError at once if a live process holds it.
-    """
-    key = str(lock_path.parent.resolve() / lock_path.name)
-    if key in _HELD:
-        _HELD[key][1] += 1
-        try:
-            yield None
-        finally:
-            _HELD[key][1] -= 1
-        return
-    make_dirs(lock_path.parent)
-    try:
-        folder_fd: int | None = os.open(lock_path.parent, os.O_RDONLY | os.O_DIRECTORY
-                                        | os.O_CLOEXEC)
-    except OSError as exc:
-        raise DatasetError(f"cannot open {lock_path.parent}: {exc.strerror}") from None
-    try:
-        fcntl.flock(folder_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as exc:
-        os.close(folder_fd)
-        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise _locked(lock_path) from None
-        if exc.errno not in _NO_FOLDER_LOCK:
-            raise DatasetError(f"cannot lock {lock_path.parent}: {exc.strerror}") from None
-        folder_fd = None  # the lock file alone, re-checked at each flush
-    try:
-        fd = _open_lock_file(lock_path)
-    except BaseException:
-        if folder_fd is not None:
-            os.close(folder_fd)
-        raise
-    f = os.fdopen(fd, "r+")
-    try:
-        fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError as exc:
-        f.close()
-        if folder_fd is not None:
-            os.close(folder_fd)
-        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise _locked(lock_path) from None
-        raise DatasetError(f"cannot lock {lock_path}: {exc.strerror}") from None
-    f.seek(0)
-    previous = f.read().strip()
-    stale = _holder(lock_path) if previous else None  # a holder that died without releasing
-    f.seek(0)
-    f.truncate()
-    f.write(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "command": command}))
-    f.flush()
-    st = os.fstat(f.fileno())
-    _HELD[key] = [f, 1, folder_fd, (st.st_dev, st.st_ino)]
-    try:
-        yield stale
-    finally:
-        del _HELD[key]
-        f.seek(0)
-        f.truncate()  # an empty lock file: released cleanly (never unlinked: no races)
-        f.flush()
-        fcntl.flock(f.fileno(), fcntl.LOCK_UN)
-        f.close()
-        if folder_fd is not None:
-            os.close(folder_fd)
-
-
-def check_lock(lock_path: Path) -> None:
-    """Raise DatasetError if the lock this process holds at ``lock_path`` was removed or
-    replaced (another writer could then take a new one) on a file system where the run's
-    folder cannot be locked; a no-op when it holds none, or holds the folder's lock."""
-    key = str(lock_path.parent.resolve() / lock_path.name)
-    held = _HELD.get(key)
-    if held is None or held[2] is not None:  # the folder's lock still keeps others out
-        return
-    try:
-        st = os.stat(lock_path, follow_symlinks=False)
-        same = (st.st_dev, st.st_ino) == held[3]
-    except OSError:
-        same = False
-    if not same:
-        raise DatasetError(f"{lock_path} was removed or replaced while this process held it: "
-                           "another writer may be using the run; stopped here (what was "
-                           "written before is saved: check who writes the run, then rerun)")
-
-
-# --- the run directory ---------------------------------------------------------------------
 
 class _At:
     """One path of a folder's layout: ``root / parts`` of the instance it is read from
@@ -347,7 +106,7 @@ class RunDir:
     trials_dir = _At("trials")
     views = _At("views", wrap=ViewsDir)
     views_dir = _At("views")
-    affordances = _At(AFFORDANCES_FILE)
+    affordances = _At("affordances.parquet")
     models_dir = _At("models")
     report_dir = _At("report")
     report = _At("report", "report.md")
@@ -425,8 +184,6 @@ class RunDir:
     def require_run(self, flag: str = "") -> RunDir:
         """Refuse a path that is not a run directory (with what to do instead); ``flag``
         names the option that gave it (``--train``), if any."""
-        from .published import PUBLISHED_FILES
-
         given = f"{flag} {self.root}" if flag else str(self.root)
         if not self.root.exists():
             raise DatasetError(f"{given} does not exist: give a run directory (one that "
@@ -513,7 +270,7 @@ class RunDir:
     # lock
     @contextmanager
     def lock(self, command: str = "") -> Iterator[str | None]:
-        """Hold the writer's lock (see writer_lock); the root must be creatable."""
+        """Hold the writer's lock (lock.writer_lock); the root must be creatable."""
         self.check_writable()
         make_dirs(self.root)
         with writer_lock(self.lock_path, command) as stale:
@@ -549,7 +306,7 @@ class RunDir:
                                        "file itself (or copy the run) and run again")
 
     def check_lock(self) -> None:
-        """Stop if this process's lock on the run was removed or replaced (see check_lock)."""
+        """Stop if this process's lock on the run was removed or replaced (lock.check_lock)."""
         check_lock(self.lock_path)
 
     # trials
@@ -611,6 +368,5 @@ def check_output_file(path: Path, flag: str = "--out") -> None:
     check_output_dir(path.parent, flag=f"{flag} {path}: its folder")
 
 
-__all__ = ["FORMAT_VERSION", "Manifest", "RunDir", "RunLockedError", "ToolsDir", "ViewsDir", "as_run",
-           "check_output_dir",
-           "check_lock", "check_output_file", "writer_lock"]
+__all__ = ["HAND_DESC", "HAND_EFF", "PUBLISHED_FILES", "RunDir", "TOOL_DESC", "TOOL_EFF", "ToolsDir",
+           "ViewsDir", "as_run", "check_output_dir", "check_output_file"]

@@ -740,7 +740,8 @@ def write_imagination(result: Imagination, out_dir) -> None:
     from ..analysis.report import contact_sheet
     from ..core.io import atomic_write_bytes, make_dirs, writing
     from ..storage.rundir import ViewsDir
-    from ..storage.schema import views_table, write_views
+    from ..storage.schema import views_table
+    from ..storage.tables import write_views
 
     out = out_dir if isinstance(out_dir, ViewsDir) else ViewsDir(Path(out_dir))
     sheet: dict[str, list] = {}
