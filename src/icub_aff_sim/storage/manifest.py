@@ -50,7 +50,7 @@ class Manifest:
 
     @classmethod
     def from_json(cls, raw, where: Path) -> Manifest:
-        """Validate a parsed manifest; version 1 (either old schema) is upgraded."""
+        """Validate a parsed manifest; version 1 (either of its two schemas) is upgraded."""
         if not isinstance(raw, dict):
             raise DatasetError(f"{where} is not a run manifest (a JSON object); got a JSON "
                                f"{type(raw).__name__}: move it away or choose another --out")
