@@ -20,7 +20,7 @@
   ``RUN/trajectories/part-*.parquet``, written just before the trial rows of the same
   trials, so a trial row always has its trajectory; a rerun with ``record`` also
   records the trials already in RUN without one (re-simulated: the rows are equal).
-- ``RUN/manifest.json`` (rundir.Manifest) records the format version, package version
+- ``RUN/manifest.json`` (manifest.Manifest) records the format version, package version
   and config hash; a RUN holding a different experiment is refused, never mixed. The
   campaign holds RUN's writer's lock: a second collect on the same RUN is refused.
 """
