@@ -48,7 +48,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from icub_aff_sim.analysis.fidelity import fidelity, spread_summary  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
 from icub_aff_sim.pipeline.campaign import run_campaign  # noqa: E402
-from icub_aff_sim.storage.schema import read_trials  # noqa: E402
+from icub_aff_sim.storage.tables import read_trials  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "hook")}

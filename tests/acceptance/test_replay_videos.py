@@ -11,7 +11,7 @@ from icub_aff_sim.config import load_config
 from icub_aff_sim.pipeline.campaign import run_campaign
 from icub_aff_sim.pipeline.film import read_video
 from icub_aff_sim.pipeline.replay import replay_trial
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 
 ROOT = Path(__file__).parents[2]
 #: (manipulator, action) pairs: every manipulator twice, every action three times.

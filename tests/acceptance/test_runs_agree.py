@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from icub_aff_sim.pipeline.reproduce import reproduce
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 
 TINY = Path(__file__).parents[1] / "data" / "family_tiny.toml"
 

@@ -11,7 +11,7 @@ import pytest
 
 from icub_aff_sim.config import load_config
 from icub_aff_sim.pipeline.campaign import run_campaign
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 
 SOAK = Path(__file__).parents[2] / "experiments" / "soak.toml"
 #: The soak's bound on unstable trials (experiments/soak.toml).

@@ -19,7 +19,7 @@ from icub_aff_sim.core import numerics
 from icub_aff_sim.pipeline.film import read_video
 from icub_aff_sim.pipeline.imagine import fingerprint
 from icub_aff_sim.pipeline.reproduce import reproduce
-from icub_aff_sim.storage.schema import read_trials
+from icub_aff_sim.storage.tables import read_trials
 
 ROOT = Path(__file__).parents[2]
 GOLDEN = ROOT / "tests" / "data" / "regress_smoke.json"

@@ -99,7 +99,7 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
         raise ConfigError(f"{args.run} has no ok trial to plot")
     paths = None
     if args.paths:
-        from ..storage.schema import read_trajectories
+        from ..sim.trajectory_table import read_trajectories
 
         table = read_trajectories(run, [r["trial_id"] for r in ok])
         if table.num_rows == 0:

@@ -40,7 +40,7 @@ def _cmd_export_published(args: argparse.Namespace) -> int:
 
     example: icub-aff-sim export-published runs/paper --out runs/paper/published
     """
-    from ..storage.published import export_published
+    from ..storage.published_export import export_published
 
     run = require_run(args.run)
     out = args.out or run.published_dir

@@ -19,7 +19,7 @@
   ``RUN/trajectories/part-*.parquet``, written just before the trial rows of the same
   trials, so a trial row always has its trajectory; a rerun with ``record`` also
   records the trials already in RUN without one (re-simulated: the rows are equal).
-- ``RUN/manifest.json`` (rundir.Manifest) records the format version, package version
+- ``RUN/manifest.json`` (manifest.Manifest) records the format version, package version
   and config hash; a RUN holding a different experiment is refused, never mixed. The
   campaign holds RUN's writer's lock: a second collect on the same RUN is refused.
 """
@@ -38,14 +38,10 @@ from ..core.errors import ConfigError, DatasetError, Interrupted, WriteError
 from ..core.names import MANIPULATORS
 from ..models.catalog import ToolCatalog
 from ..sim.spec import TrialSpec
-from ..storage.rundir import Manifest, RunDir
-from ..storage.schema import (
-    NOT_ATTEMPTED,
-    recorded_trial_ids,
-    trajectories_table,
-    trials_table,
-    write_trajectories_part,
-)
+from ..sim.trajectory_table import recorded_trial_ids, trajectories_table, write_trajectories_part
+from ..storage.manifest import Manifest
+from ..storage.rundir import RunDir
+from ..storage.schema import NOT_ATTEMPTED, trials_table
 from . import signals
 from .executors import EXECUTORS
 
