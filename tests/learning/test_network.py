@@ -43,7 +43,8 @@ def test_effect_bins_use_the_paper_edges():
 def test_pipeline_zscore_pca_median(trained):
     net, (h, o, a, e) = trained
     x = np.hstack([h, o])
-    assert np.allclose(net._mean, x.mean(0)) and np.allclose(net._std, x.std(0, ddof=1))
+    assert np.allclose(net.preprocessing.mean, x.mean(0))
+    assert np.allclose(net.preprocessing.std, x.std(0, ddof=1))
     comps = net.components(h, o)
     assert comps.shape == (len(h), 4)
     # PCA of the z-scored block: components are uncorrelated and ordered by variance

@@ -1,9 +1,9 @@
 """AffordanceNetwork: the Bayesian network of the 2017 paper (docs/reference.md section 6).
 
-z-score of the 24 shape features with the training statistics, PCA per block
-(manipulator, object; scikit-learn), equal-frequency bins (the median for 2 bins),
-and a pgmpy DiscreteBayesianNetwork of 7 nodes, Component1..4 and Action each a parent
-of EffectX and of EffectY, fitted by maximum likelihood (DiscreteMLE).
+The shape features preprocessed into component bins (preprocess.py: z-score, PCA per
+block, equal-frequency bins), and a pgmpy DiscreteBayesianNetwork of 7 nodes,
+Component1..4 and Action each a parent of EffectX and of EffectY, fitted by maximum
+likelihood (bayes.py).
 
 Posteriors. With every parent observed, EffectX and EffectY are independent given
 the parents, so p(EffectX, EffectY | M, O, A) is the outer product of the two CPD
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -32,6 +31,8 @@ import numpy.typing as npt
 from .. import __version__
 from ..core.errors import ModelError
 from ..core.io import atomic_write_bytes
+from . import bayes
+from .preprocess import N_FEATURES, Preprocessing, as_matrix
 
 FORMAT = "icub-aff-sim/affordance-network"
 FORMAT_VERSION = 1
@@ -40,16 +41,6 @@ FORMAT_VERSION = 1
 EFFECT_EDGES: tuple[float, ...] = (-0.06, -0.025, 0.025, 0.06)
 #: The action states: the published action ids (tapFromRight 1, tapFromLeft 2, draw 3, push 4).
 ACTION_STATES: tuple[int, ...] = (1, 2, 3, 4)
-N_FEATURES = 12  # per block: the 12 network descriptors
-
-
-def _as_matrix(x: npt.ArrayLike, name: str, width: int) -> np.ndarray:
-    a = np.asarray(x, dtype=np.float64)
-    if a.ndim != 2 or a.shape[1] != width:
-        raise ModelError(f"{name} must be an (n, {width}) array, got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ModelError(f"{name} holds NaN or infinite values")
-    return a
 
 
 def training_fingerprint(
@@ -109,7 +100,7 @@ class AffordanceNetwork:
         self.effect_edges = tuple(float(e) for e in edges)
         self.actions = tuple(int(a) for a in actions)
         self._fitted = False
-        self._affine = None  # z-score + PCA as one affine map, built on first use
+        self.preprocessing: Preprocessing | None = None
         self._bn = None  # the pgmpy network, built on demand after load
 
     # --- names ---------------------------------------------------------------------
@@ -158,58 +149,17 @@ class AffordanceNetwork:
     # --- features -> evidence ------------------------------------------------------
     def effect_bins(self, effects: npt.ArrayLike) -> np.ndarray:
         """(n, 2) effect bin ids of (dx, dy) [m]; bins are left-closed."""
-        e = _as_matrix(effects, "effects", 2)
+        e = as_matrix(effects, "effects", 2)
         return np.searchsorted(np.asarray(self.effect_edges), e, side="right").astype(np.int64)
 
     def components(self, manipulator: npt.ArrayLike, obj: npt.ArrayLike) -> np.ndarray:
         """(n, 2k) continuous PCA components: manipulator block first, then object block."""
         self._require_fitted()
-        h = _as_matrix(manipulator, "manipulator features", N_FEATURES)
-        o = _as_matrix(obj, "object features", N_FEATURES)
+        h = as_matrix(manipulator, "manipulator features", N_FEATURES)
+        o = as_matrix(obj, "object features", N_FEATURES)
         if len(h) != len(o):
             raise ModelError(f"{len(h)} manipulator rows but {len(o)} object rows")
-        weights, offsets = self._projection()
-        out = np.empty((len(h), 2 * self.n_components))
-        tmp = np.empty(len(h))
-        for b, x in enumerate((h, o)):
-            # ((x - mean) / std - pca_mean) @ components.T, folded into x @ W + c and
-            # summed feature by feature in a fixed order. Not a BLAS product: its result
-            # depends on the row's position and memory alignment by an ulp, and copies
-            # of one view sitting on the training median would then fall in either bin.
-            xf = np.asfortranarray(x)
-            for c in range(self.n_components):
-                acc = np.full(len(x), offsets[b, c])
-                for j in range(N_FEATURES):
-                    np.multiply(xf[:, j], weights[b, j, c], out=tmp)
-                    acc += tmp
-                out[:, b * self.n_components + c] = acc
-        return out
-
-    def _projection(self) -> tuple[np.ndarray, np.ndarray]:
-        """z-score and PCA of each block as one affine map: W (2, 12, k), c (2, k)."""
-        if getattr(self, "_affine", None) is None:
-            weights, offsets = [], []
-            for b in range(2):
-                mean = self._mean[b * N_FEATURES:(b + 1) * N_FEATURES]
-                std = self._std[b * N_FEATURES:(b + 1) * N_FEATURES]
-                basis = self._pca_components[b]  # (k, 12)
-                weights.append(np.ascontiguousarray((basis / std).T))
-                # summed in a fixed order: a numpy reduction's order (and last ulp)
-                # depends on the array's memory layout, which differs after a load
-                shift = (mean / std + self._pca_mean[b]) * basis
-                offset = np.zeros(self.n_components)
-                for j in range(N_FEATURES):
-                    offset -= shift[:, j]
-                offsets.append(offset)
-            self._affine = (np.stack(weights), np.stack(offsets))
-        return self._affine
-
-    def _component_codes(self, comps: np.ndarray) -> np.ndarray:
-        # bin = number of edges strictly below the value: at or below an edge is the lower bin
-        codes = np.zeros(comps.shape, dtype=np.int64)
-        for k in range(self._component_edges.shape[1]):
-            codes += comps > self._component_edges[:, k]
-        return codes
+        return self.preprocessing.components(h, o)
 
     def _action_codes(self, actions: npt.ArrayLike) -> np.ndarray:
         a = np.asarray(actions)
@@ -234,7 +184,7 @@ class AffordanceNetwork:
         a = self._action_codes(actions)
         if len(a) != len(comps):
             raise ModelError(f"{len(a)} actions but {len(comps)} feature rows")
-        return np.column_stack([a, self._component_codes(comps)])
+        return np.column_stack([a, self.preprocessing.codes(comps)])
 
     def _configs(self, manipulator, obj, actions) -> np.ndarray:
         """Flat index of each row's parent configuration (row-major over parent_shape)."""
@@ -242,7 +192,7 @@ class AffordanceNetwork:
         a = self._action_codes(actions)
         if len(a) != len(comps):
             raise ModelError(f"{len(a)} actions but {len(comps)} feature rows")
-        codes = self._component_codes(comps)
+        codes = self.preprocessing.codes(comps)
         cfg = a * (self.component_bins ** codes.shape[1])
         for j in range(codes.shape[1]):
             cfg += codes[:, j] * self.component_bins ** (codes.shape[1] - 1 - j)
@@ -253,11 +203,9 @@ class AffordanceNetwork:
             effects: npt.ArrayLike) -> AffordanceNetwork:
         """Learn from training rows: manipulator and object features (n, 12) each, action
         ids (n,), effects (n, 2) [m]."""
-        from sklearn.decomposition import PCA
-
-        h = _as_matrix(manipulator, "manipulator features", N_FEATURES)
-        o = _as_matrix(obj, "object features", N_FEATURES)
-        e = _as_matrix(effects, "effects", 2)
+        h = as_matrix(manipulator, "manipulator features", N_FEATURES)
+        o = as_matrix(obj, "object features", N_FEATURES)
+        e = as_matrix(effects, "effects", 2)
         n = len(h)
         if not (len(o) == len(e) == n == len(np.asarray(actions))):
             raise ModelError("training arrays disagree in length: "
@@ -266,24 +214,9 @@ class AffordanceNetwork:
         if n < max(2, self.n_components):
             raise ModelError(f"too few training rows ({n}) to fit the network")
         a_codes = self._action_codes(actions)
-        x = np.hstack([h, o])
-        self._mean = x.mean(axis=0)
-        std = x.std(axis=0, ddof=1)
-        self._std = np.where(std > 0, std, 1.0)  # a constant feature stays 0, as MATLAB zscore
-        z = (x - self._mean) / self._std
-        means, bases = [], []
-        for block in (z[:, :N_FEATURES], z[:, N_FEATURES:]):
-            pca = PCA(n_components=self.n_components, svd_solver="full").fit(block)
-            means.append(pca.mean_.astype(np.float64))
-            bases.append(pca.components_.astype(np.float64))
-        self._pca_mean = np.ascontiguousarray(np.stack(means))
-        self._pca_components = np.ascontiguousarray(np.stack(bases))
-        self._affine = None
+        self.preprocessing = Preprocessing.fit(h, o, self.n_components, self.component_bins)
         self._fitted = True  # components() needs the bases
-        comps = self.components(h, o)
-        quantiles = np.arange(1, self.component_bins) / self.component_bins
-        self._component_edges = np.quantile(comps, quantiles, axis=0).T.copy()  # (2k, bins-1)
-        codes = self._component_codes(comps)
+        codes = self.preprocessing.codes(self.components(h, o))
         eb = self.effect_bins(e)
         self._fit_bn(np.column_stack([a_codes, codes]), eb)
         self.training_rows = n
@@ -291,47 +224,13 @@ class AffordanceNetwork:
         return self
 
     def _fit_bn(self, parents: np.ndarray, eb: np.ndarray) -> None:
-        import pandas as pd
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", FutureWarning)  # pgmpy's own deprecation notices
-            from pgmpy.models import DiscreteBayesianNetwork
-            from pgmpy.parameter_estimator import DiscreteMLE
-
-        states = self.state_names
-        data = {"Action": np.asarray(self.actions)[parents[:, 0]]}
+        nodes = {"Action": np.asarray(self.actions)[parents[:, 0]]}
         for j, c in enumerate(self.component_nodes):
-            data[c] = parents[:, 1 + j]
-        data["EffectX"], data["EffectY"] = eb[:, 0], eb[:, 1]
-        df = pd.DataFrame({k: pd.Series(v, dtype="int64") for k, v in data.items()})
-        bn = DiscreteBayesianNetwork(
-            [(p, e) for p in self.parent_nodes for e in ("EffectX", "EffectY")]
-        )
-        bn.fit(df, estimator=DiscreteMLE(state_names=states))
-        self._bn = bn
-        self._effect_cpd = np.stack(
-            [self._dense_cpd(bn.get_cpds(node), node) for node in ("EffectX", "EffectY")]
-        )
-        self._priors = {node: self._dense_prior(bn.get_cpds(node), node) for node in self.parent_nodes}
+            nodes[c] = parents[:, 1 + j]
+        self._bn, self._effect_cpd, self._priors = bayes.fit_mle(nodes, eb, self.state_names)
         cfg = np.ravel_multi_index(tuple(parents.T), self.parent_shape)
         self._config_counts = np.bincount(cfg, minlength=int(np.prod(self.parent_shape)))
         self._uniform_unseen()
-
-    def _dense_cpd(self, cpd, node: str) -> np.ndarray:
-        """A fitted effect CPD as an array [action, component1, ..., effect bin], state
-        indices in our declared order whatever order pgmpy keeps them in."""
-        states = self.state_names
-        values = np.asarray(cpd.values, dtype=np.float64)  # axes: cpd.variables
-        order = [*self.parent_nodes, node]
-        values = np.transpose(values, [cpd.variables.index(v) for v in order])
-        for axis, var in enumerate(order):
-            idx = [list(cpd.state_names[var]).index(s) for s in states[var]]
-            values = np.take(values, idx, axis=axis)
-        return values
-
-    def _dense_prior(self, cpd, node: str) -> np.ndarray:
-        idx = [list(cpd.state_names[node]).index(s) for s in self.state_names[node]]
-        return np.asarray(cpd.values, dtype=np.float64).reshape(-1)[idx]
 
     def _uniform_unseen(self) -> None:
         # pgmpy's MLE already gives an unseen parent configuration uniform columns; we
@@ -359,32 +258,10 @@ class AffordanceNetwork:
             px, py = self.marginals(manipulator, obj, actions)
             return px[:, :, None] * py[:, None, :]
         if engine == "pgmpy":
-            return self._posteriors_pgmpy(self._configs(manipulator, obj, actions))
+            return bayes.eliminate(self.bayesian_network, self._configs(manipulator, obj, actions),
+                                   self.parent_nodes, self.parent_shape, self.state_names,
+                                   self._config_counts)
         raise ModelError(f"unknown engine {engine!r}; known: cpd, pgmpy")
-
-    def _posteriors_pgmpy(self, cfg: np.ndarray) -> np.ndarray:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", FutureWarning)
-            from pgmpy.inference import VariableElimination
-        infer = VariableElimination(self.bayesian_network)
-        states = self.state_names
-        out = np.empty((len(cfg), self.n_effect_bins, self.n_effect_bins))
-        unique, inverse = np.unique(cfg, return_inverse=True)
-        for k, c in enumerate(unique):
-            idx = np.unravel_index(int(c), self.parent_shape)
-            evidence = {node: states[node][int(i)] for node, i in zip(self.parent_nodes, idx,
-                                                                         strict=True)}
-            if self._config_counts[c] == 0:
-                out[inverse == k] = 1.0 / self.n_effect_bins**2
-                continue
-            f = infer.query(["EffectX", "EffectY"], evidence=evidence, joint=True,
-                            show_progress=False)
-            values = np.transpose(f.values, [f.variables.index("EffectX"),
-                                             f.variables.index("EffectY")])
-            ix = [list(f.state_names["EffectX"]).index(s) for s in states["EffectX"]]
-            iy = [list(f.state_names["EffectY"]).index(s) for s in states["EffectY"]]
-            out[inverse == k] = values[np.ix_(ix, iy)]
-        return out
 
     def predict_bins(self, manipulator: npt.ArrayLike, obj: npt.ArrayLike,
                      actions: npt.ArrayLike) -> np.ndarray:
@@ -403,33 +280,9 @@ class AffordanceNetwork:
         """The pgmpy DiscreteBayesianNetwork (rebuilt from the saved CPDs after a load)."""
         self._require_fitted()
         if self._bn is None:
-            self._bn = self._build_bn()
+            self._bn = bayes.build_network(self.parent_nodes, self.state_names, self._priors,
+                                           self._effect_cpd)
         return self._bn
-
-    def _build_bn(self):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", FutureWarning)
-            from pgmpy.factors.discrete import TabularCPD
-            from pgmpy.models import DiscreteBayesianNetwork
-
-        states = self.state_names
-        bn = DiscreteBayesianNetwork(
-            [(p, e) for p in self.parent_nodes for e in ("EffectX", "EffectY")]
-        )
-        cpds = []
-        for node in self.parent_nodes:
-            p = self._priors[node]
-            cpds.append(TabularCPD(node, len(p), p.reshape(-1, 1),
-                                   state_names={node: states[node]}))
-        for k, node in enumerate(("EffectX", "EffectY")):
-            table = self._effect_cpd[k].reshape(-1, self.n_effect_bins).T
-            cpds.append(TabularCPD(
-                node, self.n_effect_bins, table, evidence=list(self.parent_nodes),
-                evidence_card=list(self.parent_shape),
-                state_names={v: states[v] for v in (node, *self.parent_nodes)},
-            ))
-        bn.add_cpds(*cpds)
-        return bn
 
     # --- save / load ---------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -442,13 +295,7 @@ class AffordanceNetwork:
             "hyperparameters": self.hyperparameters,
             "nodes": [*self.parent_nodes, "EffectX", "EffectY"],
             "state_names": self.state_names,
-            "zscore": {"mean": self._mean.tolist(), "std": self._std.tolist()},
-            "pca": {
-                block: {"mean": self._pca_mean[i].tolist(),
-                        "components": self._pca_components[i].tolist()}
-                for i, block in enumerate(("manipulator", "object"))
-            },
-            "component_edges": self._component_edges.tolist(),
+            **self.preprocessing.to_json(),
             "cpds": {
                 "parents": list(self.parent_nodes),
                 "EffectX": self._effect_cpd[0].reshape(-1, self.n_effect_bins).tolist(),
@@ -480,15 +327,7 @@ class AffordanceNetwork:
             net = cls(int(hp["n_components"]), int(hp["component_bins"]),
                       tuple(hp["effect_edges"]), tuple(hp["actions"]))
             k, nb = net.n_components, net.n_effect_bins
-            net._mean = np.asarray(data["zscore"]["mean"], dtype=np.float64).reshape(2 * N_FEATURES)
-            net._std = np.asarray(data["zscore"]["std"], dtype=np.float64).reshape(2 * N_FEATURES)
-            net._pca_mean = np.stack([np.asarray(data["pca"][b]["mean"], dtype=np.float64)
-                                      .reshape(N_FEATURES) for b in ("manipulator", "object")])
-            net._pca_components = np.stack(
-                [np.asarray(data["pca"][b]["components"], dtype=np.float64).reshape(k, N_FEATURES)
-                 for b in ("manipulator", "object")])
-            net._component_edges = np.asarray(data["component_edges"], dtype=np.float64).reshape(
-                2 * k, net.component_bins - 1)
+            net.preprocessing = Preprocessing.from_json(data, k, net.component_bins)
             shape = (*net.parent_shape, nb)
             net._effect_cpd = np.stack([np.asarray(data["cpds"][n], dtype=np.float64).reshape(shape)
                                         for n in ("EffectX", "EffectY")])
