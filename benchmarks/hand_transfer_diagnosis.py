@@ -31,9 +31,10 @@ import numpy as np
 
 from _runs import scratch_copy, sim_and_real
 from icub_aff_sim.core.names import NETWORK_DESCRIPTORS, TOOLS, Action
-from icub_aff_sim.learning.experiments import learning_data, object_views, run_name, transfer_runs
 from icub_aff_sim.learning.metrics import _argmax_credit, criterion_met
 from icub_aff_sim.learning.network import N_FEATURES, AffordanceNetwork
+from icub_aff_sim.learning.rows import learning_data, object_views
+from icub_aff_sim.learning.transfer import run_name, transfer_runs
 from icub_aff_sim.storage.schema import shape_views
 
 
@@ -106,7 +107,7 @@ def main() -> None:
     args = sim_and_real(__doc__)
     with tempfile.TemporaryDirectory() as tmp:
         a = scratch_copy(args.sim, Path(tmp), "clips", "published")
-        r = transfer_runs(a, args.real)
+        r = transfer_runs(a, args.real).to_json()
         for key, acc, sel in (("sim hands", "accuracy", "selection"),
                               ("real hands", "reference", "reference_selection")):
             draw = r[sel]["hand_tool"]["draw"]

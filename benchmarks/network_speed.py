@@ -33,8 +33,9 @@ import numpy as np  # noqa: E402
 
 from icub_aff_sim.core.names import ACTION_NAMES, DESCRIPTORS, Action  # noqa: E402
 from icub_aff_sim.learning.experiments import evaluate_run  # noqa: E402
-from icub_aff_sim.learning.metrics import AffordanceRows, accuracy, pair_views  # noqa: E402
+from icub_aff_sim.learning.metrics import accuracy, pair_views  # noqa: E402
 from icub_aff_sim.learning.network import AffordanceNetwork  # noqa: E402
+from icub_aff_sim.learning.rows import AffordanceRows  # noqa: E402
 from icub_aff_sim.storage.schema import (  # noqa: E402
     trials_table,
     views_table,
@@ -164,7 +165,7 @@ def main() -> None:
         t_warm, _ = timed(lambda: evaluate_run(run), repeat=3)
 
     print(f"accuracy on all rows (train = test): {acc.per_axis:.3f} per axis, "
-          f"{acc.both:.3f} both axes; evaluate_run hand 80/20: {m['accuracy']['hand_hand']:.3f}\n")
+          f"{acc.both:.3f} both axes; evaluate_run hand 80/20: {m.accuracy['hand_hand']:.3f}\n")
     print(f"{'what':<70}{'seconds':>9}")
     lines = [
         ("import scikit-learn + pgmpy (once per process)", t_import + t_import_inf),

@@ -34,16 +34,12 @@ from pathlib import Path
 from _runs import mixed_views_run
 from icub_aff_sim.core.errors import IcubAffSimError
 from icub_aff_sim.core.names import NETWORK_DESCRIPTORS
-from icub_aff_sim.learning.experiments import (
-    evaluate_run,
-    learning_settings,
-    load_views,
-    object_views,
-    run_learning_data,
-    shape_views,
-    trained_network,
-)
+from icub_aff_sim.learning.cache import trained_network
+from icub_aff_sim.learning.experiments import evaluate_run
 from icub_aff_sim.learning.metrics import view_selection
+from icub_aff_sim.learning.rows import learning_data, load_views, object_views
+from icub_aff_sim.learning.settings import resolve_settings
+from icub_aff_sim.storage.schema import shape_views
 
 TOOLS = ("stick", "hook", "rake")
 OBJECTS = ("pear", "ylego")
@@ -63,8 +59,8 @@ def _line(name: str, m: dict) -> str:
 
 def _per_view(run: Path, seed: int, who: str) -> None:
     """The HT network's draw selection of each stick view of ``run``."""
-    cfg, _ = learning_settings(run, seed=seed)
-    data = run_learning_data(run, cfg, write_cache=False)
+    cfg = resolve_settings(run, seed=seed).config
+    data = learning_data(run, cfg, write_cache=False)
     net = trained_network(run, "hand_100", data.hand, cfg.network_args())
     views = load_views(run)
     table = shape_views(views, "stick")[1]
@@ -100,7 +96,7 @@ def main() -> None:
         for seed in range(args.seeds):
             print(f"learning seed {seed}:")
             for name, run in runs.items():
-                print(_line(name, evaluate_run(run, seed=seed)))
+                print(_line(name, evaluate_run(run, seed=seed).to_json()))
         print("stick views, HT network of learning seed 0 on SIM's trials:")
         _per_view(runs["robot's tool views"], 0, "the robot's")
         _per_view(runs["our views (as is)"], 0, "ours")

@@ -28,7 +28,7 @@ import pandas as pd
 import pyarrow as pa
 from scipy.stats import ks_2samp
 
-from icub_aff_sim.learning.experiments import transfer_runs
+from icub_aff_sim.learning.transfer import transfer_runs
 from icub_aff_sim.models import assets, props
 from icub_aff_sim.storage.schema import read_views, write_views
 from icub_aff_sim.vision import imagination
@@ -78,7 +78,7 @@ def views_transfer(run: Path, real: Path, pear: pd.DataFrame) -> float:
         views = read_views(tmp / "views" / "views.parquet").to_pandas()
         views = pd.concat([views[views["shape"] != "pear"], pear[views.columns]], ignore_index=True)
         write_views(pa.Table.from_pandas(views, preserve_index=False), tmp / "views")
-        return transfer_runs(tmp, real)["accuracy"]["hand_tool"]
+        return transfer_runs(tmp, real).accuracy["hand_tool"]
     finally:
         shutil.rmtree(tmp)
 

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from _runs import scratch_copy
-from icub_aff_sim.learning.experiments import transfer_runs
+from icub_aff_sim.learning.transfer import transfer_runs
 
 
 def main() -> None:
@@ -47,7 +47,7 @@ def main() -> None:
         with tempfile.TemporaryDirectory() as tmp:
             copy = scratch_copy(run, Path(tmp), "clips", "published")
             for s in range(args.seeds):
-                r = transfer_runs(copy, args.real, seed=s)
+                r = transfer_runs(copy, args.real, seed=s).to_json()
                 sim_acc[i, s] = r["accuracy"]["hand_tool"]
                 base_acc[i, s] = r["baseline_action_only"]["hand_tool"]
                 ref_acc[s] = r["reference"]["hand_tool"]

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from _runs import scratch_copy, sim_and_real
-from icub_aff_sim.learning.experiments import transfer_runs
+from icub_aff_sim.learning.transfer import transfer_runs
 
 AIM_SECONDS = 10.0
 
@@ -43,7 +43,7 @@ def main() -> None:
         tmp = Path(tmp)
         a = scratch_copy(args.sim, tmp, "transfer-*", "real")
         t = time.perf_counter()
-        cold = transfer_runs(a, args.real)
+        cold = transfer_runs(a, args.real).to_json()
         t_cold = time.perf_counter() - t
         t = time.perf_counter()
         transfer_runs(a, args.real)
@@ -60,7 +60,7 @@ def main() -> None:
             run = tmp / name.replace(" ", "_").replace(",", "")
             shutil.copytree(Path(trials) / "trials", run / "trials")
             shutil.copytree(Path(views) / "views", run / "views")
-            print(_line(name, transfer_runs(run, args.real)))
+            print(_line(name, transfer_runs(run, args.real).to_json()))
 
 
 if __name__ == "__main__":

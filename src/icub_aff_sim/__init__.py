@@ -56,7 +56,7 @@ _LAZY = {
     "trial_specs": "pipeline.campaign",
     "AffordanceNetwork": "learning.network",
     "evaluate_run": "learning.experiments",
-    "transfer_runs": "learning.experiments",
+    "transfer_runs": "learning.transfer",
     "LearningConfig": "config",
     "import_published": "storage.published",
     "export_published": "storage.published",

@@ -267,7 +267,7 @@ def test_the_accepted_mujoco_gl_values_pass(monkeypatch):
 ])
 def test_transfer_refuses_a_train_run_it_cannot_write_before_training(damage, message, tmp_path,
                                                                       monkeypatch, capsys):
-    from icub_aff_sim.learning import experiments as learning
+    from icub_aff_sim.learning import transfer as learning
 
     run = tmp_path / "train"
     (run / "trials").mkdir(parents=True)

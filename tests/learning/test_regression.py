@@ -4,13 +4,8 @@ import numpy as np
 import pytest
 
 from icub_aff_sim.core.errors import DatasetError
-from icub_aff_sim.learning.golden import (
-    CELL_Z,
-    GOLDEN_FORMAT_VERSION,
-    GROUP_Z,
-    compare_golden,
-    read_golden,
-)
+from icub_aff_sim.learning.golden import GOLDEN_FORMAT_VERSION, compare_golden, read_golden
+from icub_aff_sim.learning.golden_stats import CELL_Z, GROUP_Z
 
 MANIPULATORS = ("straight", "bent", "arched", "stick", "rake", "hook")
 OBJECTS = ("pear", "ylego")

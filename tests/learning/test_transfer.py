@@ -25,23 +25,16 @@ import pytest
 
 from icub_aff_sim.cli import main
 from icub_aff_sim.core.names import DESCRIPTORS, NETWORK_DESCRIPTORS
-from icub_aff_sim.learning.experiments import (
-    evaluate_run,
-    learning_data,
-    load_views,
-    model_path,
-    object_views,
-    trained_network,
-    transfer_path,
-    transfer_runs,
-)
+from icub_aff_sim.learning.cache import model_path, trained_network
+from icub_aff_sim.learning.experiments import evaluate_run
 from icub_aff_sim.learning.metrics import (
-    AffordanceRows,
     action_only_accuracy,
     measured_success,
     measured_success_counts,
     view_selection,
 )
+from icub_aff_sim.learning.rows import AffordanceRows, learning_data, load_views, object_views
+from icub_aff_sim.learning.transfer import transfer_path, transfer_runs
 from icub_aff_sim.storage.schema import (
     shape_views,
     trials_table,
@@ -122,46 +115,49 @@ def result(pair):
 
 
 def test_transfer_known_answer(result):
-    acc, base = result["accuracy"], result["baseline_action_only"]
+    acc, base = result.accuracy, result.baseline_action_only
     # the shapes tell the stick from the rake: every axis of every row right
     assert acc["hand_hand"] == pytest.approx(1.0) and acc["hand_tool"] == pytest.approx(1.0)
-    assert result["accuracy_both_axes"]["hand_tool"] == pytest.approx(1.0)
+    assert result.pairs["hand_tool"].accuracy_both_axes == pytest.approx(1.0)
+    assert base["hand_tool"] == result.pairs["hand_tool"].baseline_action_only
     # the action alone: draw predicted "toward the robot" (3 arched draws vs 2 straight);
     # right on the rake's half of the tool draw rows, x wrong on 48 of 192 tool rows
     assert base["hand_tool"] == pytest.approx((1 - 24 / 192 + 1) / 2)
     # hand rows: the straight hand's 2 of 5 draws wrong, 24 of 216 rows
     assert base["hand_hand"] == pytest.approx((1 - 24 / 216 + 1) / 2)
-    assert result["pairs"]["hand_tool"]["gain_over_baseline"] == pytest.approx(0.0625)
+    assert result.pairs["hand_tool"].gain_over_baseline == pytest.approx(0.0625)
     # the test run's own networks are trained and tested on its rows
-    assert result["reference"]["hand_tool"] == pytest.approx(1.0)
-    assert result["reference"]["tool_tool"] == pytest.approx(1.0)
+    assert result.reference["hand_tool"] == pytest.approx(1.0)
+    assert result.reference["tool_tool"] == pytest.approx(1.0)
     # A has no tool trials: nothing trained on tools
     assert acc["tool_hand"] is None and acc["tool_tool"] is None
-    assert "has no ok tool trials" in result["not_available"]["tool_tool"]
-    assert result["rows"]["test"] == {"hand": 18 * 12, "tool": 16 * 12}
+    assert "has no ok tool trials" in result.not_available["tool_tool"]
+    assert (result.test_rows.hand, result.test_rows.tool) == (18 * 12, 16 * 12)
+    assert result.to_json()["rows"]["test"] == {"hand": 18 * 12, "tool": 16 * 12}
 
 
 def test_transfer_selection_and_measured_success(result):
-    sel = result["selection"]["hand_tool"]
+    sel = result.selection["hand_tool"]
     assert sel["draw"] == {"stick": 0.0, "rake": 1.0}
     for a in ("tapFromRight", "tapFromLeft", "push"):
         assert sel[a] == {"stick": 1.0, "rake": 1.0}
-    assert result["selection"]["tool_tool"] is None
-    assert result["measured_success"]["draw"] == {"stick": 0.0, "rake": 1.0}
-    assert result["measured_success_counts"]["draw"] == {"stick": [0, 2], "rake": [2, 2]}
-    assert result["measured_success"]["push"] == {"stick": 1.0, "rake": 1.0}
+    assert result.selection["tool_tool"] is None
+    assert result.measured_success["draw"] == {"stick": 0.0, "rake": 1.0}
+    assert result.success_counts["draw"] == {"stick": (0, 2), "rake": (2, 2)}
+    assert result.to_json()["measured_success_counts"]["draw"] == {"stick": [0, 2], "rake": [2, 2]}
+    assert result.measured_success["push"] == {"stick": 1.0, "rake": 1.0}
     # the diagnosis: to the hand-trained network the stick is the straight hand, the rake
     # the arched one; the hands' effects are the same in both runs
-    looks = result["looks_like"]
+    looks = result.looks_like
     assert looks["stick"]["straight"] == pytest.approx(1.0) and looks["stick"]["arched"] == 0.0
     assert looks["rake"]["arched"] == pytest.approx(1.0) and looks["rake"]["straight"] == 0.0
-    cells = result["effect_cells"]
+    cells = result.effect_cells
     assert set(cells) == {"straight", "arched"}
-    assert cells["arched"]["draw"]["overlap_x"] == pytest.approx(1.0)
-    assert cells["arched"]["draw"]["test_x"] == [0, 0, 0, 0, 1.0]
-    bins = result["pairs"]["hand_tool"]["bins"]["draw"]
-    assert bins["observed_x"] == pytest.approx([0, 0, 0.5, 0, 0.5])
-    assert bins["predicted_x"] == pytest.approx(bins["observed_x"])
+    assert cells["arched"]["draw"].overlap_x == pytest.approx(1.0)
+    assert cells["arched"]["draw"].test_x == [0, 0, 0, 0, 1.0]
+    bins = result.pairs["hand_tool"].bins["draw"]
+    assert bins.observed_x == pytest.approx([0, 0, 0.5, 0, 0.5])
+    assert bins.predicted_x == pytest.approx(bins.observed_x)
 
 
 def test_transfer_cli_json_schema_and_cached_networks(pair, capsys):
@@ -242,10 +238,10 @@ def test_evaluate_reports_baselines_and_measured_success(pair, tmp_path, capsys)
     for f in (a / "models").glob("transfer-*"):
         f.unlink()
     m = evaluate_run(b)
-    assert set(m["baseline_action_only"]) == {"hand_hand", "tool_tool", "hand_tool"}
-    assert m["baseline_action_only"]["hand_tool"] == pytest.approx((1 - 24 / 192 + 1) / 2)
-    assert m["accuracy"]["hand_tool"] == pytest.approx(1.0)
-    assert m["measured_success"]["draw"] == {"straight": 0.0, "arched": 1.0, "stick": 0.0,
+    assert set(m.baseline_action_only) == {"hand_hand", "tool_tool", "hand_tool"}
+    assert m.baseline_action_only["hand_tool"] == pytest.approx((1 - 24 / 192 + 1) / 2)
+    assert m.accuracy["hand_tool"] == pytest.approx(1.0)
+    assert m.measured_success["draw"] == {"straight": 0.0, "arched": 1.0, "stick": 0.0,
                                              "rake": 1.0}
     assert main(["evaluate", str(b)]) == 0
     out = capsys.readouterr().out
@@ -254,9 +250,9 @@ def test_evaluate_reports_baselines_and_measured_success(pair, tmp_path, capsys)
     # B's networks, saved by its evaluate for the very rows a transfer tests on, are read
     # from B rather than trained again into A
     r = transfer_runs(a, b)
-    assert r["references"]["hand_tool"]["model"] == str(model_path(b, "hand_100"))
+    assert r.references["hand_tool"].model == str(model_path(b, "hand_100"))
     assert not list((a / "models").glob("transfer-*"))
-    assert r["reference"]["hand_tool"] == pytest.approx(1.0)
+    assert r.reference["hand_tool"] == pytest.approx(1.0)
 
 
 # --- the real iCub's data -------------------------------------------------------------
@@ -286,7 +282,7 @@ def real_run(tmp_path_factory):
 @needs_real
 def test_real_robot_evaluate_matches_the_published_figures(real_run):
     m = evaluate_run(real_run)
-    acc, base = m["accuracy"], m["baseline_action_only"]
+    acc, base = m.accuracy, m.baseline_action_only
     # measured with this pipeline (the paper: 72 / 58 / 53)
     assert acc["hand_hand"] == pytest.approx(0.701, abs=0.005)
     assert acc["tool_tool"] == pytest.approx(0.563, abs=0.005)
@@ -295,10 +291,10 @@ def test_real_robot_evaluate_matches_the_published_figures(real_run):
     assert base["hand_hand"] == pytest.approx(0.683, abs=0.005)
     assert base["tool_tool"] == pytest.approx(0.541, abs=0.005)
     assert base["hand_tool"] == pytest.approx(0.507, abs=0.005)
-    draw = m["selection"]["hand_tool"]["draw"]
+    draw = m.selection["hand_tool"]["draw"]
     assert draw == {"stick": pytest.approx(0.54, abs=0.005), "hook": 1.0, "rake": 1.0}
     # the robot's own draws: rake 19 of 20, hook 14 of 20, stick none
-    measured = m["measured_success"]["draw"]
+    measured = m.measured_success["draw"]
     assert (measured["stick"], measured["hook"], measured["rake"]) == (0.0, 0.7, 0.95)
 
 
@@ -308,8 +304,8 @@ def test_the_robots_stick_wedges_read_as_a_curled_hand(real_run):
     7 horizontal ones (the shaft across the image, a wedge whose wide end, the fist, is
     left: nu30 > 0) with every object view, the 6 vertical ones with none. That is the
     stick's 0.54 against the 0 of 20 draws it made, and why silhouettes like the robot's
-    put a stick's draw selection near 0.54 whatever it measured (issue 7;
-    benchmarks/oracle_views.py)."""
+    put a stick's draw selection near 0.54 whatever it measured
+    (benchmarks/oracle_views.py)."""
     data = learning_data(real_run, write_cache=False)
     net = trained_network(real_run, "hand_100", data.hand, None)
     views = load_views(real_run)
@@ -327,12 +323,13 @@ def test_the_robots_stick_wedges_read_as_a_curled_hand(real_run):
 @needs_real
 def test_real_robot_within_itself(real_run):
     r = transfer_runs(real_run, real_run)
-    assert r["reference"] == r["accuracy"]  # the same rows: A's networks are B's
-    assert r["accuracy"]["hand_hand"] == pytest.approx(0.697, abs=0.005)
-    assert r["accuracy"]["tool_tool"] == pytest.approx(0.569, abs=0.005)
-    assert r["baseline_action_only"]["hand_hand"] == pytest.approx(0.683, abs=0.005)
-    assert r["baseline_action_only"]["tool_tool"] == pytest.approx(0.541, abs=0.005)
-    assert r["baseline_action_only"]["hand_tool"] == pytest.approx(0.507, abs=0.005)
+    assert r.reference == r.accuracy  # the same rows: A's networks are B's
+    assert r.accuracy["hand_hand"] == pytest.approx(0.697, abs=0.005)
+    assert r.accuracy["tool_tool"] == pytest.approx(0.569, abs=0.005)
+    base = r.baseline_action_only
+    assert base["hand_hand"] == pytest.approx(0.683, abs=0.005)
+    assert base["tool_tool"] == pytest.approx(0.541, abs=0.005)
+    assert base["hand_tool"] == pytest.approx(0.507, abs=0.005)
 
 
 # --- the learning settings in the experiment config -------------------------------------
@@ -377,9 +374,10 @@ def test_evaluate_reads_the_runs_learning_settings_and_records_overrides(pair, t
     b = shutil.copytree(pair[1], tmp_path / "robot")
     (b / "config.toml").write_text(_CAMPAIGN + "[learning]\nseed = 3\nhand_effect_noise = 0.0\n")
     m = evaluate_run(b)
-    s = m["settings"]
-    assert (s["seed"], s["hand_effect_noise"], s["overridden"]) == (3, 0.0, {})
-    assert s["from"].endswith("config.toml [learning]")
+    s = m.settings
+    assert (s.seed, s.hand_effect_noise, s.overridden) == (3, 0.0, {})
+    assert s.source.endswith("config.toml [learning]")
+    assert m.to_json()["settings"]["from"] == s.source
     assert main(["evaluate", str(b), "--seed", "5", "--train-fraction", "0.5", "--json"]) == 0
     s = json.loads(capsys.readouterr().out)["settings"]
     assert (s["seed"], s["train_fraction"], s["hand_effect_noise"]) == (5, 0.5, 0.0)
@@ -389,7 +387,7 @@ def test_evaluate_reads_the_runs_learning_settings_and_records_overrides(pair, t
     assert saved["experiments"]["hand_hand"]["train_rows"] == 18 * 12 // 2
     # a run without a config (an import) learns with the paper's values
     plain = shutil.copytree(pair[1], tmp_path / "plain")
-    assert evaluate_run(plain)["settings"]["from"].startswith("the paper's values")
+    assert evaluate_run(plain).settings.source.startswith("the paper's values")
     assert main(["evaluate", str(b), "--train-fraction", "1.5"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "--train-fraction must be a number in [0, 1), got 1.5" in err

@@ -245,7 +245,7 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
     example: icub-aff-sim plot-effects runs/paper
     """
 
-    from ..analysis.report import effects_figure
+    from ..analysis.figures import effects_figure
     from ..storage.rundir import check_output_file
     from ..storage.schema import ok_trials
 
@@ -431,10 +431,10 @@ def _print_result(args: argparse.Namespace, result: dict, text, path: Path) -> i
     import json
 
     if args.json:
-        print(json.dumps(result, indent=2))
+        print(json.dumps(result.to_json(), indent=2))
     else:
         print(text(result))
-        print(f"\nwrote {path} ({result['seconds']:.2f} s)")
+        print(f"\nwrote {path} ({result.seconds:.2f} s)")
     return 0
 
 
@@ -486,14 +486,15 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     from ..analysis.report import metrics_text, write_metrics
     from ..config import learning_value
-    from ..learning.experiments import evaluate_run, learning_settings
+    from ..learning.experiments import evaluate_run
+    from ..learning.settings import resolve_settings
 
     overrides = _overrides(args)
     if args.train_fraction is not None:
         learning_value("--train-fraction", "train_fraction", args.train_fraction)
     run = _run(args.run)
     # the settings checked before the lock: a bad value leaves nothing behind
-    learning_settings(run, train_fraction=args.train_fraction, **overrides)
+    resolve_settings(run, train_fraction=args.train_fraction, **overrides)
     with run.lock("evaluate"):  # it writes models/, affordances.parquet and metrics.json
         metrics = evaluate_run(run, train_fraction=args.train_fraction, **overrides)
         path = write_metrics(run, metrics)
@@ -501,24 +502,21 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _query_network(args: argparse.Namespace):
-    from ..learning.experiments import (
-        choose_training,
-        learning_settings,
-        run_learning_data,
-        trained_network,
-    )
+    from ..learning.cache import trained_network
+    from ..learning.rows import choose_training, learning_data
+    from ..learning.settings import resolve_settings
     from ..storage.rundir import check_output_dir
 
     overrides = _overrides(args)  # the options' values first, then the run
     run = _run(args.run)
-    cfg, _ = learning_settings(run, **overrides)
+    cfg = resolve_settings(run, **overrides).config
     models = run.writable(run.models_dir)  # never probed through a link
     try:  # a run on a read-only share still answers, without keeping its caches
         check_output_dir(models)
         cache = True
     except ConfigError:
         cache = False
-    data = run_learning_data(run, cfg, write_cache=cache)
+    data = learning_data(run, cfg, write_cache=cache)
     kind = choose_training(data, args.train)
     name = f"{kind}_100"
     return data, name, trained_network(run, name, getattr(data, kind), cfg.network_args(),
@@ -538,8 +536,8 @@ def _cmd_predict(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..core.names import Action, object_kind
-    from ..learning.experiments import query_views
     from ..learning.metrics import average_posterior, bin_labels
+    from ..learning.rows import query_views
     from ..models.catalog import ToolCatalog
 
     action = Action.parse(args.action).label
@@ -584,8 +582,8 @@ def _cmd_select(args: argparse.Namespace) -> int:
     example: icub-aff-sim select runs/real --action draw --object pear
     """
     from ..core.names import Action, object_kind
-    from ..learning.experiments import manipulator_views, object_views
     from ..learning.metrics import selection_scores
+    from ..learning.rows import manipulator_views, object_views
 
     action = Action.parse(args.action).label
     if args.object is not None:
@@ -746,7 +744,7 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
 
     from ..analysis.report import transfer_text
     from ..core.io import atomic_write_json
-    from ..learning.experiments import transfer_path, transfer_runs
+    from ..learning.transfer import transfer_path, transfer_runs
     from ..storage.rundir import RunDir, check_output_dir, check_output_file
 
     overrides = _overrides(args)  # the options' values first, then the runs
@@ -756,7 +754,7 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
         check_output_file(path, "--train")
         check_output_dir(RunDir(args.train).models_dir, "--train")
     result = transfer_runs(train, test, **overrides)
-    atomic_write_json(path, result)
+    atomic_write_json(path, result.to_json())
     return _print_result(args, result, transfer_text, path)
 
 

@@ -3,22 +3,21 @@
 Effect prediction accuracy, the action-only baseline (what knowing the action alone
 predicts), tool selection with the strict ("two vs three") and generous ("two vs two")
 criteria, view-averaged queries, and the measured success of trials (the ground truth
-beside a selection). Takes arrays, tables and networks; reads and writes no files (the
-run-level stage is learning.py, golden files regression.py).
+beside a selection). Takes arrays, tables and networks; reads and writes no files.
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import pyarrow as pa
 
 from ..core.errors import ConfigError, DatasetError, ModelError
 from ..core.names import ACTION_NAMES, MANIPULATORS, Action
-from ..storage.schema import AFFORDANCE_H_COLUMNS, AFFORDANCE_O_COLUMNS, ok_trials
+from ..storage.schema import ok_trials
 from .network import EFFECT_EDGES, AffordanceNetwork
+from .rows import AffordanceRows
 
 EXPERIMENTS: tuple[str, ...] = ("hand_hand", "tool_tool", "hand_tool")
 SELECTIONS: tuple[str, ...] = ("hand_tool", "tool_tool", "hand_hand")
@@ -33,56 +32,6 @@ PAPER_SELECTION: dict[str, dict[str, dict[str, float]]] = {
     "tool_tool": {"tapFromRight": dict(_ONE), "tapFromLeft": dict(_ONE),
                   "draw": {"stick": 0.15, "hook": 0.15, "rake": 0.46}, "push": dict(_ONE)},
 }
-
-
-
-# --- rows --------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class AffordanceRows:
-    """Expanded rows as arrays: features (n, 12) each, action ids (n,), effects (n, 2) [m]."""
-
-    manipulator_features: np.ndarray
-    object_features: np.ndarray
-    actions: np.ndarray
-    effects: np.ndarray
-    manipulator: np.ndarray
-    object: np.ndarray
-
-    @classmethod
-    def from_table(cls, table: pa.Table) -> AffordanceRows:
-        def matrix(cols):
-            return np.column_stack([table.column(c).to_numpy(zero_copy_only=False)
-                                    for c in cols]).astype(np.float64)
-
-        labels = {a.label: a.value for a in Action}
-        actions = np.asarray([labels[a] for a in table.column("action").to_pylist()], np.int64)
-        return cls(
-            matrix(AFFORDANCE_H_COLUMNS), matrix(AFFORDANCE_O_COLUMNS), actions,
-            matrix(("dx", "dy")),
-            np.asarray(table.column("manipulator").to_pylist(), dtype=object),
-            np.asarray(table.column("object").to_pylist(), dtype=object),
-        )
-
-    def __len__(self) -> int:
-        return len(self.actions)
-
-    def subset(self, index: np.ndarray) -> AffordanceRows:
-        return AffordanceRows(self.manipulator_features[index], self.object_features[index],
-                              self.actions[index], self.effects[index],
-                              self.manipulator[index], self.object[index])
-
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        return self.manipulator_features, self.object_features, self.actions, self.effects
-
-
-def split(n: int, train_fraction: float = 0.8, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """A seeded random split of n rows: (train indices, test indices)."""
-    if not 0.0 < train_fraction < 1.0:
-        raise ConfigError(f"train fraction must be within (0, 1), got {train_fraction}")
-    perm = np.random.default_rng(seed).permutation(n)
-    k = int(math.floor(n * train_fraction))
-    return np.sort(perm[:k]), np.sort(perm[k:])
 
 
 # --- accuracy ------------------------------------------------------------------------
@@ -210,7 +159,6 @@ def bin_labels(edges: tuple[float, ...] = EFFECT_EDGES) -> list[str]:
     return [*labels, f">= {edges[-1]:g}"]
 
 
-
 # --- what the shapes add: the action-only baseline --------------------------------------
 
 def effect_bins(effects: np.ndarray, edges: tuple[float, ...] = EFFECT_EDGES) -> np.ndarray:
@@ -296,8 +244,24 @@ SUCCESS_THRESHOLD = 0.5
 TOP_K = 5
 
 
+@dataclass(frozen=True)
+class BenchmarkSummary:
+    """How well selection scores tell the tools that succeed from the others."""
+
+    auc: float | None
+    spearman: float | None
+    top5_precision: float | None
+    tools_scored: int
+    tools_succeeding: int
+    top5: list[str]
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
 def benchmark_summary(scores: dict[str, float], success: dict[str, float],
-                      threshold: float = SUCCESS_THRESHOLD, top: int = TOP_K) -> dict:
+                      threshold: float = SUCCESS_THRESHOLD, top: int = TOP_K
+                      ) -> BenchmarkSummary:
     """How well selection scores tell the tools that succeed from the others, over the
     tools that have both a score and a measured success:
 
@@ -320,8 +284,6 @@ def benchmark_summary(scores: dict[str, float], success: dict[str, float],
     if len(names) >= 3 and np.ptp(s) > 0 and np.ptp(y) > 0:
         rho = float(spearmanr(s, y).statistic)
     ranked = sorted(names, key=lambda n: (-scores[n], n))[:top]
-    return {"auc": auc, "spearman": rho,
-            "top5_precision": float(np.mean([success[n] >= threshold for n in ranked]))
-            if ranked else None,
-            "tools_scored": len(names), "tools_succeeding": int(good.sum()),
-            "top5": ranked}
+    return BenchmarkSummary(
+        auc, rho, float(np.mean([success[n] >= threshold for n in ranked])) if ranked else None,
+        len(names), int(good.sum()), ranked)

@@ -18,10 +18,13 @@ from pathlib import Path
 
 from .. import __version__
 from ..analysis.fidelity import fidelity, format_fidelity, spread_summary
-from ..analysis.report import accuracy_table, effects_figure, selection_table, write_metrics
+from ..analysis.figures import effects_figure
+from ..analysis.report import write_metrics
+from ..analysis.tables import accuracy_table, selection_table
 from ..config import ExperimentConfig, load_config
 from ..core.errors import Interrupted
 from ..core.io import atomic_write_bytes, atomic_write_json, make_dirs, writing
+from ..learning.experiments import Metrics
 from ..models.catalog import ToolCatalog
 from ..storage.published import check_real_path
 from ..storage.rundir import RunDir, check_output_dir
@@ -110,9 +113,9 @@ def draw_success(trials) -> dict[str, dict]:
     return {m: {"trials": n, "successes": k, "rate": k / n} for m, (k, n) in draws.items()}
 
 
-def _draw_table(success: dict, metrics: dict) -> str:
-    ht = (metrics.get("selection") or {}).get("hand_tool") or {}
-    tt = (metrics.get("selection") or {}).get("tool_tool") or {}
+def _draw_table(success: dict, metrics: Metrics) -> str:
+    ht = metrics.selection.get("hand_tool") or {}
+    tt = metrics.selection.get("tool_tool") or {}
     lines = ["| tool | measured draw success (sim) | HT selection score | TT selection score |",
              "|---|---|---|---|"]
     for tool in ("stick", "hook", "rake"):
@@ -169,7 +172,7 @@ def _spread_text(fid) -> str:
             + ("; ".join(parts) if parts else "no cell with two or more ok trials") + ".")
 
 
-def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
+def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: Metrics,
                  stages: dict[str, str], sections: list[str] | None = None) -> Path:
     """RUN/report/report.md with its figures; ``sections``: more Markdown lines, added
     after the draw table (the transfer to the real robot, say)."""
@@ -242,8 +245,8 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: dict,
     ]
     if sections:
         text += ["", *sections]
-    if metrics.get("not_available"):
-        text += ["", "## Not available", ""] + [f"- {k}: {v}" for k, v in metrics["not_available"].items()]
+    if metrics.not_available:
+        text += ["", "## Not available", ""] + [f"- {k}: {v}" for k, v in metrics.not_available.items()]
     path = run.report
     atomic_write_bytes(path, ("\n".join(text) + "\n").encode())
     return path
@@ -265,48 +268,48 @@ def real_run(path: Path, out: RunDir) -> tuple[RunDir, str]:
 
 
 def _transfer_to_real(out: RunDir, real: Path, stages: dict[str, str]) -> list[str]:
-    from ..analysis.report import transfer_figure, transfer_section
-    from ..learning.experiments import transfer_runs
+    from ..analysis.figures import transfer_figure
+    from ..analysis.report import transfer_section
+    from ..learning.transfer import transfer_runs
 
     run, what = real_run(real, out)
     result = transfer_runs(out, run)
-    atomic_write_json(out.transfer_report(run), result)
+    atomic_write_json(out.transfer_report(run), result.to_json())
     figure = out.transfer_report(run).with_suffix(".png")
     transfer_figure(result, figure)
-    stages["transfer"] = (f"{what}; trained here, tested there in {result['seconds']:.1f} s "
+    stages["transfer"] = (f"{what}; trained here, tested there in {result.seconds:.1f} s "
                           f"({out.transfer_report(run)})")
     return transfer_section(result, _relative(out, figure))
 
 
-def _tool_benchmark(out: RunDir, metrics: dict, stages: dict[str, str]) -> list[str] | None:
-    """The benchmark of a run's tool family into ``metrics`` ("tool_benchmark") and its
-    figures into RUN/report; the report section's lines, or None without a family."""
-    from ..analysis.report import benchmark_scatter, family_sheet, tool_benchmark_section
-    from ..learning.experiments import tool_benchmark
+def _tool_benchmark(out: RunDir, metrics: Metrics, stages: dict[str, str]
+                    ) -> tuple[Metrics, list[str] | None]:
+    """The benchmark of a run's tool family added to ``metrics`` and its figures into
+    RUN/report; the metrics and the report section's lines (None without a family)."""
+    from ..analysis.figures import benchmark_scatter, family_sheet
+    from ..analysis.report import tool_benchmark_section
+    from ..learning.tool_benchmark import tool_benchmark
     from ..models.catalog import read_family
 
-    made = tool_benchmark(out)
-    if made is None:
-        return None
-    bench, meta = made
-    metrics["tool_benchmark"] = bench
-    metrics["tool_benchmark_settings"] = meta
+    bench = tool_benchmark(out)
+    if bench is None:
+        return metrics, None
     figures = {}
-    if "draw" in bench:
+    if "draw" in bench.actions:
         family_sheet(bench, out.views, out.figure("family.png"))
         figures["sheet"] = "family.png"
-    if bench:
+    if bench.actions:
         benchmark_scatter(bench, out.figure("tool_benchmark.png"))
         figures["scatter"] = "tool_benchmark.png"
     rejected = [r for r in read_family(out.tools) if r["status"] != "accepted"]
     def auc(x: float | None) -> str:
         return "n/a" if x is None else f"{x:.2f}"
 
-    summary = ", ".join(f"{a} AUC {auc(e['auc'])} (classic tools {auc(e['baseline_tool_trained']['auc'])})"
-                        for a, e in bench.items())
-    stages["tool benchmark"] = (f"{meta['tools']} family tools ({len(rejected)} candidates "
-                                f"rejected) scored in {meta['seconds']:.1f} s: {summary}")
-    return tool_benchmark_section(bench, rejected, **figures)
+    summary = ", ".join(f"{a} AUC {auc(e.summary.auc)} (classic tools {auc(e.baseline_tool_trained.auc)})"
+                        for a, e in bench.actions.items())
+    stages["tool benchmark"] = (f"{bench.tools} family tools ({len(rejected)} candidates "
+                                f"rejected) scored in {bench.seconds:.1f} s: {summary}")
+    return metrics.with_tool_benchmark(bench), tool_benchmark_section(bench, rejected, **figures)
 
 
 def reproduce(config_path: Path, out: Path, workers: int = 2, progress: bool = True,
@@ -361,9 +364,9 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
     signals.check()
     t = time.perf_counter()
     metrics = evaluate_run(run)
-    stages["learning"] = (f"affordance rows: {metrics['rows']['hand']} hand, {metrics['rows']['tool']} "
+    stages["learning"] = (f"affordance rows: {metrics.rows.hand} hand, {metrics.rows.tool} "
                           f"tool; networks trained or reused and evaluated in {time.perf_counter() - t:.1f} s")
-    bench = _tool_benchmark(run, metrics, stages)
+    metrics, bench = _tool_benchmark(run, metrics, stages)
     write_metrics(run, metrics)
     at[0] = "export"
     signals.check()

@@ -737,7 +737,7 @@ def write_imagination(result: Imagination, out_dir) -> None:
     """
     from pathlib import Path
 
-    from ..analysis.report import contact_sheet
+    from ..analysis.figures import contact_sheet
     from ..core.io import atomic_write_bytes, make_dirs, writing
     from ..storage.rundir import ViewsDir
     from ..storage.schema import views_table, write_views
