@@ -6,8 +6,8 @@ the real mean's sign and the same class: moving (|mean| >= 2.5 cm) or not. Off t
 axis, where the agreement looks at nothing, a cell is *close* when the simulated mean
 lies within OFF_AXIS_SD real standard deviations of the real mean (never less than
 OFF_AXIS_FLOOR). The report counts both axes' means so: the agreement judges neither's
-size, and a 4 cm error of the hands' end-effector (issue 8) hid behind it for four
-sessions (the curled hands' taps moved the object away from the robot, 2.5-2.8 sd off).
+size, so an error off the main axis (a curled hand's tap that moves the object away from
+the robot, say) shows only there (docs/calibration/hands-effector.md).
 The real figures (docs/reference.md section 8) ship with the package (data/real_effects.csv).
 """
 
@@ -330,7 +330,7 @@ def format_hand_view_distances(rows: list[HandDescriptorRow]) -> str:
     return "\n".join(lines)
 
 
-# --- spreads (issue 12) ------------------------------------------------------------------
+# --- spreads -----------------------------------------------------------------------------
 
 
 def spread_ratios(row: FidelityRow) -> tuple[float, float] | None:
