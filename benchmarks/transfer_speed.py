@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from icub_aff_sim.learning.experiments import transfer_runs
+from icub_aff_sim.learning.transfer import transfer_runs
 
 
 def main() -> int:

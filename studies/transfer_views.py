@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 
 from _runs import scratch_copy, sim_and_real
-from icub_aff_sim.learning.experiments import transfer_runs
+from icub_aff_sim.learning.transfer import transfer_runs
 
 
 def _line(name: str, r: dict) -> str:
@@ -38,7 +38,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         a = scratch_copy(args.sim, tmp, "transfer-*", "real")
-        as_is = transfer_runs(a, args.real)
+        as_is = transfer_runs(a, args.real).to_json()
         print(_line("sim trials, sim views (as is)", as_is))
         ref = dict(as_is, accuracy=as_is["reference"],
                    baseline_action_only=as_is["reference_baseline_action_only"],
@@ -49,7 +49,7 @@ def main() -> None:
             run = tmp / name.replace(" ", "_").replace(",", "")
             shutil.copytree(Path(trials) / "trials", run / "trials")
             shutil.copytree(Path(views) / "views", run / "views")
-            print(_line(name, transfer_runs(run, args.real)))
+            print(_line(name, transfer_runs(run, args.real).to_json()))
 
 
 if __name__ == "__main__":

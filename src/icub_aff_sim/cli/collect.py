@@ -86,7 +86,7 @@ def _cmd_plot_effects(args: argparse.Namespace) -> int:
     example: icub-aff-sim plot-effects runs/paper
     """
 
-    from ..analysis.report import effects_figure
+    from ..analysis.figures import effects_figure
     from ..storage.rundir import check_output_file
     from ..storage.schema import ok_trials
 
