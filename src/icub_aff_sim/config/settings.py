@@ -25,7 +25,7 @@ class NoiseConfig:
     # The robot's own physical sources; each draws from its own stream of the trial's
     # seed, so turning one on or off changes nothing else. Pairs are (hand trials, tool
     # trials); the defaults are experiments/paper.toml's, fitted by
-    # benchmarks/calibrate_noise.py to the published effects (docs/calibration/noise.md).
+    # studies/calibrate_noise.py to the published effects (docs/calibration/noise.md).
     #: [m] sd of the vision's error locating the object along x (the eyes' depth
     #: direction) and along y (lateral): the plan is made from the estimate, the object
     #: stays where it is. Stereo depth error grows with distance squared, lateral linearly.

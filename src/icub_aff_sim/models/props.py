@@ -79,7 +79,7 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # roll it 40 cm and off the table; docs/calibration/objects.md).
     # Its lying views are rounder than the real robot's (aspect 0.74-0.85 against
     # 0.61-0.81, q10-q90); a pear 1.4-1.5 times as long as wide matches them
-    # (benchmarks/pear_proportions.py), but its trials cost the sim-hand-trained network's
+    # (studies/pear_proportions.py), but its trials cost the sim-hand-trained network's
     # transfer to the real tools 1.2-3.2 points and 0-2 effect cells, so the pear has the
     # toy's proportions (docs/calibration/objects.md).
     "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1", stalk=0.02),

@@ -98,7 +98,7 @@ TOOL_OVER_TABLE_SHARE = 0.6
 #: The arm poses [deg] (ARM_JOINTS order) of the tool views held toward the eye, with
 #: each pose's shaft angle to the eye and nearest distance: package data, hashed into the
 #: imagination's fingerprint. Kept by geometry alone (never by descriptors) by
-#: ``python benchmarks/tool_view_poses.py --left-or-below --clear-of-body --count 12`` at
+#: ``python tools/tool_view_poses.py --left-or-below --clear-of-body --count 12`` at
 #: seeds 2017 and 2018: the shaft within TOOL_TOWARD_EYE_DEG of the eye, every tool clear
 #: of the robot's body (:func:`tool_in_robot` 0) and whole in the image, the working end
 #: left of or below the fist as in every real tool view (docs/calibration/tools.md).
