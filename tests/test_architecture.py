@@ -121,3 +121,12 @@ def test_the_walk_sees_function_level_imports():
     cli = graph["icub_aff_sim.cli"] | {d for m, ds in graph.items()
                                          if m.startswith("icub_aff_sim.cli.") for d in ds}
     assert "icub_aff_sim.pipeline.reproduce" in cli
+
+
+def test_the_architecture_page_lists_every_module():
+    """docs/architecture.md is kept true: every module of a layer has its row there."""
+    page = (SRC.parents[1] / "docs" / "architecture.md").read_text()
+    missing = [str(p.relative_to(SRC)) for p in sorted(SRC.glob("*/*.py"))
+               if p.name not in ("__init__.py", "__main__.py")
+               and f"`{p.relative_to(SRC).as_posix()}`" not in page]
+    assert not missing, f"not in docs/architecture.md: {missing}"

@@ -1,0 +1,1 @@
+"""The simulator held against the robot, and the results shown: fidelity, figures, tables, the report."""

@@ -1,0 +1,1 @@
+"""The physics of a trial: scenes, the mink controller, actions, noise, reach, trials, trajectories, tool families."""
