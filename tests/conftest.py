@@ -2,6 +2,8 @@ import os
 import sys
 from pathlib import Path
 
+import pytest
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 # The suite tests the tree it is in, also where another checkout of the package is
@@ -27,3 +29,16 @@ def pytest_configure(config):
     if capture is not None:
         capture.suspend_global_capture(in_=True)
     reexec_pinned()
+
+
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory):
+    """A synthetic dataset in the published format (tests/synthetic.py) imported into a
+    run: (its folder, the run, the ImportSummary)."""
+    from icub_aff_sim.storage.published import import_published
+    from synthetic import write_synthetic_published
+
+    root = tmp_path_factory.mktemp("published")
+    src = write_synthetic_published(root / "src", reps=2)
+    summary = import_published(src, root / "run")
+    return src, root / "run", summary

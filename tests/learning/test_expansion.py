@@ -12,18 +12,8 @@ import pytest
 
 from icub_aff_sim.core.errors import DatasetError
 from icub_aff_sim.learning.expansion import expand_affordances
-from icub_aff_sim.storage.published import import_published
 from icub_aff_sim.storage.schema import AFFORDANCE_COLUMNS, read_views
 from icub_aff_sim.storage.tables import read_trials
-from synthetic import write_synthetic_published
-
-
-@pytest.fixture(scope="module")
-def imported(tmp_path_factory):
-    root = tmp_path_factory.mktemp("published")
-    src = write_synthetic_published(root / "src", reps=2)
-    summary = import_published(src, root / "run")
-    return src, root / "run", summary
 
 
 def test_expansion_pairs_every_view_and_adds_seeded_noise(imported):

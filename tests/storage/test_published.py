@@ -37,14 +37,6 @@ from synthetic import write_synthetic_published
 
 # --- import -------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def imported(tmp_path_factory):
-    root = tmp_path_factory.mktemp("published")
-    src = write_synthetic_published(root / "src", reps=2)
-    summary = import_published(src, root / "run")
-    return src, root / "run", summary
-
-
 def test_import_writes_trials_views_and_manifest(imported):
     src, run, summary = imported
     assert (summary.hand_trials, summary.tool_trials) == (3 * 2 * 4 * 2, 3 * 2 * 4 * 2)
