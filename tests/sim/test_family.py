@@ -183,6 +183,23 @@ def test_a_tiny_family_runs_through_reproduce(tiny_run):
     assert '"gen-000"' in views and '"gen-001"' in views
 
 
+def test_pool_workers_receive_the_catalog(tiny_run, tmp_path):
+    """The family's trials on two local workers (pool processes that know the generated
+    tools only from the catalog they are handed) are the rows of the one-worker run."""
+    from icub_aff_sim.pipeline.campaign import run_campaign
+    from icub_aff_sim.storage.tables import read_trials
+
+    out, _ = tiny_run
+    summary = run_campaign(load_config(TINY), tmp_path / "two", workers=2, progress=False)
+    assert summary.counts["ok"] == 4
+    rows = {r["trial_id"]: r for r in read_trials(tmp_path / "two").to_pylist()}
+    once = {r["trial_id"]: r for r in read_trials(out).to_pylist()}
+    assert {t for t in rows if t.startswith("gen-")} == {"gen-000-ylego-draw-000",
+                                                          "gen-001-ylego-draw-000"}
+    assert {t: (r["final_x"], r["final_y"]) for t, r in rows.items()} == {
+        t: (r["final_x"], r["final_y"]) for t, r in once.items()}
+
+
 def test_commands_on_the_run_know_its_family(tiny_run, capsys):
     out, _ = tiny_run
     assert main(["predict", str(out), "--manipulator", "gen-001", "--object", "ylego",
