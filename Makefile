@@ -51,9 +51,10 @@ test: $(VENV)/.installed-test
 reproduce: $(VENV)/.installed
 	$(VENV)/bin/icub-aff-sim reproduce --config experiments/paper.toml --out runs/paper
 
+# ruff check only: the code is laid out by hand at 100 columns (pyproject.toml's [tool.ruff]),
+# which ruff format would reflow throughout.
 lint: $(VENV)/.installed-test
 	$(VENV)/bin/ruff check src tests benchmarks studies tools
-	$(VENV)/bin/ruff format --check src tests benchmarks studies tools
 
 # uv is pinned too, in a venv of its own: a newer uv may resolve or format differently.
 $(LOCK_VENV)/.uv-$(UV_VERSION):
