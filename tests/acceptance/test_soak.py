@@ -1,6 +1,6 @@
 """The physics soak: experiments/soak.toml (the paper's design with every noise widened,
 2,016 trials) collected with two workers gives at most 0.5 % unstable trials, no error,
-no object off the table, no ok push that moves the object toward the robot, and no
+no object off the table, no ok hand push that moves the object toward the robot, and no
 non-ok row with a finite effect (they record NaN). About 10 min on 2 cores."""
 
 import math
@@ -10,13 +10,17 @@ from pathlib import Path
 import pytest
 
 from icub_aff_sim.config import load_config
+from icub_aff_sim.core.names import POSTURES
 from icub_aff_sim.pipeline.campaign import run_campaign
 from icub_aff_sim.storage.tables import read_trials
 
 SOAK = Path(__file__).parents[2] / "experiments" / "soak.toml"
 #: The soak's bound on unstable trials (experiments/soak.toml).
 MAX_UNSTABLE = 0.005
-#: An ok push that brings the object this much closer to the robot is a glitch [m].
+#: An ok hand push that brings the object this much closer to the robot is a glitch [m].
+#: Only hands: a tool's head can catch the object and bring it back, as the robot's own
+#: tools did in 4 of their 61 published pushes (rake 2 of 21, hook 1 of 20, stick 1 of 20,
+#: by more than this), its hands in none of 60.
 PUSH_TOWARD_ROBOT = 0.05
 
 
@@ -36,14 +40,16 @@ def soak_problems(rows: list[dict], expected: int) -> list[str]:
                  if "left the table" in r["reason"]]
     problems += [f"{r['trial_id']}: an ok push moved the object {100 * r['dx']:.1f} cm toward "
                  "the robot" for r in rows
-                 if r["status"] == "ok" and r["action"] == "push" and r["dx"] > PUSH_TOWARD_ROBOT]
+                 if r["status"] == "ok" and r["action"] == "push" and r["dx"] > PUSH_TOWARD_ROBOT
+                 and r["manipulator"] in POSTURES]
     problems += [f"{r['trial_id']}: {r['status']} with a finite effect" for r in rows
                  if r["status"] != "ok" and not (math.isnan(r["dx"]) and math.isnan(r["dy"]))]
     return problems
 
 
 def test_the_check_finds_what_it_should():
-    ok = {"status": "ok", "reason": "", "action": "draw", "dx": 0.04, "dy": 0.0}
+    ok = {"status": "ok", "reason": "", "action": "draw", "dx": 0.04, "dy": 0.0,
+          "manipulator": "bent"}
     rows = [dict(ok, trial_id=f"t{i}") for i in range(300)]
     assert soak_problems(rows, 300) == []
     bad = rows[:296] + [
@@ -54,6 +60,8 @@ def test_the_check_finds_what_it_should():
     ]
     found = soak_problems(bad, 300)
     assert len(found) == 5, found  # a repeated id, 2 unstable of 300, u2's dx, the push, the table
+    assert soak_problems(rows[:299] + [dict(ok, trial_id="r", action="push", dx=0.17,
+                                            manipulator="rake")], 300) == []
 
 
 @pytest.mark.slow
