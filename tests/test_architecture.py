@@ -130,3 +130,16 @@ def test_the_architecture_page_lists_every_module():
                if p.name not in ("__init__.py", "__main__.py")
                and f"`{p.relative_to(SRC).as_posix()}`" not in page]
     assert not missing, f"not in docs/architecture.md: {missing}"
+
+
+def test_the_public_api_resolves():
+    """Every name `import icub_aff_sim` offers resolves to the object of its module (its
+    lazy table names modules by their place in the layers)."""
+    import importlib
+
+    import icub_aff_sim
+
+    for name, module in icub_aff_sim._LAZY.items():
+        assert getattr(icub_aff_sim, name) is getattr(
+            importlib.import_module(f"icub_aff_sim.{module}"), name), name
+    assert set(icub_aff_sim.__all__) >= set(icub_aff_sim._LAZY)

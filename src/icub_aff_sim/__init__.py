@@ -49,6 +49,7 @@ _LAZY = {
     "TrialRunner": "sim.trial",
     "TrialSpec": "sim.spec",
     "TrialResult": "sim.spec",
+    "ToolCatalog": "models.catalog",
     "load_config": "config",
     "ExperimentConfig": "config",
     "NoiseConfig": "config",
