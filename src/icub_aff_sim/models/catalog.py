@@ -13,12 +13,12 @@ by sim/tool_family.py and read here.
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
 from ..core.errors import DatasetError, UnknownNameError
-from ..core.names import MANIPULATORS, OBJECTS, Manipulator
+from ..core.names import MANIPULATORS, OBJECTS, Manipulator, lookup
 from ..storage.rundir import ToolsDir, as_run
 
 #: family.csv's columns, in order.
@@ -45,11 +45,15 @@ class ToolCatalog:
     """The built-in manipulators and a run's generated tools (``family``, in order)."""
 
     family: tuple[GeneratedTool, ...] = ()
+    #: name -> Manipulator, derived from ``family`` (a plain dict, so the catalog pickles)
+    _table: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         clash = sorted({t.name for t in self.family} & (set(MANIPULATORS) | set(OBJECTS)))
         if clash:
             raise UnknownNameError(f"family tool names {clash} clash with built-in names")
+        object.__setattr__(self, "_table", {**MANIPULATORS, **{
+            t.name: Manipulator(t.name, "tool", 0, t.name, family=True) for t in self.family}})
 
     @classmethod
     def builtin(cls) -> ToolCatalog:
@@ -79,24 +83,15 @@ class ToolCatalog:
     @property
     def manipulators(self) -> MappingProxyType:
         """Name -> Manipulator: the built-in ones, then the family's (published id 0)."""
-        return self._table
+        return MappingProxyType(self._table)
 
     @property
     def family_names(self) -> tuple[str, ...]:
         return tuple(t.name for t in self.family)
 
-    @property
-    def folder(self) -> Path | None:
-        """The folder of the family's models, or None without a family."""
-        return self.family[0].model.parent if self.family else None
-
     def manipulator(self, name: str) -> Manipulator:
         """The manipulator of that name, or UnknownNameError listing the known ones."""
-        try:
-            return self._table[name]
-        except (KeyError, TypeError):
-            raise UnknownNameError(f"unknown manipulator {name!r}; known manipulators: "
-                                   f"{', '.join(self._table)}") from None
+        return lookup(self._table, "manipulator", name)
 
     def is_tool(self, name: str) -> bool:
         return self.manipulator(name).is_tool
@@ -123,21 +118,6 @@ class ToolCatalog:
 
     def parameters(self, name: str) -> dict:
         return dict(self.generated(name).parameters)
-
-    @property
-    def _table(self) -> MappingProxyType:
-        table = self.__dict__.get("_cached_table")
-        if table is None:
-            table = MappingProxyType({**MANIPULATORS, **{
-                t.name: Manipulator(t.name, "tool", 0, t.name, family=True) for t in self.family}})
-            object.__setattr__(self, "_cached_table", table)
-        return table
-
-    def __getstate__(self):  # pickled to workers without the cached table
-        return {"family": self.family}
-
-    def __setstate__(self, state):
-        object.__setattr__(self, "family", state["family"])
 
 
 _BUILTIN = ToolCatalog()
