@@ -8,7 +8,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ..config import MAX_WORKERS
+from ..config import IMAGE_PX, MAX_WORKERS
 from ..core.errors import ConfigError
 
 EXIT_ERROR = 2
@@ -22,8 +22,9 @@ def image_size(text: str) -> tuple[int, int]:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 320x240, got {text!r}") from None
-    if not (16 <= w <= 4096 and 16 <= h <= 4096):
-        raise argparse.ArgumentTypeError(f"image size must be within 16..4096 px, got {text}")
+    lo, hi = IMAGE_PX
+    if not (lo <= w <= hi and lo <= h <= hi):
+        raise argparse.ArgumentTypeError(f"image size must be within {lo}..{hi} px, got {text}")
     return w, h
 
 

@@ -2,71 +2,12 @@
 
 settings.py holds the dataclasses, bounds.py the limits and the checked counts of the
 command line and environment, parse.py the validation of a TOML file; their public
-names are the package's.
+names (each module's ``__all__``) are the package's.
 """
 
-from .bounds import (
-    FAMILY_LIMITS,
-    MAX_BINS,
-    MAX_PARENT_CONFIGS,
-    MAX_SEED,
-    MAX_TRIALS,
-    MAX_VIEWS,
-    MAX_WORKERS,
-    SCALE_LIMITS,
-    TABLE_LIMITS,
-    check_limit,
-    check_workers,
-    count_within,
-    env_number,
-    flush_every,
-)
-from .parse import (
-    config_from_table,
-    learning_value,
-    load_config,
-    parse_config,
-    parse_learning,
-    parse_noise,
-    parse_tool_family,
-)
-from .settings import (
-    HEAD_KINDS,
-    CampaignConfig,
-    ExperimentConfig,
-    LearningConfig,
-    NoiseConfig,
-    ToolFamilyConfig,
-    campaign_size,
-)
+from . import bounds, parse, settings
+from .bounds import *  # noqa: F403
+from .parse import *  # noqa: F403
+from .settings import *  # noqa: F403
 
-__all__ = [
-    "FAMILY_LIMITS",
-    "HEAD_KINDS",
-    "MAX_BINS",
-    "MAX_PARENT_CONFIGS",
-    "MAX_SEED",
-    "MAX_TRIALS",
-    "MAX_VIEWS",
-    "MAX_WORKERS",
-    "SCALE_LIMITS",
-    "TABLE_LIMITS",
-    "CampaignConfig",
-    "ExperimentConfig",
-    "LearningConfig",
-    "NoiseConfig",
-    "ToolFamilyConfig",
-    "campaign_size",
-    "check_limit",
-    "check_workers",
-    "config_from_table",
-    "count_within",
-    "env_number",
-    "flush_every",
-    "learning_value",
-    "load_config",
-    "parse_config",
-    "parse_learning",
-    "parse_noise",
-    "parse_tool_family",
-]
+__all__ = [*bounds.__all__, *parse.__all__, *settings.__all__]

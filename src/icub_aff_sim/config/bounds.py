@@ -30,6 +30,8 @@ SCALE_LIMITS = (0.01, 10.0)
 #: Worker processes at most: each holds its own MuJoCo scene (~200 MB), so 64 of them
 #: need ~13 GB; more than the machine's cores only queue.
 MAX_WORKERS = 64
+#: An image's width and height [px], each: the config's size, --size and an Imaginer's.
+IMAGE_PX = (16, 4096)
 
 #: What each [tool_family] range may span: [m] or [deg].
 FAMILY_LIMITS: dict[str, tuple[float, float]] = {
@@ -88,6 +90,6 @@ def flush_every() -> int:
     return env_number("ICUB_AFF_SIM_FLUSH_EVERY", 24, int, 10_000)
 
 
-__all__ = ["FAMILY_LIMITS", "MAX_BINS", "MAX_PARENT_CONFIGS", "MAX_SEED", "MAX_TRIALS", "MAX_VIEWS",
+__all__ = ["FAMILY_LIMITS", "IMAGE_PX", "MAX_BINS", "MAX_PARENT_CONFIGS", "MAX_SEED", "MAX_TRIALS", "MAX_VIEWS",
            "MAX_WORKERS", "SCALE_LIMITS", "TABLE_LIMITS", "check_limit", "check_workers",
            "count_within", "env_number", "flush_every"]

@@ -16,6 +16,7 @@ from ..core.errors import ConfigError
 from ..core.names import Action, manipulator, object_kind
 from .bounds import (
     FAMILY_LIMITS,
+    IMAGE_PX,
     MAX_BINS,
     MAX_PARENT_CONFIGS,
     MAX_SEED,
@@ -191,8 +192,9 @@ def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:
         w, h = (int(v) for v in size_text.lower().split("x"))
     except ValueError:
         raise ConfigError(f"{where} size must be WIDTHxHEIGHT, got {size_text!r}") from None
-    if not (16 <= w <= 4096 and 16 <= h <= 4096):
-        raise ConfigError(f"{where} size must be within 16..4096 px each way, got {size_text!r}")
+    lo, hi = IMAGE_PX
+    if not (lo <= w <= hi and lo <= h <= hi):
+        raise ConfigError(f"{where} size must be within {lo}..{hi} px each way, got {size_text!r}")
     return views, (w, h)
 
 

@@ -22,6 +22,7 @@ import cv2
 import mujoco
 import numpy as np
 
+from ..config import IMAGE_PX
 from ..core.errors import ConfigError, FeatureError, RenderError
 from ..core.names import MANIPULATORS, OBJECTS, POSTURES
 from ..models import eye
@@ -92,8 +93,9 @@ class Imaginer:
                  catalog: ToolCatalog | None = None):
         catalog = catalog or ToolCatalog.builtin()
         catalog.check_shape(shape)
-        if width < 16 or height < 16 or width > 4096 or height > 4096:
-            raise ConfigError(f"image size must be within 16..4096 px, got {width}x{height}")
+        lo, hi = IMAGE_PX
+        if not (lo <= width <= hi and lo <= height <= hi):
+            raise ConfigError(f"image size must be within {lo}..{hi} px, got {width}x{height}")
         self.shape = shape
         self.is_object = shape in OBJECTS
         self.is_hand = shape in POSTURES
