@@ -37,7 +37,7 @@ from icub_aff_sim.learning.experiments import evaluate_run  # noqa: E402
 from icub_aff_sim.learning.metrics import accuracy, pair_views  # noqa: E402
 from icub_aff_sim.learning.network import AffordanceNetwork  # noqa: E402
 from icub_aff_sim.learning.rows import AffordanceRows  # noqa: E402
-from icub_aff_sim.storage.schema import trials_table, views_table, write_trials_part  # noqa: E402
+from icub_aff_sim.storage.schema import trials_table, views_table, write_part  # noqa: E402
 from icub_aff_sim.storage.tables import write_views  # noqa: E402
 
 HAND_VIEWS = {"straight": 15, "arched": 15, "bent": 13}
@@ -155,7 +155,7 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         run = Path(tmp) / "run"
-        write_trials_part(trials_table(trials), run / "trials" / "part-0000.parquet")
+        write_part(trials_table(trials), run / "trials" / "part-0000.parquet")
         write_views(views_table([{"shape": s, "view": i, **dict(zip(DESCRIPTORS, v, strict=True))}
                                  for s, vs in views.items() for i, v in enumerate(vs)]),
                     run / "views")

@@ -15,7 +15,7 @@ from icub_aff_sim.analysis.fidelity import (
     real_effects,
 )
 from icub_aff_sim.cli import main
-from icub_aff_sim.storage.schema import trials_table, write_trials_part
+from icub_aff_sim.storage.schema import trials_table, write_part
 
 
 def row(man, obj, action, dx, dy, i=0, status="ok"):
@@ -82,7 +82,7 @@ def test_cli_fidelity_and_plot(tmp_path, capsys):
         ("straight", "tapFromLeft", 0.0, 0.09), ("straight", "draw", 0.002, 0.0),
         ("rake", "draw", 0.11, 0.01), ("rake", "push", -0.1, 0.0),
     ])]
-    write_trials_part(trials_table(rows), tmp_path / "trials" / "part-0.parquet")
+    write_part(trials_table(rows), tmp_path / "trials" / "part-0.parquet")
     assert main(["fidelity", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "agreement: 4 of 4 cells with data" in out

@@ -36,7 +36,7 @@ from icub_aff_sim.learning.metrics import (
 )
 from icub_aff_sim.learning.rows import AffordanceRows, learning_data, load_views, object_views
 from icub_aff_sim.learning.transfer import transfer_path, transfer_runs
-from icub_aff_sim.storage.schema import trials_table, views_table, write_trials_part
+from icub_aff_sim.storage.schema import trials_table, views_table, write_part
 from icub_aff_sim.storage.tables import write_views
 
 ROOT = Path(__file__).parents[2]
@@ -94,7 +94,7 @@ def _run(path: Path, manipulators: tuple[str, ...]) -> Path:
     shapes = {m: protos[m] for m in (*manipulators, "pear")}
     write_views(views_table(_views(shapes, {"straight": 4, "arched": 4, "pear": 3})),
                 path / "views")
-    write_trials_part(trials_table(_trials(manipulators)), path / "trials" / "part-0.parquet")
+    write_part(trials_table(_trials(manipulators)), path / "trials" / "part-0.parquet")
     return path
 
 

@@ -25,7 +25,7 @@ from icub_aff_sim.storage.schema import (
     read_views,
     trials_table,
     views_table,
-    write_trials_part,
+    write_part,
 )
 from icub_aff_sim.storage.tables import (
     read_affordances,
@@ -207,7 +207,7 @@ def _simulated_run(run: Path) -> None:
                        "init_x": x0, "init_y": y0, "final_x": x1, "final_y": y1,
                        "dx": x1 - x0, "dy": y1 - y0, "touched": True, "object_yaw": 0.0,
                        "friction": 0.5, "mass": 0.1, "sim_time": 3.0})
-    write_trials_part(trials_table(trials), run / "trials" / "part-0000.parquet")
+    write_part(trials_table(trials), run / "trials" / "part-0000.parquet")
 
 
 def test_export_of_a_simulated_run(tmp_path):

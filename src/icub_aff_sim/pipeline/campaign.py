@@ -38,10 +38,10 @@ from ..core.errors import ConfigError, DatasetError, Interrupted, WriteError
 from ..core.names import MANIPULATORS
 from ..models.catalog import ToolCatalog
 from ..sim.spec import TrialSpec
-from ..sim.trajectory_table import recorded_trial_ids, trajectories_table, write_trajectories_part
+from ..sim.trajectory_table import recorded_trial_ids, trajectories_table
 from ..storage.manifest import Manifest
 from ..storage.rundir import RunDir
-from ..storage.schema import NOT_ATTEMPTED, trials_table
+from ..storage.schema import NOT_ATTEMPTED, trials_table, write_part
 from . import signals
 from .executors import EXECUTORS
 
@@ -203,8 +203,7 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
         trajectory), then ``rows`` as a trials part; each emptied once written."""
         if tracks:
             stamp = f"{part_no[0]:05d}-{os.getpid()}-{time.time_ns()}"
-            write_trajectories_part(trajectories_table(list(tracks.values())),
-                                    run.trajectories_part(stamp))
+            write_part(trajectories_table(list(tracks.values())), run.trajectories_part(stamp))
             tracks.clear()
             if not rows:
                 part_no[0] += 1

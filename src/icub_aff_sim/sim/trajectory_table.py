@@ -12,7 +12,6 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..core.errors import DatasetError
-from ..core.io import atomic_write
 from ..models.postures import ARM_JOINTS, TORSO_JOINTS
 from ..storage.rundir import RunDir, as_run
 from ..storage.schema import damaged_part, read_table, unreadable_error
@@ -54,12 +53,6 @@ def trajectories_table(columns: Sequence[dict]) -> pa.Table:
         raise DatasetError(f"trajectory samples do not fit the trajectories table: {exc}") from None
 
 
-def write_trajectories_part(table: pa.Table, path: Path) -> Path:
-    """Write one part file of the trajectories table, atomically."""
-    atomic_write(Path(path), lambda tmp: pq.write_table(table, tmp))
-    return Path(path)
-
-
 def read_trajectories(run_dir: Path | RunDir, trial_ids: Sequence[str] | None = None) -> pa.Table:
     """All trajectories of a run (RUN/trajectories/part-*.parquet), by trial id then step.
 
@@ -98,4 +91,4 @@ def recorded_trial_ids(run_dir: Path | RunDir) -> set[str]:
 
 
 __all__ = ["TRAJECTORY_COLUMNS", "TRAJECTORY_SCHEMA", "read_trajectories", "recorded_trial_ids",
-           "trajectories_table", "write_trajectories_part"]
+           "trajectories_table"]

@@ -29,7 +29,7 @@ from ..core.errors import ConfigError, DatasetError
 from ..core.io import atomic_write_bytes, atomic_write_json, make_dirs
 from .lock import check_lock, writer_lock
 from .manifest import Manifest
-from .schema import read_trial_parts, write_trials_part
+from .schema import read_trial_parts, write_part
 
 #: The files of a published-format folder (docs/reference.md section 9): the hand
 #: postures' descriptors and effects, and the tools' (published.py reads and writes them).
@@ -317,7 +317,7 @@ class RunDir:
         return self._trials
 
     def write_trials_part(self, table: pa.Table, stamp: str) -> Path:
-        path = write_trials_part(table, self.trials_part(stamp))
+        path = write_part(table, self.trials_part(stamp))
         if self._trials is not None:
             self._trials = read_trial_parts([], extra=[self._trials, table])
         return path

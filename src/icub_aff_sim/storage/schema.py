@@ -102,8 +102,9 @@ def trials_table(rows: Sequence[dict]) -> pa.Table:
         raise DatasetError(f"trial rows do not fit the trials table: {exc}") from None
 
 
-def write_trials_part(table: pa.Table, path: Path) -> Path:
-    """Write one part file of the trials table, atomically."""
+def write_part(table: pa.Table, path: Path) -> Path:
+    """Write one part file of a table that grows by parts (trials, trajectories),
+    atomically."""
     atomic_write(Path(path), lambda tmp: pq.write_table(table, tmp))
     return Path(path)
 
