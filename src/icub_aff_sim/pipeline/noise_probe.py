@@ -22,35 +22,26 @@ from . import signals
 from .campaign import trial_specs
 from .executors import init_pool_worker, init_worker, scene_batches
 
-
-def _nudged_runner(noise, catalog):
-    """A TrialRunner whose trials place their object PROBE_NUDGE further in x and nearer
-    in y (TrialRunner.run, MuJoCo's warnings and all, around a nudged draw)."""
-    class Nudged(TrialRunner):
-        def _run(self, spec, observer=None):
-            n = draw_noise(spec, self.noise, self.catalog)
-            n = dataclasses.replace(n, x=n.x + PROBE_NUDGE, y=n.y - PROBE_NUDGE)
-            return self.execute(spec, n, observer)
-
-    return Nudged(noise, catalog)
-
-
-_PROBE = None  # this process's nudged runner
+_PROBE: TrialRunner | None = None  # this process's runner (pool tasks are plain functions)
 
 
 def _probe_worker(noise, catalog: ToolCatalog, pool: bool = False) -> None:
-    """One process's nudged runner, set up as a campaign's worker (one BLAS thread, the
-    run's tool family; in a pool process, the driver's signals)."""
+    """One process's runner, set up as a campaign's worker (one BLAS thread, the run's
+    tool family; in a pool process, the driver's signals)."""
     global _PROBE
     (init_pool_worker if pool else init_worker)(noise, False, catalog)
-    _PROBE = _nudged_runner(noise, catalog)
+    _PROBE = TrialRunner(noise, catalog)
 
 
 def _probe_batch(specs) -> list[tuple[str, str, float, float]]:
+    """Each trial run (TrialRunner.run, MuJoCo's warnings and all) with its object placed
+    PROBE_NUDGE further in x and nearer in y than its own draw."""
     assert _PROBE is not None
     out = []
     for spec in specs:
-        row = _PROBE.run(spec).row()
+        n = draw_noise(spec, _PROBE.noise, _PROBE.catalog)
+        n = dataclasses.replace(n, x=n.x + PROBE_NUDGE, y=n.y - PROBE_NUDGE)
+        row = _PROBE.run(spec, drawn=n).row()
         out.append((spec.trial_id, row["status"], row["dx"], row["dy"]))
     return out
 

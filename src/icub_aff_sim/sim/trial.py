@@ -108,17 +108,20 @@ class TrialRunner:
             self._scenes[key] = (scene, ctl, nominal)
         return self._scenes[key]
 
-    def run(self, spec: TrialSpec, observer: Observer | None = None) -> TrialResult:
+    def run(self, spec: TrialSpec, observer: Observer | None = None,
+            drawn: TrialNoise | None = None) -> TrialResult:
         """Run one trial; ``observer(phase, scene)``, when given, is called after every
         control period (25 Hz of simulated time) with the phase's name (PHASES). It must
-        only read the scene: the trial's numbers are the same with or without it."""
+        only read the scene: the trial's numbers are the same with or without it.
+        ``drawn``: the trial's noise, when not its own draw (draw_noise), e.g. nudged."""
         # MuJoCo's warnings (dm_control logs them through absl, onto the terminal) are
         # this trial's: they go into its reason
         warnings: list[str] = []
         previous = mujoco.get_mju_user_warning()
         mujoco.set_mju_user_warning(warnings.append)
         try:
-            result = self._run(spec, observer)
+            result = (self._run(spec, observer) if drawn is None
+                      else self.execute(spec, drawn, observer))
         except IcubAffSimError as exc:
             result = TrialResult(spec, TrialStatus.ERROR, str(exc))
         except mink.MinkError as exc:
