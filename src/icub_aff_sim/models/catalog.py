@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
 
 from ..core.errors import DatasetError, UnknownNameError
 from ..core.names import MANIPULATORS, OBJECTS, Manipulator, lookup
@@ -45,7 +44,8 @@ class ToolCatalog:
     """The built-in manipulators and a run's generated tools (``family``, in order)."""
 
     family: tuple[GeneratedTool, ...] = ()
-    #: name -> Manipulator, derived from ``family`` (a plain dict, so the catalog pickles)
+    #: name -> Manipulator: the built-in ones, then the family's (published id 0); derived
+    #: from ``family``, a plain dict, so the catalog pickles
     _table: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -79,11 +79,6 @@ class ToolCatalog:
     def of_run(cls, run) -> ToolCatalog:
         """The catalog of a run (a RunDir or its path); None: the built-in one."""
         return _BUILTIN if run is None else cls.from_tools_dir(as_run(run).tools)
-
-    @property
-    def manipulators(self) -> MappingProxyType:
-        """Name -> Manipulator: the built-in ones, then the family's (published id 0)."""
-        return MappingProxyType(self._table)
 
     @property
     def family_names(self) -> tuple[str, ...]:

@@ -61,11 +61,11 @@ def imagine(
     Names and the view count are checked before anything renders. Writes nothing: see
     :func:`write_imagination`.
     """
-    catalog = catalog or ToolCatalog.builtin()
     import time
 
     from ..core.progress import Progress
 
+    catalog = catalog or ToolCatalog.builtin()
     for shape in shapes:
         catalog.check_shape(shape)
     check_views(n_views)
