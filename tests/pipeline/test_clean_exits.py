@@ -156,3 +156,14 @@ def test_mujoco_warnings_go_into_the_reason_not_onto_the_terminal(capfd):
     assert "QPOS" not in out + err
     # the callback is restored: other code sees MuJoCo's warnings as before
     assert mujoco.get_mju_user_warning() is not None
+
+
+def test_a_reader_that_stops_early_ends_the_command_quietly():
+    """`icub-aff-sim ... | head`: when stdout's reader is gone the command stops without an
+    error line or a traceback, with a shell's status for a closed pipe (141)."""
+    proc = subprocess.Popen([sys.executable, "-m", "icub_aff_sim.cli", "numerics"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 141
+    assert err == ""

@@ -65,7 +65,9 @@ def main(argv: list[str] | None = None) -> int:
             _check_mujoco_gl()
             if args.command in SIMULATING:
                 _note_numerics(args.command)
-            return args.func(args)
+            status = args.func(args)
+            sys.stdout.flush()  # a closed reader (`| head`) is seen here, not at exit
+            return status
         except BaseException as exc:
             with signals.shielded(raise_pending=False):  # stopping: a second signal waits
                 return _exit(args, exc)
@@ -87,12 +89,32 @@ def _exit(args: argparse.Namespace, exc: BaseException) -> int:
     if isinstance(exc, IcubAffSimError):
         print(f"icub-aff-sim {command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    if isinstance(exc, BrokenPipeError) and _stdout_closed():
+        # The reader of stdout stopped (`regress RUN ... | head`): what it read was what it
+        # wanted. Quiet, with a shell's status for a pipe closed on the writer (128 + 13);
+        # stdout goes to /dev/null so the interpreter's last flush cannot fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + 13
     if isinstance(exc, OSError):  # a file operation the system refused where none was expected
         from ..core.io import describe_os_error
 
         print(f"icub-aff-sim {command}: error: {describe_os_error(exc)}", file=sys.stderr)
         return EXIT_ERROR
     raise exc
+
+
+def _stdout_closed() -> bool:
+    """Whether stdout is a pipe whose reader is gone (poll says POLLERR on its write end);
+    a broken pipe elsewhere (a worker's socket) stays an error."""
+    import select
+
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(event & select.POLLERR for _, event in poller.poll(0))
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 def _stopped(args: argparse.Namespace, signum: int) -> str:
