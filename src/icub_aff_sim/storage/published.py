@@ -33,7 +33,7 @@ import pyarrow as pa
 from ..core.errors import DatasetError, UnknownNameError
 from ..core.names import DESCRIPTORS, MANIPULATORS, NETWORK_DESCRIPTORS, OBJECTS, Action
 from .manifest import Manifest
-from .rundir import HAND_DESC, HAND_EFF, PUBLISHED_FILES, TOOL_DESC, TOOL_EFF, RunDir
+from .rundir import EFF_2016, HAND_DESC, HAND_EFF, PUBLISHED_FILES, TOOL_DESC, TOOL_EFF, RunDir
 from .schema import VIEW_SET_COLUMN, trials_table
 from .tables import write_views
 
@@ -59,12 +59,14 @@ class ImportSummary:
     hand_trials: int = 0
     tool_trials: int = 0
     views: dict[str, int] = field(default_factory=dict)
+    views2016: dict[str, int] = field(default_factory=dict)  # the 2016 dataset's own descriptors
+    layout: str = "2017"
     notes: list[str] = field(default_factory=list)
 
 
 # --- parsing --------------------------------------------------------------------------
 
-def _number(token: str) -> float:
+def finite_number(token: str) -> float:
     value = float(token)  # raises ValueError
     if not math.isfinite(value):
         raise ValueError(token)
@@ -78,10 +80,10 @@ def _shape_id(token: str) -> int:
     return int(value)
 
 
-def _records(path: Path, fields: int, expected: str):
+def records(path: Path, fields: int, expected: str):
     """(where, tokens, line number) per non-blank line of ``path``, each line checked to have ``fields``
     whitespace-separated fields (else refused with file:line and ``expected``)."""
-    for number, line in _lines(path):
+    for number, line in nonblank_lines(path):
         tokens = line.split()
         where = f"{path.name}:{number}"
         if len(tokens) != fields:
@@ -90,7 +92,7 @@ def _records(path: Path, fields: int, expected: str):
         yield where, tokens, number
 
 
-def _lines(path: Path):
+def nonblank_lines(path: Path):
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
@@ -110,7 +112,7 @@ def parse_descriptors(path: Path) -> list[tuple[str, list[float]]]:
     """(shape, 12 descriptors) per view line of a ``*cont_desc_noheader.txt`` file, in
     file order. A malformed line is refused with file:line and what was expected."""
     rows = []
-    for where, tokens, _ in _records(path, 13, _DESC_FORMAT):
+    for where, tokens, _ in records(path, 13, _DESC_FORMAT):
         try:
             shape_id = _shape_id(tokens[0])
         except ValueError:
@@ -121,7 +123,7 @@ def parse_descriptors(path: Path) -> list[tuple[str, list[float]]]:
         values = []
         for k, token in enumerate(tokens[1:], start=1):
             try:
-                values.append(_number(token))
+                values.append(finite_number(token))
             except ValueError:
                 raise DatasetError(f"{where}: expected {_DESC_FORMAT}, got {token!r} as "
                                    f"d{k}, not a finite number") from None
@@ -145,7 +147,7 @@ def parse_effects(path: Path) -> list[PublishedTrial]:
     """One PublishedTrial per line of a ``*cont_eff_noheader.txt`` file, in file order.
     u, v pixel columns are read (checked) but not kept."""
     trials = []
-    for where, tokens, number in _records(path, 11, _EFF_FORMAT):
+    for where, tokens, number in records(path, 11, _EFF_FORMAT):
         ids = []
         for label, token in (("manipulatorID", tokens[0]), ("objectID", tokens[1])):
             try:
@@ -168,7 +170,7 @@ def parse_effects(path: Path) -> list[PublishedTrial]:
         for label, token in zip(("initX", "initY", "initU", "initV", "finalX", "finalY",
                                  "finalU", "finalV"), tokens[3:], strict=True):
             try:
-                values.append(_number(token))
+                values.append(finite_number(token))
             except ValueError:
                 raise DatasetError(f"{where}: expected {_EFF_FORMAT}, got {token!r} as {label}, "
                                    "not a finite number") from None
@@ -179,11 +181,11 @@ def parse_effects(path: Path) -> list[PublishedTrial]:
 
 # --- import ---------------------------------------------------------------------------
 
-def _file_digest(path: Path) -> str:
+def file_digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _views_rows(parts: dict[str, list[tuple[str, list[float]]]]) -> tuple[list[dict], bool]:
+def views_rows(parts: dict[str, list[tuple[str, list[float]]]]) -> tuple[list[dict], bool]:
     """View rows from the parsed hand/tool descriptor files; objects with different
     views in the two files are tagged with their view set."""
     by_shape: dict[str, dict[str, list[list[float]]]] = {}
@@ -212,7 +214,7 @@ def _views_rows(parts: dict[str, list[tuple[str, list[float]]]]) -> tuple[list[d
     return out, tagged
 
 
-def _views_table(rows: list[dict], tagged: bool) -> pa.Table:
+def published_views_table(rows: list[dict], tagged: bool) -> pa.Table:
     columns = {
         "shape": pa.array([r["shape"] for r in rows], pa.string()),
         "view": pa.array([r["view"] for r in rows], pa.int32()),
@@ -224,7 +226,7 @@ def _views_table(rows: list[dict], tagged: bool) -> pa.Table:
     return pa.table(columns)
 
 
-def _trial_rows(trials: list[PublishedTrial], kind: str) -> list[dict]:
+def trial_rows(trials: list[PublishedTrial], kind: str) -> list[dict]:
     width = max(4, len(str(len(trials))))
     reps: dict[tuple[str, str, str], int] = {}
     rows = []
@@ -281,11 +283,11 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
         raise DatasetError(f"{src_dir} holds none of the published files "
                            f"({', '.join(PUBLISHED_FILES)})")
 
-    digests = {p.name: _file_digest(p) for pair in pairs.values() for p in pair}
+    digests = {p.name: file_digest(p) for pair in pairs.values() for p in pair}
     config_hash = hashlib.sha256(json.dumps(digests, sort_keys=True).encode()).hexdigest()
     run.check_claim(Manifest(kind="published", experiment="published", config_hash=config_hash,
                              trials=0), "an import")
-    descriptors, trial_rows = {}, []
+    descriptors, rows = {}, []
     for kind, (desc, eff) in pairs.items():
         descriptors[kind] = parse_descriptors(desc)
         trials = parse_effects(eff)
@@ -295,9 +297,9 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
                 if shape not in described:
                     raise DatasetError(f"{eff.name}:{t.line}: {shape} (ID {SHAPE_TO_ID[shape]}) "
                                        f"has no views in {desc.name}")
-        trial_rows += _trial_rows(trials, kind)
+        rows += trial_rows(trials, kind)
         setattr(summary, f"{kind}_trials", len(trials))
-    view_rows, tagged = _views_rows(descriptors)
+    view_rows, tagged = views_rows(descriptors)
     for r in view_rows:
         summary.views[r["shape"]] = summary.views.get(r["shape"], 0) + 1
     if tagged:
@@ -311,30 +313,52 @@ def import_published(src_dir: Path, run_dir: Path) -> ImportSummary:
                 "trials": {"hand": summary.hand_trials, "tool": summary.tool_trials},
                 "views": summary.views},
     )
-    table = trials_table(trial_rows)
+    table = trials_table(rows)
     with run.lock("import-published"):  # only once everything parsed: a bad file writes nothing
         run.claim(manifest, "an import")
         run.write_trials_part(table, TRIALS_PART_STAMP)
-        write_views(_views_table(view_rows, tagged), run.views_dir)
+        write_views(published_views_table(view_rows, tagged), run.views_dir)
     return summary
+
+
+def effects_files_2016(path: Path) -> list[Path]:
+    """Every 2016-layout effects file (``effData.txt``) under the folder ``path``, at any
+    depth (published2016.py refuses those not at ``<tool>/<object>/<action>/``), sorted."""
+    return sorted(p for p in Path(path).rglob(EFF_2016) if p.is_file())
+
+
+def folder_layout(path: Path) -> str | None:
+    """Which published layout the folder ``path`` holds: ``"2017"`` (the hand-posture
+    dataset's files at its top: an effects file, or only descriptor files), ``"2016"``
+    (the tool dataset's ``<tool>/<object>/<action>/effData.txt``), ``"both"`` (2017
+    effects files beside 2016 folders: the caller asks which), or None (neither)."""
+    path = Path(path)
+    has_2016 = bool(effects_files_2016(path))
+    has_2017_effects = any((path / f).is_file() for f in (HAND_EFF, TOOL_EFF))
+    if has_2016:
+        return "both" if has_2017_effects else "2016"
+    if any((path / f).is_file() for f in PUBLISHED_FILES):
+        return "2017"
+    return None
 
 
 def real_source(path: Path) -> str:
     """What ``reproduce --real PATH`` names: ``"run"``, a run directory (trials/ and
     views/views.parquet, as import-published writes), or ``"published"``, a
-    published-format folder; anything else is one line."""
+    published-format folder of either layout (folder_layout); anything else is one line."""
     path = Path(path)
     given = RunDir(path)
     if given.trials_dir.is_dir() and given.views_table.exists():
         return "run"
-    if path.is_dir() and any((path / f).exists() for f in PUBLISHED_FILES):
-        return "published"
     if not path.is_dir():
         what = "is a file" if path.exists() else "does not exist"
         raise DatasetError(f"--real {path} {what}: give a run directory (trials/, "
                            f"views/views.parquet) or a published-format folder ({HAND_DESC}, ...)")
+    if folder_layout(path) is not None:
+        return "published"
     raise DatasetError(f"--real {path} is neither a run directory (trials/, "
-                       f"views/views.parquet) nor a published-format folder ({HAND_DESC}, ...)")
+                       f"views/views.parquet) nor a published-format folder ({HAND_DESC}, ..., "
+                       f"or <tool>/<object>/<action>/{EFF_2016})")
 
 
 def check_real_path(path: Path) -> None:
@@ -343,4 +367,6 @@ def check_real_path(path: Path) -> None:
 
 
 __all__ = ["ID_TO_SHAPE", "ImportSummary", "PublishedTrial", "SHAPE_TO_ID", "check_real_path",
-           "import_published", "parse_descriptors", "parse_effects", "real_source"]
+           "effects_files_2016", "file_digest", "finite_number", "folder_layout",
+           "import_published", "nonblank_lines", "parse_descriptors", "parse_effects", "published_views_table",
+           "real_source", "records", "trial_rows", "views_rows"]

@@ -1,4 +1,4 @@
-"""The published plain-text format, written from any run (the inverse of published.py's import)."""
+"""The published plain-text formats, written from any run (the inverse of published.py's and published2016.py's imports)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,14 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import DatasetError
-from ..core.io import atomic_write_bytes
-from ..core.names import MANIPULATORS, NETWORK_DESCRIPTORS, OBJECTS
+from ..core.io import atomic_write_bytes, make_dirs
+from ..core.names import MANIPULATORS, NETWORK_DESCRIPTORS, OBJECTS, TOOLS, Action
 from .published import SHAPE_TO_ID
+from .published2016 import DESC_2016_COLUMNS, read_views2016
 from .rundir import (
+    DESC_2016,
+    DESC_2016_HEADER,
+    EFF_2016,
     HAND_DESC,
     HAND_EFF,
     PUBLISHED_FILES,
@@ -124,4 +128,66 @@ def export_published(run_dir: Path, out_dir: Path, overwrite: bool = False) -> E
     return summary
 
 
-__all__ = ["ExportSummary", "export_published"]
+
+
+def export_published_2016(run_dir: Path, out_dir: Path, overwrite: bool = False) -> ExportSummary:
+    """Write a run's tool trials in the 2016 tool dataset's layout into ``out_dir``.
+
+    One ``<tool>/<object>/<action>/effData.txt`` per cell with ok trials of a built-in
+    tool, each row in the 2017 tool file's format ``tool object actionID initX initY 0 0
+    finalX finalY 0 0`` (the folder's names repeated, so a row read alone stays whole; u,
+    v written as 0, which runs do not record), in trial-id order. ``descData.txt`` (+ its
+    header) holds the run's views2016 table when it has one (a 2016 import): the 13
+    paper descriptors of a run's views are not that dataset's descriptors and are never
+    written as them. Hand trials and generated tools are left out and listed in the notes;
+    numbers are written with full precision, so importing the folder gives the same rows.
+    Existing files in ``out_dir`` are not overwritten unless ``overwrite`` is set.
+    """
+    run = run_dir if isinstance(run_dir, RunDir) else RunDir(Path(run_dir))
+    out_dir = Path(out_dir)
+    check_output_dir(out_dir)
+    summary = ExportSummary(out_dir)
+    rows = ok_trials(run.trials()).to_pylist()
+    tool_rows = [r for r in rows if r["manipulator"] in TOOLS and r["object"] in OBJECTS]
+    left = len(rows) - len(tool_rows)
+    if left:
+        names = sorted({r["manipulator"] for r in rows if r["manipulator"] not in TOOLS})
+        summary.notes.append(f"{left} ok trials of {', '.join(names) or 'other objects'} left out: "
+                             "the 2016 layout holds the stick, rake and hook")
+    if not tool_rows:
+        raise DatasetError(f"{run.root} has no ok trials of the stick, rake or hook to export "
+                           "in the 2016 layout")
+    cells: dict[tuple[str, str, str], list[str]] = {}
+    for r in tool_rows:
+        x0, y0, x1, y1 = (r[c] for c in ("init_x", "init_y", "final_x", "final_y"))
+        if not all(math.isfinite(v) for v in (x0, y0, x1, y1)):
+            x0, y0, x1, y1 = 0.0, 0.0, r["dx"], r["dy"]  # a trial that kept only its effect
+        cells.setdefault((r["manipulator"], r["object"], r["action"]), []).append(" ".join(
+            [r["manipulator"], r["object"], str(Action.parse(r["action"]).value), _fmt(x0),
+             _fmt(y0), "0", "0", _fmt(x1), _fmt(y1), "0", "0"]))
+    targets = {out_dir / t / o / a / EFF_2016: lines for (t, o, a), lines in cells.items()}
+    desc = None
+    if run.views2016_table.exists():
+        views = read_views2016(run.views2016_table)
+        columns = [views.column(c).to_pylist() for c in ("shape", *DESC_2016_COLUMNS)]
+        desc = ["desc " + " ".join([row[0], *(_fmt(v) for v in row[1:])]) for row in zip(*columns, strict=True)]
+        targets[out_dir / DESC_2016] = desc
+        targets[out_dir / DESC_2016_HEADER] = [
+            " ".join(['"desc"', "objectName", *DESC_2016_COLUMNS])]
+    else:
+        summary.notes.append(f"no {DESC_2016} written: the run has no 2016 descriptors (its views' "
+                             "13 descriptors are defined differently)")
+    existing = [p for p in targets if p.exists()]
+    if existing and not overwrite:
+        raise DatasetError(f"{out_dir} already holds {existing[0].relative_to(out_dir)}"
+                           f"{f' and {len(existing) - 1} more' if len(existing) > 1 else ''}: "
+                           "refusing to overwrite (choose another --out, or --force)")
+    for path, lines in targets.items():
+        make_dirs(path.parent)
+        atomic_write_bytes(path, "".join(line + "\n" for line in lines).encode())
+        summary.files.append(path)
+    summary.tool_trials = len(tool_rows)
+    return summary
+
+
+__all__ = ["ExportSummary", "export_published", "export_published_2016"]

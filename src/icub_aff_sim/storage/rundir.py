@@ -38,6 +38,12 @@ HAND_EFF = "cont_eff_noheader.txt"
 TOOL_DESC = "tool_cont_desc_noheader.txt"
 TOOL_EFF = "tool_cont_eff_noheader.txt"
 PUBLISHED_FILES = (HAND_DESC, HAND_EFF, TOOL_DESC, TOOL_EFF)
+#: The files of a 2016 tool-dataset folder (docs/real-data.md): one effects file per
+#: ``<tool>/<object>/<action>/`` folder, and the dataset's own descriptors at its top
+#: (published2016.py reads them, published_export.py writes them).
+EFF_2016 = "effData.txt"
+DESC_2016 = "descData.txt"
+DESC_2016_HEADER = "descData_header.txt"
 
 
 class _At:
@@ -106,6 +112,8 @@ class RunDir:
     trials_dir = _At("trials")
     views = _At("views", wrap=ViewsDir)
     views_dir = _At("views")
+    #: the 2016 tool dataset's own descriptors (never the 13 of the views table)
+    views2016_table = _At("views2016", "views2016.parquet")
     affordances = _At("affordances.parquet")
     models_dir = _At("models")
     report_dir = _At("report")
@@ -368,5 +376,5 @@ def check_output_file(path: Path, flag: str = "--out") -> None:
     check_output_dir(path.parent, flag=f"{flag} {path}: its folder")
 
 
-__all__ = ["HAND_DESC", "HAND_EFF", "PUBLISHED_FILES", "RunDir", "TOOL_DESC", "TOOL_EFF", "ToolsDir",
-           "ViewsDir", "as_run", "check_output_dir", "check_output_file"]
+__all__ = ["DESC_2016", "DESC_2016_HEADER", "EFF_2016", "HAND_DESC", "HAND_EFF", "PUBLISHED_FILES",
+           "RunDir", "TOOL_DESC", "TOOL_EFF", "ToolsDir", "ViewsDir", "as_run", "check_output_dir", "check_output_file"]
