@@ -291,9 +291,6 @@ def import_published_2016(src_dir: Path, run_dir: Path) -> ImportSummary:
     return summary
 
 
-FORMATS = ("2017", "2016")
-
-
 def import_any_published(src_dir: Path, run_dir: Path, layout: str | None = None
                          ) -> ImportSummary:
     """Import a published folder of either layout (``layout`` "2017" or "2016", or None:
@@ -313,6 +310,6 @@ def import_any_published(src_dir: Path, run_dir: Path, layout: str | None = None
     return import_published(src, run_dir)
 
 
-__all__ = ["DESC_2016_COLUMNS", "FORMATS", "TRIAL_KIND", "VIEWS2016_COLUMNS", "effect_folders",
+__all__ = ["DESC_2016_COLUMNS", "TRIAL_KIND", "VIEWS2016_COLUMNS", "effect_folders",
            "import_any_published", "import_published_2016", "parse_descriptors_2016",
            "parse_effects_2016", "read_views2016", "views2016_table"]
