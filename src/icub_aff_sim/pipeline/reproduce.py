@@ -19,6 +19,7 @@ from pathlib import Path
 from .. import __version__
 from ..analysis.fidelity import fidelity, format_fidelity, spread_summary
 from ..analysis.figures import effects_figure
+from ..analysis.per_object import is_tool_dataset, write_per_object_report
 from ..analysis.report import write_metrics
 from ..analysis.tables import accuracy_table, selection_table
 from ..config import ExperimentConfig, load_config
@@ -376,6 +377,8 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
     at[0] = "report"
     signals.check()
     sections = _transfer_to_real(run, real, stages) if real is not None else None
+    if is_tool_dataset(config.campaign.manipulators):  # the 2016 design: object by object
+        sections = (sections or []) + [""] + write_per_object_report(run, config.name)
     if bench is not None:
         sections = (sections or []) + [""] + bench
     summary.report = write_report(run, config, metrics, stages, sections)
