@@ -119,3 +119,19 @@ def test_the_report_sections_and_the_grid_are_written(tool_run):
     lines = write_per_object_report(tool_run, "synthetic")
     assert tool_run.figure("object_effects.png").stat().st_size > 10_000
     assert "![effects per object](object_effects.png)" in lines
+
+
+@pytest.mark.slow
+def test_reproduce_runs_the_design_and_writes_its_report(tmp_path):
+    from icub_aff_sim.pipeline.reproduce import reproduce
+
+    present = [o for o in DESIGN_OBJECTS if o in OBJECTS]
+    summary = reproduce(restricted(tmp_path, present, repetitions=1), tmp_path / "run",
+                        workers=2, progress=False)
+    run = RunDir(tmp_path / "run")
+    assert run.trials().num_rows == 3 * len(present) * 4
+    text = summary.report.read_text()
+    for heading in ("## Effects per object", "## Tool selection per object", "## Effect prediction"):
+        assert heading in text
+    assert run.figure("object_effects.png").exists()
+    assert "80% tool / 20% tool" in text
