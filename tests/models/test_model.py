@@ -1,6 +1,7 @@
 """The iCub MJCF: generated from icub-models, faithful limits, postures, no self-collision."""
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -90,3 +91,21 @@ def test_hand_frame_is_fingers_forward_palm_out(model):
     tips = data.body("l_hand_medium_fingertip_link").xpos
     # bent fingers curl to the palm side, by more than 1.5 cm at the distal joint
     assert -(tips - palm.xpos) @ palm.xmat.reshape(3, 3)[:, 2] - out_of_palm > 0.015
+
+
+def test_the_assets_folder_is_the_package_s_unless_the_environment_names_one(tmp_path, monkeypatch):
+    import shutil
+
+    from icub_aff_sim.core.errors import AssetError
+
+    monkeypatch.delenv("ICUB_AFF_SIM_ASSETS", raising=False)
+    package = Path(assets.__file__).resolve().parents[1]
+    assert assets.assets_dir() == package / "assets"
+    assert (assets.assets_dir() / "icub_mjcf" / "icub_left_arm.xml").resolve() == (
+        package.parents[1] / "assets" / "icub_mjcf" / "icub_left_arm.xml")  # the checkout's link
+    shutil.copytree(package / "assets", tmp_path / "mine")
+    monkeypatch.setenv("ICUB_AFF_SIM_ASSETS", str(tmp_path / "mine"))
+    assert assets.assets_dir() == tmp_path / "mine"
+    monkeypatch.setenv("ICUB_AFF_SIM_ASSETS", str(tmp_path / "none"))
+    with pytest.raises(AssetError, match="ICUB_AFF_SIM_ASSETS"):
+        assets.assets_dir()

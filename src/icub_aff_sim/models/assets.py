@@ -1,4 +1,4 @@
-"""Where model files live: assets/ in the repository, iCub meshes in the installed icub-models.
+"""Where model files live: assets/ in the package (the repository's assets/), iCub meshes in icub-models.
 
 Nothing here steps physics. The iCub MJCF in ``assets/icub_mjcf/`` names its meshes by
 file name only; at load time we point MuJoCo's mesh directory at the STL files that the
@@ -41,17 +41,19 @@ def data_rows(name: str) -> list[dict[str, str]]:
 
 
 def assets_dir() -> Path:
-    """The repository's ``assets/`` folder (or ``$ICUB_AFF_SIM_ASSETS`` when set)."""
+    """The MJCF assets: ``icub_aff_sim/assets`` (or ``$ICUB_AFF_SIM_ASSETS`` when set).
+
+    In a checkout ``src/icub_aff_sim/assets`` is a link to the repository's ``assets/``;
+    a wheel or an sdist carries the files themselves, so an installed package needs no
+    checkout."""
     env = os.environ.get("ICUB_AFF_SIM_ASSETS")
-    if env:
-        path = Path(env)
-    else:
-        path = _package_root().parents[1] / "assets"
+    path = Path(env) if env else _package_root() / "assets"
     if not (path / "icub_mjcf").is_dir():
-        raise AssetError(
-            f"assets folder not found at {path}; run from a checkout of icub-aff-sim installed "
-            "with `pip install -e .`, or set ICUB_AFF_SIM_ASSETS to the assets/ folder"
-        )
+        where = ("ICUB_AFF_SIM_ASSETS" if env else
+                 "the installed package (reinstall icub-aff-sim; in a checkout, "
+                 "src/icub_aff_sim/assets links to assets/)")
+        raise AssetError(f"assets folder not found at {path}: fix {where}, or set "
+                         "ICUB_AFF_SIM_ASSETS to an assets/ folder holding icub_mjcf/")
     return path
 
 
