@@ -29,7 +29,8 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     pitch -30, yaw +30); tools: held over the table as in the trials, or up pointing
     toward the eye; objects: on the table at the trials' positions; the head looks at
     tools and objects. Writes
-    DIR/<shape>/NNN.png, DIR/views.parquet, DIR/views.csv and DIR/contact_sheet.png.
+    DIR/<shape>/NNN.png, DIR/views.parquet, DIR/views.csv and DIR/contact_sheet.png;
+    with --rerun, also a Rerun recording of each view's silhouette and descriptors.
 
     example: icub-aff-sim imagine straight arched bent stick rake hook pear ylego lemon
     wball --out runs/imagination
@@ -44,6 +45,11 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
     if not 0 <= args.seed <= MAX_SEED:
         raise ConfigError(f"--seed must be within 0..{MAX_SEED} (64 bits), got {args.seed}")
     check_output_dir(args.out)
+    if args.rerun is not None:
+        from ..pipeline.rrd import check_rrd_path, import_rerun
+
+        import_rerun()
+        check_rrd_path(args.rerun, "--rerun")
     if args.run is not None:
         _require_tools(args.run)
     for shape in dict.fromkeys(args.shapes):  # a folder per shape, checked before rendering
@@ -57,6 +63,12 @@ def _cmd_imagine(args: argparse.Namespace) -> int:
           f"{summary.seconds:.1f} s: {len(summary.rows)} silhouettes described, "
           f"{len(summary.failures)} failed")
     print(f"wrote {args.out}/<shape>/NNN.png, views.parquet, views.csv, contact_sheet.png")
+    if args.rerun is not None:
+        from ..pipeline.rrd import record_views
+
+        size = record_views(summary, args.rerun)
+        print(f"wrote {args.rerun}: {total} views, {size / 1e6:.1f} MB; open it with "
+              f"`rerun {args.rerun}`")
     for shape, view, reason in summary.failures:
         print(f"  failed view {shape}/{view:03d}: {reason}", file=sys.stderr)
     if summary.failures:
@@ -124,6 +136,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the viewpoint order (default 0)")
     p.add_argument("--run", action=PathArg, default=None,
                    help="a run whose generated tools (RUN/assets/tools, [tool_family]) may be named")
+    p.add_argument("--rerun", action=PathArg, default=None, metavar="FILE.rrd",
+                   help="also write the views and their descriptors as a Rerun recording")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = add_command(sub, "describe", _cmd_describe)
