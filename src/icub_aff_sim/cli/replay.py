@@ -31,8 +31,8 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     replayed final object position is compared with the stored one (exactly: float64)
     and the verdict printed; exit status 1 on a mismatch (both positions are shown).
     Cameras: side (default, from the robot's left front), eye (the robot's eye), or any
-    camera of the scene. With --rerun, the trial goes to a Rerun recording instead (and to
-    a video too when --out is given): see export-rerun.
+    camera of the scene. With --rerun, the trial, simulated again, goes to a Rerun
+    recording instead (and to a video too when --out is given): see export-rerun.
 
     example: icub-aff-sim replay runs/paper rake-pear-draw-000 --out draw.mp4
     """
@@ -49,11 +49,11 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         import_rerun()
         check_rrd_path(args.rerun, "--rerun")
         if args.out is None:
-            return _record(run, [args.trial_id], args.rerun, args.size, None, quiet=True)
+            return _record(run, [args.trial_id], args.rerun, args.size, True, quiet=True)
     out = check_video_path(args.out or Path(f"{args.trial_id}.mp4"))
     check_output_file(out)  # before the clip is rendered
     if args.rerun is not None:
-        _record(run, [args.trial_id], args.rerun, args.size, None, quiet=True)
+        _record(run, [args.trial_id], args.rerun, args.size, True, quiet=True)
     s = replay_trial(run, args.trial_id, out, camera=args.camera, size=args.size,
                      fps=args.fps, overlay=not args.no_overlay)
     phases = ", ".join(f"{k} {v}" for k, v in s.phases.items())

@@ -11,7 +11,7 @@ the trial is a pure function of its spec and seed). Entity paths:
   [s]; ``world/bodies/<body>/geom_<i>``: its visible geoms, logged once as static meshes
   (MuJoCo's mesh data) or primitives, in the body's frame;
 - ``world/object_path``: the object's path so far (``LineStrips3D``);
-- ``world/contacts``: the contact points of the period (``Points3D``);
+- ``world/contacts``: where the hand or tool touches the object in the period (``Points3D``);
 - ``phase``: the action's phase (``TextLog``);
 - ``eye/image``: the robot's left eye (``Image``), ``size`` px.
 
@@ -152,6 +152,9 @@ class TrialRecording:
         m = scene.model
         log_scene_geometry(self.rec, m)
         self._model = m
+        # the contacts of the trajectory's ``contact`` column: the hand or tool on the object
+        self._toucher = set(scene.toucher_geoms())
+        self._object = set(scene.object_geoms.tolist())
         self._bodies = [(b, "world/bodies/" + _entity(m.body(b).name)) for b in range(1, m.nbody)]
         if self.eye:
             w, h = self.size
@@ -175,7 +178,9 @@ class TrialRecording:
                                          quaternion=rr.Quaternion(xyzw=_quat_xyzw(d.xquat[b]))))
         self.path.append(scene.object_position().tolist())
         rec.log("world/object_path", rr.LineStrips3D([self.path], colors=[[255, 217, 26]]))
-        points = np.array([d.contact[i].pos for i in range(d.ncon)]).reshape(-1, 3)
+        points = np.array([c.pos for c in (d.contact[i] for i in range(d.ncon))
+                           if (c.geom1 in self._object and c.geom2 in self._toucher)
+                           or (c.geom2 in self._object and c.geom1 in self._toucher)]).reshape(-1, 3)
         rec.log("world/contacts", rr.Points3D(points, radii=0.004, colors=[[230, 40, 40]]))
         rec.log("phase", rr.TextLog(phase))
         if self._renderer is not None:
