@@ -31,8 +31,8 @@ import numpy as np
 from ..core.errors import ConfigError, RenderError
 from ..sim.scene import EYE_CAMERA, Scene
 
-#: The pinned rerun-sdk (pyproject.toml's ``rerun`` extra): the .rrd format changes between
-#: releases, so a recording says which one wrote it.
+#: How to get rerun-sdk: pyproject.toml's ``rerun`` extra pins the release the recordings are
+#: tested with (the .rrd format changes between releases).
 RERUN_HINT = "pip install 'icub-aff-sim[rerun]'"
 APPLICATION = "icub-aff-sim"
 TIMELINE = "sim_time"
@@ -64,6 +64,9 @@ def open_recording(path: Path, name: str):
     """A RecordingStream that writes to ``path`` (a temporary name until :func:`close_recording`)."""
     rr = import_rerun()
     rec = rr.RecordingStream(APPLICATION)
+    # simulated time is the one timeline: the wall clock of the writing says nothing of a trial
+    rec.set_log_time_enabled(False)
+    rec.set_log_tick_enabled(False)
     rec.send_recording_name(name)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.part")
@@ -215,7 +218,9 @@ class RecordingSummary:
 
 def _replay_recorded(runner, spec, config, columns: dict, observer: TrialRecording) -> None:
     """Put each recorded sample of ``spec`` into its scene (set up as the trial's own: its
-    tool grasp and finger offsets) and show it to ``observer``."""
+    tool grasp and finger offsets) and show it to ``observer``. The set-up is that of
+    TrialRunner.execute before the action, less the object's mass and friction, which
+    move nothing when the poses are given."""
     from ..models.postures import ARM_HOME_DEG
     from ..sim.noise import draw_noise, finger_targets, place_tool
     from ..sim.trajectory import JOINT_COLUMNS, JOINTS, OBJECT_COLUMNS
