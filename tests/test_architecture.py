@@ -27,9 +27,10 @@ MODULES = {_module_name(p): p for p in sorted(SRC.rglob("*.py"))}
 
 def _layer(module: str) -> str | None:
     """The layer of a module (``icub_aff_sim.sim.trial`` -> ``sim``); None for the
-    package's own __init__, the small public API that imports lazily."""
+    package's own __init__, the small public API that imports lazily, and its __main__
+    (``python -m icub_aff_sim``: the command line)."""
     parts = module.split(".")
-    return parts[1] if len(parts) > 1 else None
+    return parts[1] if len(parts) > 1 and parts[1] != "__main__" else None
 
 
 def _resolve(module: str, node: ast.ImportFrom | ast.Import) -> list[str]:

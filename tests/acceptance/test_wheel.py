@@ -30,7 +30,8 @@ ASSET_FILES = {"assets/icub_mjcf/icub_left_arm.xml", "assets/tools/stick.xml",
                "assets/tools/rake.xml", "assets/tools/hook.xml", "assets/objects/pear.xml",
                "assets/objects/ylego.xml", "assets/objects/lemon.xml", "assets/objects/wball.xml",
                "assets/objects/ycup.xml", "data/real_descriptors.csv", "data/real_effects.csv",
-               "data/tool_toward_eye_poses.csv"}
+               "data/tool_toward_eye_poses.csv", "experiments/paper.toml",
+               "experiments/smoke.toml"}
 
 
 def _clean_env(home: Path) -> dict[str, str]:
@@ -104,6 +105,19 @@ def test_imagine_and_a_smoke_collect_run_outside_the_checkout(installed):
     trials = pq.read_table(work / "run" / "trials").to_pylist()
     assert len(trials) == 2
     assert {t["status"] for t in trials} <= {"ok", "unsafe", "unreachable"}
+
+
+def test_the_built_in_experiments_run_by_name_outside_the_checkout(installed):
+    """`--config smoke` and the docs' `--config experiments/smoke.toml` name the package's
+    own config where no such file is; a wrong name lists the built-in ones."""
+    for name, out in (("smoke", "by-name"), ("experiments/smoke.toml", "by-path")):
+        r = _run(installed, "-m", "icub_aff_sim", "collect", "--config", name, "--out", out,
+                 "--workers", "1", "--limit", "1", "--quiet")
+        assert r.returncode == 0, r.stderr
+        assert "1 trials run" in r.stdout and "of 8" in r.stdout, r.stdout
+    r = _run(installed, "-m", "icub_aff_sim", "collect", "--config", "papr", "--out", "x")
+    assert r.returncode == 2 and "built-in experiment (paper, smoke" in r.stderr, r.stderr
+    assert not (installed[1] / "x").exists()
 
 
 def test_the_fingerprints_are_those_of_the_checkout(installed):

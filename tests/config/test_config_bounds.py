@@ -3,6 +3,7 @@ section given as a value, NaN or infinity, a size that would take days or exhaus
 an integer written as a float or a boolean; and every numeric option of the commands."""
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -288,3 +289,22 @@ def test_collect_checks_the_flush_count_before_the_run_exists(tmp_path, capsys, 
     assert ("ICUB_AFF_SIM_FLUSH_EVERY must be an integer in (0, 10000], got '-5'"
             in capsys.readouterr().err)
     assert not (tmp_path / "RUN").exists()  # not even a .lock
+
+
+def test_a_config_is_a_file_or_a_built_in_experiment_by_name(tmp_path, monkeypatch):
+    """`--config paper` and the docs' `--config experiments/paper.toml` work in any folder:
+    a path that is no file names the package's own config; a file of that name wins."""
+    from icub_aff_sim.config import builtin_experiments, config_path, load_config
+
+    assert {"paper", "smoke", "tools", "tools2016"} <= set(builtin_experiments())
+    monkeypatch.chdir(tmp_path)
+    by_name, by_path = load_config("smoke"), load_config("experiments/smoke.toml")
+    assert by_name == by_path and campaign_size(by_name.campaign, None) == 8
+    assert config_path("smoke.toml").name == "smoke.toml"
+    (tmp_path / "smoke.toml").write_text(campaign_toml("mine", 1, ["rake"], ["ylego"], ["draw"]))
+    assert config_path("smoke.toml") == Path("smoke.toml")
+    assert campaign_size(load_config("smoke.toml").campaign, None) == 1
+    for wrong in ("papr", "runs/paper.toml", "papr.toml"):
+        with pytest.raises(ConfigError, match="neither a file nor a built-in experiment "
+                                              r"\(paper, smoke"):
+            load_config(wrong)

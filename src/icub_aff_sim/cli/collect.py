@@ -191,8 +191,12 @@ def _view_fidelity_text(path: Path) -> str:
 
 
 def add_parsers(sub) -> None:
+    from ..config import builtin_experiments
+
     p = add_command(sub, "collect", _cmd_collect)
-    p.add_argument("--config", action=PathArg, required=True, help="experiment config (TOML)")
+    p.add_argument("--config", action=PathArg, required=True,
+                   help="experiment config: a TOML file, or a built-in one by name "
+                   f"({', '.join(builtin_experiments())})")
     p.add_argument("--out", action=PathArg, required=True, help="run directory")
     p.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
                    help="worker processes or Ray actors (default: all CPUs, at most 64)")
@@ -225,7 +229,8 @@ def add_parsers(sub) -> None:
 
     p = add_command(sub, "reproduce", _cmd_reproduce)
     p.add_argument("--config", action=PathArg, default=Path("experiments/paper.toml"),
-                   help="experiment config (default experiments/paper.toml)")
+                   help="experiment config: a TOML file, or a built-in one by name (default: "
+                   "experiments/paper.toml, the built-in paper outside a checkout)")
     p.add_argument("--out", action=PathArg, required=True, help="run directory")
     p.add_argument("--workers", type=int, default=DEFAULT_WORKERS,
                    help="worker processes for the campaign (default: all CPUs, at most 64)")

@@ -368,18 +368,5 @@ def learning_value(where: str, key: str, value):
     raise ConfigError(f"{where}: unknown learning setting")
 
 
-def load_config(path: str | Path) -> ExperimentConfig:
-    """Read and validate an experiment config file."""
-    path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except OSError as exc:
-        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"config {path} is not UTF-8 text (byte {exc.start}: "
-                          f"{exc.object[exc.start:exc.start + 1]!r}); TOML files are UTF-8") from None
-    return parse_config(text, str(path))
-
-
-__all__ = ["config_from_table", "learning_value", "load_config", "parse_config", "parse_learning",
+__all__ = ["config_from_table", "learning_value", "parse_config", "parse_learning",
            "parse_noise", "parse_tool_family"]
