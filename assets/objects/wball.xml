@@ -7,7 +7,7 @@
   </default>
   <worldbody>
     <body name="object" childclass="object">
-      <geom name="shape" type="sphere" size="0.0325" pos="0 0 0.0325" mass="0.03" />
+      <geom name="shape" type="sphere" size="0.02" pos="0 0 0.02" mass="0.0027" />
     </body>
   </worldbody>
 </mujoco>

@@ -7,7 +7,19 @@
   </default>
   <worldbody>
     <body name="object" childclass="object">
-      <geom name="shape" type="cylinder" size="0.035 0.04" pos="0 0 0.04" mass="0.04" />
+      <geom name="shape" mass="0.00731685" type="cylinder" size="0.0405 0.00075" pos="-0.02825 0 0.042" quat="0.707107 0 0.707107 0" />
+      <geom name="wall1" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 0 0.00075" quat="1 0 0 0" />
+      <geom name="wall2" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 0.020625 0.00627645" quat="0.965926 0.258819 0 0" />
+      <geom name="wall3" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 0.0357235 0.021375" quat="0.866025 0.5 0 0" />
+      <geom name="wall4" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 0.04125 0.042" quat="0.707107 0.707107 0 0" />
+      <geom name="wall5" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 0.0357235 0.062625" quat="0.5 0.866025 0 0" />
+      <geom name="wall6" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 0.020625 0.0777235" quat="0.258819 0.965926 0 0" />
+      <geom name="wall7" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 5.05167e-18 0.08325" quat="6.12323e-17 1 0 0" />
+      <geom name="wall8" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 -0.020625 0.0777235" quat="-0.258819 0.965926 0 0" />
+      <geom name="wall9" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 -0.0357235 0.062625" quat="-0.5 0.866025 0 0" />
+      <geom name="wall10" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 -0.04125 0.042" quat="-0.707107 0.707107 0 0" />
+      <geom name="wall11" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 -0.0357235 0.021375" quat="-0.866025 0.5 0 0" />
+      <geom name="wall12" mass="0.0017236" type="box" size="0.029 0.0112539 0.00075" pos="0 -0.020625 0.00627645" quat="-0.965926 0.258819 0 0" />
     </body>
   </worldbody>
 </mujoco>

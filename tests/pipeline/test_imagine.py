@@ -1,5 +1,9 @@
 """The imagination run: every shape's published views rendered, described and written; the fidelity of those views."""
 
+import os
+import statistics
+from pathlib import Path
+
 import cv2
 import numpy as np
 import pyarrow.parquet as pq
@@ -9,7 +13,14 @@ from icub_aff_sim.models import eye
 from icub_aff_sim.pipeline.imagine import imagine, write_imagination
 from icub_aff_sim.sim.scene import build_scene
 
-SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego", "lemon", "wball"]
+SHAPES = ["straight", "arched", "bent", "stick", "rake", "hook", "pear", "ylego", "lemon", "wball",
+          "ycup", "bball", "ocup", "orange", "plego", "sycup", "yball"]
+OBJECTS_2016 = ["pear", "ylego", "lemon", "wball", "ycup", "bball", "ocup", "orange", "plego", "sycup", "yball"]
+#: The 2016 tool dataset's descriptor table (../shared/datasets/tools-2016/descData.txt beside
+#: the checkout, or the folder in ICUB_AFF_SIM_TOOLS_2016): the silhouette boxes of 10 views
+#: of each object before its trials.
+DESC_2016 = Path(os.environ.get("ICUB_AFF_SIM_TOOLS_2016") or Path(__file__).resolve().parents[2].parent
+                 / "shared" / "datasets" / "tools-2016") / "descData.txt"
 
 
 @pytest.fixture(scope="module")
@@ -24,17 +35,20 @@ def test_published_views_are_rendered_and_written(run):
     out, result = run
     assert result.failures == []
     assert result.counts == {"straight": 15, "arched": 15, "bent": 13, "stick": 13, "rake": 13,
-                             "hook": 13, "pear": 12, "ylego": 13, "lemon": 12, "wball": 12}
+                             "hook": 13, "pear": 12, "ylego": 13, "lemon": 12, "wball": 12,
+                             **dict.fromkeys(["ycup", "bball", "ocup", "orange", "plego", "sycup", "yball"], 12)}
+    # all 17 shapes in well under a minute on 2 shared cores (measured: 17-20 s)
+    assert result.seconds < 60
     pngs = sorted(out.glob("*/*.png"))
-    assert len(pngs) == 131
+    assert len(pngs) == 215
     mask = cv2.imread(str(out / "bent" / "007.png"), cv2.IMREAD_GRAYSCALE)
     assert mask.shape == (240, 320) and set(np.unique(mask)) == {0, 255}
     table = pq.read_table(out / "views.parquet")
-    assert table.num_rows == 131
+    assert table.num_rows == 215
     assert table.column_names[:3] == ["shape", "view", "convexity"]
-    assert (out / "views.csv").read_text().count("\n") == 132
+    assert (out / "views.csv").read_text().count("\n") == 216
     sheet = cv2.imread(str(out / "contact_sheet.png"))
-    assert sheet.shape[0] > 10 * 90  # one row per shape
+    assert sheet.shape[0] > 17 * 90  # one row per shape
 
 
 def test_descriptors_show_the_pattern_of_the_real_robot(run):
@@ -50,9 +64,10 @@ def test_descriptors_show_the_pattern_of_the_real_robot(run):
     assert conv["stick"] > max(conv["rake"], conv["hook"])
     # objects are compact, manipulators are not
     manip = ["straight", "arched", "bent", "stick", "rake", "hook"]
-    assert min(comp[o] for o in ("pear", "ylego", "lemon", "wball")) > comp[manip].max()
-    # the ball is round from any side
-    assert ecc["wball"] > 0.95
+    assert min(comp[o] for o in OBJECTS_2016) > comp[manip].max()
+    # the balls are round from any side; the 2 x 4 brick is the most elongated object
+    assert min(ecc[o] for o in ("wball", "bball", "yball", "orange")) > 0.95
+    assert ecc["plego"] == min(ecc[o] for o in OBJECTS_2016)
 
 
 def test_identical_masks_for_identical_seeds(tmp_path):
@@ -90,6 +105,11 @@ def test_fidelity_views_table_counts_what_matches(run, capsys):
     assert "of which the 2017 campaign's tools and objects (stick, rake, hook, pear, ylego)" in text
     campaign = int(text.split("(stick, rake, hook, pear, ylego): ")[1].split(" of 25")[0])
     assert campaign >= 16  # measured: 16 of 25 at seed 0 and at the paper's seed 2017 (docs/calibration/tools.md)
+    within = {o: sum(line.split()[-1] == "yes" for line in text.splitlines() if line.startswith(o + " "))
+              for o in ("lemon", "wball")}
+    # measured at seed 0: the lemon 4 of 5, the wball 2 of 5 (a 7 x 5 cm lemon 0, a 6.5 cm
+    # ball 1; assets/objects/README.md)
+    assert within["lemon"] >= 4 and within["wball"] >= 2
     assert main(["fidelity", "--views", str(out / "nothing")]) == 2
 
 
@@ -110,3 +130,43 @@ def test_the_ylego_looks_as_square_from_the_eye_as_the_real_one(run):
     assert max(abs(x) for x, _ in studs) < size[0] and max(abs(y) for _, y in studs) < size[1]
     scene = build_scene("straight", "ylego", table=True)
     assert len(scene.object_geoms) == 13  # the body and its studs
+
+
+def boxes_2016() -> dict[str, tuple[float, float]]:
+    """Per object of the 2016 descriptor table, the median rotated box of its silhouettes
+    (long side, short side) [px at 320x200]."""
+    sides: dict[str, list[tuple[float, float]]] = {}
+    for line in DESC_2016.read_text().splitlines():
+        f = line.split()
+        if len(f) > 5 and f[0] == "desc":
+            w, h = float(f[4]), float(f[5])  # objDesc.roi_width, objDesc.roi_height
+            sides.setdefault(f[1], []).append((max(w, h), min(w, h)))
+    return {k: (statistics.median(a for a, _ in v), statistics.median(b for _, b in v)) for k, v in sides.items()}
+
+
+def our_boxes(result) -> dict[str, tuple[float, float]]:
+    """Per object, the median rotated box (cv2.minAreaRect) of its imagination masks [px]."""
+    sides: dict[str, list[tuple[float, float]]] = {}
+    for v in result.views:
+        if v.shape in OBJECTS_2016:
+            (_, (w, h), _) = cv2.minAreaRect(cv2.findNonZero(v.mask.astype(np.uint8)))
+            sides.setdefault(v.shape, []).append((max(w, h), min(w, h)))
+    return {k: (statistics.median(a for a, _ in v), statistics.median(b for _, b in v)) for k, v in sides.items()}
+
+
+@pytest.mark.parametrize("obj", [
+    pytest.param("ylego", marks=pytest.mark.xfail(strict=True, reason=(
+        "the ylego is the paper's campaign's 6.4 x 4.8 cm block, sized from the 2017 views' aspect; "
+        "against the pear in the 2016 camera it is 1.58 x 1.35 times too large (assets/objects/README.md)")))
+    if o == "ylego" else o for o in OBJECTS_2016 if o != "pear"])
+def test_each_object_is_as_large_against_the_pear_as_the_2016_camera_saw_it(run, obj):
+    if not DESC_2016.is_file():
+        pytest.skip(f"the 2016 tool dataset's descriptor table is not at {DESC_2016} "
+                    "(set ICUB_AFF_SIM_TOOLS_2016 to its folder)")
+    real, ours = boxes_2016(), our_boxes(run[1])
+    assert len(ours) == len(OBJECTS_2016)
+    for side, name in enumerate(("long", "short")):
+        expected = real[obj][side] / real["pear"][side]
+        got = ours[obj][side] / ours["pear"][side]
+        assert abs(got / expected - 1) < 0.20, (
+            f"{obj}'s {name} side is {got:.2f} of the pear's, the 2016 camera's {expected:.2f}")

@@ -106,6 +106,14 @@ OBJECTS: dict[str, ObjectKind] = {
     "wball": ObjectKind("wball", 6),
     "ylego": ObjectKind("ylego", 7),
     "ycup": ObjectKind("ycup", None),
+    # the 2016 tool dataset's other objects: none is in the published 2017 data, which
+    # numbers only the objects above (docs/reference.md section 2)
+    "bball": ObjectKind("bball", None),
+    "ocup": ObjectKind("ocup", None),
+    "orange": ObjectKind("orange", None),
+    "plego": ObjectKind("plego", None),
+    "sycup": ObjectKind("sycup", None),
+    "yball": ObjectKind("yball", None),
 }
 
 SHAPES: tuple[str, ...] = (*MANIPULATORS, *OBJECTS)

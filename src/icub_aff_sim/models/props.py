@@ -60,7 +60,9 @@ class ObjectSpec:
     """An object's shape, size [m], mass [kg] and sliding friction [-]."""
 
     name: str
-    shape: str  # "pear", "box", "ellipsoid", "sphere", "cylinder"
+    shape: str  # "pear", "box", "ellipsoid", "sphere", "cup"
+    #: pear (widest radius, height); box and ellipsoid half sizes (x, y, z); sphere
+    #: (radius,); cup (outer radius, length) of a cup lying on its side, its axis along x
     size: tuple[float, ...]
     mass: float
     friction: float
@@ -69,6 +71,8 @@ class ObjectSpec:
     stalk: float = 0.0
     #: the pear's neck: its radius at 0.8 of the height, as a fraction of the widest
     neck: float = 0.55
+    #: a cup's wall thickness [m]
+    wall: float = 0.0015
 
 
 OBJECT_SPECS: dict[str, ObjectSpec] = {
@@ -92,12 +96,28 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # the aspect nearly as the real views do (10th-90th percentile 0.72-0.84, the real
     # 0.62-0.92; docs/calibration/objects.md).
     "ylego": ObjectSpec("ylego", "box", (0.032, 0.024, 0.016), 0.04, 0.5, "0.95 0.85 0.1 1"),
-    # A plastic lemon lying on its side: 7 cm long, 5 cm across.
-    "lemon": ObjectSpec("lemon", "ellipsoid", (0.035, 0.025, 0.025), 0.05, 0.6, "0.95 0.9 0.2 1"),
-    # A white foam ball, 6.5 cm across.
-    "wball": ObjectSpec("wball", "sphere", (0.0325,), 0.03, 0.7, "0.95 0.95 0.95 1"),
-    # A yellow plastic cup standing upright: 7 cm across, 8 cm tall.
-    "ycup": ObjectSpec("ycup", "cylinder", (0.035, 0.04), 0.04, 0.5, "0.95 0.8 0.1 1"),
+    # The objects below are sized from the 2016 tool dataset's silhouette boxes against the
+    # pear's in the same camera, posed as its images before the trials show them, and weighed
+    # as such toys weigh (assets/objects/README.md gives the evidence of each).
+    # A plastic lemon lying on its side, nearly round in the images: 5.6 cm long, 4.6 across.
+    "lemon": ObjectSpec("lemon", "ellipsoid", (0.028, 0.023, 0.023), 0.011, 0.6, "0.95 0.9 0.2 1"),
+    # A small light white ball, about half the pear's length across: a table-tennis ball
+    # (40 mm, 2.7 g).
+    "wball": ObjectSpec("wball", "sphere", (0.020,), 0.0027, 0.7, "0.95 0.95 0.95 1"),
+    # A yellow plastic cup lying on its side, as wide as long: 8.4 cm across, 5.8 cm long.
+    "ycup": ObjectSpec("ycup", "cup", (0.042, 0.058), 0.028, 0.5, "0.95 0.8 0.1 1"),
+    # A small blue ball: hollow rubber, 4.8 cm across, 2 mm wall.
+    "bball": ObjectSpec("bball", "sphere", (0.024,), 0.016, 0.7, "0.1 0.45 0.75 1"),
+    # A red-orange plastic cup lying on its side: 7.2 cm across, 5.2 cm long.
+    "ocup": ObjectSpec("ocup", "cup", (0.036, 0.052), 0.021, 0.5, "0.95 0.25 0.1 1"),
+    # A plastic toy orange, a little flattened at its poles: 6.2 cm across, 5.8 cm tall.
+    "orange": ObjectSpec("orange", "ellipsoid", (0.031, 0.031, 0.029), 0.017, 0.6, "0.95 0.35 0.05 1"),
+    # A blue Duplo-like 2 x 4 brick: 7.2 x 3.6 x 2.4 cm, 2 x 4 studs.
+    "plego": ObjectSpec("plego", "box", (0.036, 0.018, 0.012), 0.013, 0.5, "0.1 0.2 0.8 1"),
+    # A small yellow plastic cup lying on its side: 5.8 cm across, 4.8 cm long.
+    "sycup": ObjectSpec("sycup", "cup", (0.029, 0.048), 0.015, 0.5, "0.95 0.85 0.15 1"),
+    # A tennis ball: 6.7 cm, 58 g (the ITF's 6.54-6.86 cm, 56-59.4 g).
+    "yball": ObjectSpec("yball", "sphere", (0.0335,), 0.058, 0.8, "0.8 0.9 0.2 1"),
 }
 assert set(TOOL_SPECS) == set(TOOLS) and set(OBJECT_SPECS) == set(OBJECTS)
 
@@ -184,6 +204,34 @@ def box_studs(size) -> list[tuple[float, float]]:
     return [((i - 1.5) * pitch, (j - (rows - 1) / 2) * pitch) for i in range(4) for j in range(rows)]
 
 
+#: Faces of a cup's wall: a lying cup rests on one and rolls over to the next only when
+#: tipped past 180 / CUP_FACES deg (15), as the real cups stay where they lie on the cloth.
+CUP_FACES = 12
+
+
+def cup_geoms(spec: ObjectSpec) -> list[tuple[dict[str, str], float]]:
+    """The geoms of a cup lying on its side (MJCF attributes, mass [kg]): its bottom, a
+    disc at -x, first, then an open tube of :data:`CUP_FACES` flat boxes about the x axis,
+    one face down on the table. ``spec.size``: (outer radius to a face's middle, length).
+    The mass is shared by area. Rotations are quaternions: the scene's compiler reads
+    angles in radians, the objects' own files in degrees."""
+    radius, length = spec.size
+    t, n = spec.wall, CUP_FACES
+    half_width = radius * np.tan(np.pi / n)
+    bottom_area, face_area = np.pi * radius**2, 2 * half_width * length
+    per_area = spec.mass / (bottom_area + n * face_area)
+    # the disc sits a wall inside the tube, so the table touches the faces alone
+    geoms = [({"type": "cylinder", "size": _f([radius - t, t / 2]), "pos": _f([-length / 2 + t / 2, 0, radius]),
+               "quat": _f([np.cos(np.pi / 4), 0, np.sin(np.pi / 4), 0])}, per_area * bottom_area)]
+    for k in range(n):
+        a = 2 * np.pi * k / n  # 0: the face on the table
+        centre = (radius - t / 2) * np.array([0.0, np.sin(a), -np.cos(a)])
+        geoms.append(({"type": "box", "size": _f([length / 2, half_width, t / 2]),
+                       "pos": _f(centre + [0.0, 0.0, radius]), "quat": _f([np.cos(a / 2), np.sin(a / 2), 0, 0])},
+                      per_area * face_area))
+    return geoms
+
+
 def object_xml(spec: ObjectSpec) -> str:
     root = ET.Element("mujoco", model=spec.name)
     default = ET.SubElement(root, "default")
@@ -219,9 +267,9 @@ def object_xml(spec: ObjectSpec) -> str:
     elif spec.shape == "sphere":
         ET.SubElement(body, "geom", name="shape", type="sphere", size=_f(s), pos=_f([0, 0, s[0]]),
                       mass=_f(spec.mass))
-    elif spec.shape == "cylinder":
-        ET.SubElement(body, "geom", name="shape", type="cylinder", size=_f(s), pos=_f([0, 0, s[1]]),
-                      mass=_f(spec.mass))
+    elif spec.shape == "cup":
+        for k, (geom, mass) in enumerate(cup_geoms(spec)):
+            ET.SubElement(body, "geom", name="shape" if k == 0 else f"wall{k}", mass=_f(mass), **geom)
     else:
         raise ValueError(f"unknown object shape {spec.shape}")
     ET.indent(root, space="  ")
@@ -243,4 +291,4 @@ def object_height(name: str) -> float:
     spec = OBJECT_SPECS[name]
     s = spec.size
     return {"pear": s[1] if len(s) > 1 else 0, "box": 2 * s[-1] + 0.0034, "ellipsoid": 2 * s[-1],
-            "sphere": 2 * s[0], "cylinder": 2 * s[-1]}[spec.shape]
+            "sphere": 2 * s[0], "cup": 2 * s[0]}[spec.shape]
