@@ -7,7 +7,8 @@
   trials' tool orientation, the others held up pointing toward the eye
   (:data:`TOOL_TOWARD_EYE_POSES`: foreshortened, as the real tool views are);
 - objects: on the table at seeded positions of the trials' hand region, seeded yaw; the
-  pear lying on its side (:data:`OBJECTS_LYING`).
+  pear lying on its side (:data:`OBJECTS_LYING`); the cups lie on their sides in their
+  own models, in the trials too (``models/props.py``).
 
 A plan is a pure function of (shape, view count, seed); the renders are
 :mod:`icub_aff_sim.vision.silhouette`'s.
@@ -59,7 +60,8 @@ PUBLISHED_VIEWS: dict[str, tuple[dict[str, float], ...]] = {
         {"l_shoulder_pitch": -60, "l_wrist_pitch": -40, "l_wrist_yaw": -8},
     ),
 }
-#: Views per tool and object in the published data (docs/reference.md section 4), at least 12.
+#: Views per tool and object in the published data (docs/reference.md section 4), at least 12;
+#: the objects the 2017 data do not hold get 12 (the 2016 table has 10 of each object).
 PUBLISHED_VIEW_COUNTS: dict[str, int] = {
     "stick": 13, "rake": 13, "hook": 13, "pear": 12, "lemon": 12, "wball": 12, "ylego": 13, "ycup": 12,
 }
