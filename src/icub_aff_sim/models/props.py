@@ -104,7 +104,8 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # A small light white ball, about half the pear's length across: a table-tennis ball
     # (40 mm, 2.7 g).
     "wball": ObjectSpec("wball", "sphere", (0.020,), 0.0027, 0.7, "0.95 0.95 0.95 1"),
-    # A yellow plastic cup lying on its side, as wide as long: 8.4 cm across, 5.8 cm long.
+    # A yellow plastic cup lying on its side, its box from the eye nearly square: 8.4 cm across,
+    # 5.8 cm long.
     "ycup": ObjectSpec("ycup", "cup", (0.042, 0.058), 0.028, 0.5, "0.95 0.8 0.1 1"),
     # A small blue ball: hollow rubber, 4.8 cm across, 2 mm wall.
     "bball": ObjectSpec("bball", "sphere", (0.024,), 0.016, 0.7, "0.1 0.45 0.75 1"),
@@ -112,7 +113,8 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     "ocup": ObjectSpec("ocup", "cup", (0.036, 0.052), 0.021, 0.5, "0.95 0.25 0.1 1"),
     # A plastic toy orange, a little flattened at its poles: 6.2 cm across, 5.8 cm tall.
     "orange": ObjectSpec("orange", "ellipsoid", (0.031, 0.031, 0.029), 0.017, 0.6, "0.95 0.35 0.05 1"),
-    # A blue Duplo-like 2 x 4 brick: 7.2 x 3.6 x 2.4 cm, 2 x 4 studs.
+    # A blue Lego piece twice as long as wide: a 7.2 x 3.6 x 2.4 cm box with 2 x 4 studs (the
+    # real one dips between raised ends, which a box leaves out).
     "plego": ObjectSpec("plego", "box", (0.036, 0.018, 0.012), 0.013, 0.5, "0.1 0.2 0.8 1"),
     # A small yellow plastic cup lying on its side: 5.8 cm across, 4.8 cm long.
     "sycup": ObjectSpec("sycup", "cup", (0.029, 0.048), 0.015, 0.5, "0.95 0.85 0.15 1"),
