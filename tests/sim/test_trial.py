@@ -92,12 +92,12 @@ def test_unsafe_plans_are_recorded_not_attempted():
 
 def test_instability_is_detected():
     scene = build_scene("straight", "pear")
-    assert TrialRunner._instability(scene) is None
+    assert TrialRunner.instability(scene) is None
     scene.place_object(-0.35, TABLE_Y[0] - 0.05)  # 5 cm past the table's left edge
-    assert "left the table" in TrialRunner._instability(scene)
+    assert "left the table" in TrialRunner.instability(scene)
     scene.place_object(-0.35, -0.20)
     scene.data.qvel[0] = np.nan
-    assert TrialRunner._instability(scene) == "NaN in the simulation state"
+    assert TrialRunner.instability(scene) == "NaN in the simulation state"
 
 
 def test_unreachable_targets_are_recorded_not_attempted():

@@ -142,26 +142,33 @@ class TrialRunner:
     def _run(self, spec: TrialSpec, observer: Observer | None = None) -> TrialResult:
         return self.execute(spec, draw_noise(spec, self.noise, self.catalog), observer)
 
-    def execute(self, spec: TrialSpec, drawn: TrialNoise,
-                observer: Observer | None = None) -> TrialResult:
-        """Run ``spec`` with the noise already drawn for it (:func:`draw_noise`);
-        ``observer``: see :meth:`run`."""
+    def set_up(self, spec: TrialSpec, drawn: TrialNoise) -> tuple[Scene, CartesianController, dict]:
+        """The scene of ``spec`` as its trial starts: reset, the drawn friction, mass and
+        grasp, the arm at home, the fingers, the object placed (not yet settled); with
+        its controller and the object's nominal parameters (:meth:`scene`)."""
         scene, ctl, nominal = self.scene(spec.manipulator, spec.object)
         m, d = scene.model, scene.data
-        x, y, yaw = drawn.x, drawn.y, drawn.yaw
-        f_scale, m_scale = drawn.friction_scale, drawn.mass_scale
-
         mujoco.mj_resetData(m, d)
-        m.geom_friction[scene.object_geoms] = nominal["friction"] * np.array([f_scale, 1.0, 1.0])
-        m.body_mass[nominal["body"]] = nominal["mass"] * m_scale
-        m.body_inertia[nominal["body"]] = nominal["inertia"] * m_scale
+        m.geom_friction[scene.object_geoms] = (nominal["friction"]
+                                               * np.array([drawn.friction_scale, 1.0, 1.0]))
+        m.body_mass[nominal["body"]] = nominal["mass"] * drawn.mass_scale
+        m.body_inertia[nominal["body"]] = nominal["inertia"] * drawn.mass_scale
         if nominal["tool_geom_pose"] is not None:
             place_tool(m, nominal["tool_geom_pose"], drawn.grasp)
         scene.set_posture(arm_deg=ARM_HOME_DEG)
         if drawn.finger_offsets_deg:
             scene.set_joint_targets(finger_targets(scene, drawn.finger_offsets_deg))
             mujoco.mj_forward(m, d)
-        scene.place_object(x, y, yaw)
+        scene.place_object(drawn.x, drawn.y, drawn.yaw)
+        return scene, ctl, nominal
+
+    def execute(self, spec: TrialSpec, drawn: TrialNoise,
+                observer: Observer | None = None) -> TrialResult:
+        """Run ``spec`` with the noise already drawn for it (:func:`draw_noise`);
+        ``observer``: see :meth:`run`."""
+        scene, ctl, nominal = self.set_up(spec, drawn)
+        m, d = scene.model, scene.data
+        x, y, yaw = drawn.x, drawn.y, drawn.yaw
         result = TrialResult(spec, TrialStatus.OK, object_yaw=float(yaw), friction=float(m.geom_friction[scene.object_geoms[0], 0]),
                              mass=float(m.body_mass[nominal["body"]]))
 
@@ -197,7 +204,7 @@ class TrialRunner:
             return on_step
 
         ctl.hold(SETTLE_TIME, on_step=observed("settle"))
-        if (bad := self._instability(scene)) is not None:
+        if (bad := self.instability(scene)) is not None:
             result.status, result.reason = TrialStatus.UNSTABLE, f"before acting: {bad}"
             return result
         p0 = scene.object_position()
@@ -249,7 +256,7 @@ class TrialRunner:
                                   x_stop=seg.x_stop)
             else:
                 ctl.hold(seg.duration, on_step=on_step)
-            if (bad := self._instability(scene) or (glitch[0] if glitch else None)) is not None:
+            if (bad := self.instability(scene) or (glitch[0] if glitch else None)) is not None:
                 result.status, result.reason = TrialStatus.UNSTABLE, bad
                 return result
         # lift off, go home, settle
@@ -257,7 +264,7 @@ class TrialRunner:
         ctl.move_to(lift, 0.4, on_step=observed("return", watch_contacts))
         ctl.move_to(ctl.home_position, 0.8, on_step=observed("return", watch_glitch))
         ctl.hold(SETTLE_TIME, on_step=observed("settle", watch_glitch))
-        if (bad := self._instability(scene) or (glitch[0] if glitch else None)) is not None:
+        if (bad := self.instability(scene) or (glitch[0] if glitch else None)) is not None:
             result.status, result.reason = TrialStatus.UNSTABLE, bad
             return result
         p1 = scene.object_position()
@@ -268,7 +275,9 @@ class TrialRunner:
         return result
 
     @staticmethod
-    def _instability(scene: Scene) -> str | None:
+    def instability(scene: Scene) -> str | None:
+        """Why the scene is no longer a trial's (NaN, a MuJoCo warning, the object off the
+        table), or None."""
         d = scene.data
         if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
             return "NaN in the simulation state"
