@@ -23,9 +23,9 @@ from ..config import NoiseConfig
 from ..models.catalog import ToolCatalog
 from ..models.eye import EYE_IMAGE_SIZE
 from ..sim.noise import draw_noise
-from ..sim.scene import EYE_CAMERA
+from ..sim.scene import EYE_CAMERA, TABLE_X, TABLE_Y, TABLE_Z
 from ..sim.spec import TrialSpec
-from .shapes import N_DESCRIPTORS, ShapeDescriptors
+from .shapes import ShapeDescriptors, descriptor_box
 from .trials import ACTIONS, Trials, check_options, displacement_along
 
 #: How far an action's offset may move the approach [m], in x and in y: the trial's own
@@ -36,8 +36,10 @@ OFFSET_LIMIT = 0.05
 WIDTH, HEIGHT = EYE_IMAGE_SIZE
 
 
-def descriptor_box() -> spaces.Box:
-    return spaces.Box(-np.inf, np.inf, (N_DESCRIPTORS,), np.float64)
+#: Where the robot's estimate of an object may lie [m]: over the table top (the noise's
+#: regions lie well inside it), at the table's height.
+POSITION_LOW = np.array([TABLE_X[0], TABLE_Y[0], TABLE_Z - 0.05])
+POSITION_HIGH = np.array([TABLE_X[1], TABLE_Y[1], TABLE_Z + 0.05])
 
 
 class AffordanceEnv(gym.Env):
@@ -64,7 +66,7 @@ class AffordanceEnv(gym.Env):
         self.trials = Trials(noise, catalog)
         self.shapes = ShapeDescriptors(views, self.trials.catalog)
         obs = {"manipulator": descriptor_box(), "object": descriptor_box(),
-               "position": spaces.Box(-np.inf, np.inf, (3,), np.float64)}
+               "position": spaces.Box(POSITION_LOW, POSITION_HIGH, (3,), np.float64)}
         if self.images:
             obs["image"] = spaces.Box(0, 255, (HEIGHT, WIDTH, 3), np.uint8)
         self.observation_space = spaces.Dict(obs)

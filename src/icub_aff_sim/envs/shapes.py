@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from gymnasium import spaces
 
 from ..core.errors import DatasetError
 from ..core.names import NETWORK_DESCRIPTORS, OBJECTS
@@ -22,6 +23,22 @@ from ..storage.schema import read_views
 
 #: The 12 descriptors, in the network's order (core/names.NETWORK_DESCRIPTORS).
 N_DESCRIPTORS = len(NETWORK_DESCRIPTORS)
+#: The first five descriptors are ratios within [0, 1] (vision/features.describe); the
+#: normalised central moments nu_pq grow with a silhouette's elongation as (length /
+#: width) ** ((p + q) / 2): a 1 px wide line across the eye's 320x240 (400 px) gives
+#: nu20 ~ 33 and third moments below 400 ** 1.5 = 8,000, so 10,000 bounds them all.
+MOMENT_LIMIT = 1e4
+
+
+def descriptor_box() -> spaces.Box:
+    """The observation space of one shape's 12 descriptors."""
+    ratios = sum(d in RATIO_DESCRIPTORS for d in NETWORK_DESCRIPTORS)
+    low = np.array([0.0] * ratios + [-MOMENT_LIMIT] * (N_DESCRIPTORS - ratios))
+    high = np.array([1.0] * ratios + [MOMENT_LIMIT] * (N_DESCRIPTORS - ratios))
+    return spaces.Box(low, high, (N_DESCRIPTORS,), np.float64)
+
+
+RATIO_DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
 
 
 class ShapeDescriptors:
