@@ -11,7 +11,7 @@ import pytest
 SRC = Path(__file__).parents[1] / "src" / "icub_aff_sim"
 #: Lowest first: a module imports its own layer and those before it, never one after.
 LAYERS = ("core", "config", "storage", "models", "sim", "vision", "learning", "analysis",
-          "pipeline", "cli")
+          "pipeline", "envs", "cli")
 MAX_LINES = 400
 
 

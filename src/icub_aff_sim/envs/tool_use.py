@@ -1,8 +1,9 @@
 """``icub_aff_sim/ToolUse-v0``: continuous control of the working point at the controller's
 25 Hz, toward a goal displacement of the object.
 
-The action is the Cartesian velocity [m/s] of the effector (the hand's, or the held
-tool's working point), each component within +-MAX_SPEED; it is integrated over one
+The action is the Cartesian velocity of the effector (the hand's, or the held tool's
+working point) as a fraction of MAX_SPEED, each component within [-1, 1] (the
+normalised range learning libraries expect; action x MAX_SPEED [m/s]); it is integrated over one
 control period (sim/control.CONTROL_DT, 40 ms) into the target that the mink controller
 tracks (CartesianController.move_to over one period), the target kept above the robot's
 safety floor (sim/actions.SafetyLimits.z_min); a zero velocity holds the controller's
@@ -69,7 +70,7 @@ class ToolUseEnv(gym.Env):
         self.observation_space = spaces.Dict({
             "effector": position, "object": position,
             "goal": spaces.Box(-GOAL_LIMIT, GOAL_LIMIT, (2,), np.float64)})
-        self.action_space = spaces.Box(-MAX_SPEED, MAX_SPEED, (3,), np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float64)
         self.target: np.ndarray | None = None  # the controller's target [m]
         self._renderer = None
 
@@ -96,7 +97,7 @@ class ToolUseEnv(gym.Env):
             raise ValueError(f"goal must be a displacement (dx, dy) within +-{GOAL_LIMIT} m, "
                              f"got {options.get('goal')!r}")
         self._runner: TrialRunner = runner
-        self.spec, self.goal = spec, goal
+        self.trial, self.goal = spec, goal
         drawn = draw_noise(spec, runner.noise, runner.catalog)
         self.scene, self.controller, _ = runner.set_up(spec, drawn)
         self.controller.reset()
@@ -134,8 +135,9 @@ class ToolUseEnv(gym.Env):
             raise gym.error.ResetNeeded("call reset before step")
         v = np.asarray(action, dtype=np.float64)
         if v.shape != (3,) or not np.all(np.isfinite(v)):
-            raise gym.error.InvalidAction(f"action must be 3 finite velocities [m/s], got {action!r}")
-        v = np.clip(v, -MAX_SPEED, MAX_SPEED)
+            raise gym.error.InvalidAction(f"action must be 3 finite velocities, each within "
+                                          f"[-1, 1] x {MAX_SPEED} m/s, got {action!r}")
+        v = np.clip(v, -1.0, 1.0) * MAX_SPEED
         if v.any():
             target = self.target + v * CONTROL_DT
             target[2] = max(target[2], self._floor)
