@@ -8,7 +8,7 @@ stepped in one Affordance-v0 (its descriptors from a 1-view imagination of the s
 rendered before the timing; each builds its scenes, as collect does). The two alternate ``--rounds`` times and the fastest of each
 is kept (the machine is shared). Prints both rates and the ratio env / collect (aim >= 0.9).
 
-Run: ``python benchmarks/envs_throughput.py [--repetitions 1] [--rounds 2]`` with the
+Run: ``python benchmarks/envs_throughput.py [--repetitions N] [--rounds N]`` with the
 pinned numerics (``eval "$(icub-aff-sim numerics --env)"``). About 1 min a round at 1
 repetition (48 trials each way).
 """

@@ -10,7 +10,7 @@ from icub_aff_sim.pipeline.campaign import run_campaign
 ACTIONS = ("tapFromRight", "tapFromLeft", "draw", "push")
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def campaign_run(tmp_path_factory):
     text = campaign_toml("envs", 5, ["straight", "rake"], ["pear"], ACTIONS,
                          extra="[tool_family]\ncount = 1\nseed = 1\n")
