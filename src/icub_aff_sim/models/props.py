@@ -95,7 +95,7 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # yaw. From 4.0 cm wide all five descriptor means come within one sd; 4.8 cm spreads
     # the aspect nearly as the real views do (10th-90th percentile 0.72-0.84, the real
     # 0.62-0.92; docs/calibration/objects.md).
-    "ylego": ObjectSpec("ylego", "box", (0.032, 0.024, 0.016), 0.04, 0.5, "0.95 0.85 0.1 1"),
+    "ylego": ObjectSpec("ylego", "box", (0.0224, 0.0168, 0.016), 0.012, 0.5, "0.95 0.85 0.1 1"),
     # The objects below are sized from the 2016 tool dataset's silhouette boxes against the
     # pear's in the same camera, posed as its images before the trials show them, and weighed
     # as such toys weigh (assets/objects/README.md gives the evidence of each).
