@@ -44,11 +44,12 @@ def _literal_joins(path: Path) -> list[int]:
 
 def test_only_rundir_builds_paths_inside_a_run():
     """The run's layout has one owner: no other module joins a file name onto a path, but
-    those that build the repository's assets/ and read the installed icub-models."""
+    those that build the repository's assets/, read the installed icub-models and find the
+    package's own experiment configs."""
     src = Path(__file__).parents[2] / "src" / "icub_aff_sim"
     joining = {p.relative_to(src).as_posix() for p in src.rglob("*.py") if _literal_joins(p)}
     assert joining == {"storage/rundir.py", "models/assets.py", "models/robot.py",
-                       "sim/scene.py"}, joining
+                       "sim/scene.py", "config/files.py"}, joining
     scene = (src / "sim" / "scene.py").read_text().splitlines()
     assert all("assets." in scene[i - 1] for i in _literal_joins(src / "sim" / "scene.py"))
 
