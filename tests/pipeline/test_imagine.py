@@ -154,11 +154,7 @@ def our_boxes(result) -> dict[str, tuple[float, float]]:
     return {k: (statistics.median(a for a, _ in v), statistics.median(b for _, b in v)) for k, v in sides.items()}
 
 
-@pytest.mark.parametrize("obj", [
-    pytest.param("ylego", marks=pytest.mark.xfail(strict=True, reason=(
-        "the ylego is the paper's campaign's 6.4 x 4.8 cm block, sized from the 2017 views' aspect; "
-        "against the pear in the 2016 camera it is 1.58 x 1.35 times too large (assets/objects/README.md)")))
-    if o == "ylego" else o for o in OBJECTS_2016 if o != "pear"])
+@pytest.mark.parametrize("obj", [o for o in OBJECTS_2016 if o != "pear"])
 def test_each_object_is_as_large_against_the_pear_as_the_2016_camera_saw_it(run, obj):
     if not DESC_2016.is_file():
         pytest.skip(f"the 2016 tool dataset's descriptor table is not at {DESC_2016} "

@@ -87,14 +87,14 @@ OBJECT_SPECS: dict[str, ObjectSpec] = {
     # transfer to the real tools 1.2-3.2 points and 0-2 effect cells, so the pear has the
     # toy's proportions (docs/calibration/objects.md).
     "pear": ObjectSpec("pear", "pear", (0.031, 0.075), 0.06, 0.6, "0.55 0.75 0.2 1", stalk=0.02),
-    # A Lego-like block: 6.4 x 4.8 x 3.2 cm body (half sizes below), 3 x 4 studs on its
-    # top at a Duplo brick's 16 mm pitch. The width is measured from the real robot's 13
-    # views (the only record of its size besides docs/reference.md's "~6 cm"): their
-    # silhouettes' aspect ratio (minor / major axis of the second moments) runs 0.57-0.92,
-    # median 0.81, where a 3.2 cm wide block seen from the eye gives 0.47-0.66 whatever its
-    # yaw. From 4.0 cm wide all five descriptor means come within one sd; 4.8 cm spreads
-    # the aspect nearly as the real views do (10th-90th percentile 0.72-0.84, the real
-    # 0.62-0.92; docs/calibration/objects.md).
+    # A Duplo-like block: 4.48 x 3.36 x 3.2 cm body (half sizes below), 3 x 4 studs on its
+    # top (see box_studs). Its footprint's 4:3 aspect is measured from the real robot's 13 views of 2017
+    # (their silhouettes' aspect ratio runs 0.57-0.92, median 0.81, where a block half as
+    # wide as long gives 0.47-0.66 whatever its yaw); its size from the 2016 camera, where
+    # its silhouette box is 0.68 x 0.71 of the pear's (our 6.4 cm block was 1.58 x 1.35 of
+    # ours). It is about as tall as wide, as the 2016 images show it, which keeps the tools'
+    # taps on it where they were; 12 g, as a hollow ABS brick of that size weighs
+    # (docs/calibration/objects.md).
     "ylego": ObjectSpec("ylego", "box", (0.0224, 0.0168, 0.016), 0.012, 0.5, "0.95 0.85 0.1 1"),
     # The objects below are sized from the 2016 tool dataset's silhouette boxes against the
     # pear's in the same camera, posed as its images before the trials show them, and weighed
@@ -255,8 +255,9 @@ def object_xml(spec: ObjectSpec) -> str:
                           pos=_f([0.002, 0, s[1] + spec.stalk / 2 - 0.002]), euler="0 10 0",
                           mass="0.001", rgba="0.45 0.3 0.15 1")
     elif spec.shape == "box":
-        # studs on top at the pitch of 4 along the length (a Duplo brick's 16 mm on
-        # the ylego's 6.4 cm), as many rows across as fit that pitch; 1 % of the mass each
+        # studs on top, 4 along the length (11.2 mm apart on the ylego's 4.48 cm), as many
+        # rows across as fit that pitch; 1 % of the mass each. The real brick has 2 x 2: from
+        # the eye the studs change a silhouette by a pixel or two, so their count is the model's
         studs = box_studs(s)
         ET.SubElement(body, "geom", name="shape", type="box", size=_f(s), pos=_f([0, 0, s[2]]),
                       mass=_f(spec.mass * (1.0 - 0.01 * len(studs))))
