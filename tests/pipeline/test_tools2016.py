@@ -18,12 +18,13 @@ from icub_aff_sim.analysis.per_object import (
     effects_per_object,
     is_tool_dataset,
     per_object_sections,
+    selection_per_object_table,
     write_per_object_report,
 )
 from icub_aff_sim.config import load_config
 from icub_aff_sim.core.errors import IcubAffSimError
 from icub_aff_sim.core.names import OBJECTS
-from icub_aff_sim.learning.object_selection import object_selection
+from icub_aff_sim.learning.object_selection import ObjectChoice, ObjectSelection, object_selection
 from icub_aff_sim.pipeline.campaign import trial_specs
 from icub_aff_sim.storage.published2016 import import_any_published
 from icub_aff_sim.storage.rundir import RunDir
@@ -105,13 +106,20 @@ def test_tool_selection_per_object_against_the_measured_success(tool_run):
     assert all(0.0 <= s <= 1.0 for s in draw.scores.values())
     assert sum(n for _, n in draw.measured.values()) == 9
     # the synthetic rake draws +10 cm (the others about 0): it succeeds most, and is selected
-    assert draw.best_measured == "rake" and draw.selected == "rake"
-    k, n = selection.agreement
-    assert n == 8 and 0 <= k <= n
+    assert draw.best_measured == ("rake",) and draw.selected == ("rake",)
+    k, n, ties = selection.agreement
+    assert n == 8 and 0 <= k <= n - ties
+    # tools the network scores alike are no choice: listed together, never one of them
+    tie = ObjectChoice("pear", "push", {"stick": 1.0, "rake": 1.0, "hook": 0.5},
+                       {"stick": (1, 2), "rake": (2, 2), "hook": (0, 2)})
+    assert tie.selected == ("stick", "rake") and tie.best_measured == ("rake",)
+    assert "| stick, rake (alike) | rake |" in selection_per_object_table(
+        ObjectSelection((tie,)))
     lines = per_object_sections(ok_trials(tool_run.trials()).to_pylist(), selection, "g.png")
     text = "\n".join(lines)
     assert "## Effects per object" in text and "## Tool selection per object" in text
-    assert f"measured best in {k} of {n} cases" in text
+    assert f"Of {n} cases the network picks one tool in {n - ties} " in text
+    assert f"one of them, in {k})" in text
     assert re.search(r"\| pear \| draw \| .* \| rake \| rake \|", text)
 
 
@@ -135,3 +143,13 @@ def test_reproduce_runs_the_design_and_writes_its_report(tmp_path):
         assert heading in text
     assert run.figure("object_effects.png").exists()
     assert "80% tool / 20% tool" in text
+    # the run in the 2016 layout too: importing it gives back its ok trials
+    back = import_any_published(run.published2016_dir, tmp_path / "back")
+    assert back.layout == "2016"
+    key = ("manipulator", "object", "action", "init_x", "init_y", "final_x", "final_y")
+
+    def cells(rows):
+        return sorted(tuple(r[k] for k in key) for r in rows)
+
+    assert cells(RunDir(tmp_path / "back").trials().to_pylist()) == cells(
+        ok_trials(run.trials()).to_pylist())

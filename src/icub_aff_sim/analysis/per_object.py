@@ -78,10 +78,14 @@ def selection_per_object_table(selection: ObjectSelection) -> str:
             k, n = c.measured.get(t, (0, 0))
             cells.append(("n/a" if score is None else f"{score:.2f}") + ", "
                          + (f"{k}/{n}" if n else "no ok trial"))
-        best = c.best_measured or "n/a"
-        mark = "" if c.best_measured is None or c.selected == best else " (differs)"
+        best = ", ".join(c.best_measured) or "n/a"
+        if len(c.selected) > 1:
+            chosen = ", ".join(c.selected) + " (alike)"
+        else:
+            miss = c.best_measured and c.selected[0] not in c.best_measured
+            chosen = c.selected[0] + (" (differs)" if miss else "")
         lines.append(f"| {c.object} | {c.action} | " + " | ".join(cells)
-                     + f" | {c.selected}{mark} | {best} |")
+                     + f" | {chosen} | {best} |")
     return "\n".join(lines)
 
 
@@ -136,12 +140,13 @@ def per_object_sections(rows: list[dict], selection: ObjectSelection | None,
     text += ["", "## Tool selection per object", ""]
     if selection is None or not selection.choices:
         return text + ["Not available: the run has no ok tool trials with tool and object views."]
-    k, n = selection.agreement
+    k, n, ties = selection.agreement
     text += ["Per object and action, the tool-tool network's score of each tool (strict "
              "criterion over every view of the tool x that object's views; trained on every "
              "tool trial) and the simulator's measured success (ok trials whose effect reached "
-             f"the action's strict bins). The selected tool is the measured best in {k} of {n} "
-             "cases.", "", selection_per_object_table(selection)]
+             f"the action's strict bins). Of {n} cases the network picks one tool in {n - ties} "
+             f"(the measured best, or one of them, in {k}) and scores two or three alike in "
+             f"{ties}.", "", selection_per_object_table(selection)]
     return text
 
 

@@ -36,20 +36,28 @@ class ObjectChoice:
     measured: dict[str, tuple[int, int]]
 
     @property
-    def selected(self) -> str:
-        return max(self.scores, key=lambda t: (self.scores[t], -list(TOOLS).index(t)))
+    def selected(self) -> tuple[str, ...]:
+        """The tools of the top score (more than one when the network scores them alike:
+        it then does not choose between them)."""
+        return _top(self.scores)
 
     @property
-    def best_measured(self) -> str | None:
-        rates = {t: k / n for t, (k, n) in self.measured.items() if n}
-        if not rates:
-            return None
-        return max(rates, key=lambda t: (rates[t], -list(TOOLS).index(t)))
+    def best_measured(self) -> tuple[str, ...]:
+        """The tools of the top measured success (empty without an ok trial)."""
+        return _top({t: k / n for t, (k, n) in self.measured.items() if n})
 
     def to_json(self) -> dict:
         return {"object": self.object, "action": self.action, "scores": self.scores,
                 "measured": {t: list(v) for t, v in self.measured.items()},
-                "selected": self.selected, "best_measured": self.best_measured}
+                "selected": list(self.selected), "best_measured": list(self.best_measured)}
+
+
+def _top(values: dict[str, float]) -> tuple[str, ...]:
+    """The keys of the largest value, in TOOLS order (ties kept: a tie is no choice)."""
+    if not values:
+        return ()
+    top = max(values.values())
+    return tuple(t for t in TOOLS if t in values and values[t] >= top - 1e-9)
 
 
 @dataclass(frozen=True)
@@ -60,13 +68,18 @@ class ObjectSelection:
     choices: tuple[ObjectChoice, ...]
 
     @property
-    def agreement(self) -> tuple[int, int]:
-        judged = [c for c in self.choices if c.best_measured is not None]
-        return sum(c.selected == c.best_measured for c in judged), len(judged)
+    def agreement(self) -> tuple[int, int, int]:
+        """(k, n, ties): of the n choices with an ok trial of some tool, those where the
+        network picks one tool (n - ties), k of them a tool that succeeded most."""
+        judged = [c for c in self.choices if c.best_measured]
+        ties = sum(len(c.selected) > 1 for c in judged)
+        k = sum(len(c.selected) == 1 and c.selected[0] in c.best_measured for c in judged)
+        return k, len(judged), ties
 
     def to_json(self) -> dict:
-        k, n = self.agreement
-        return {"choices": [c.to_json() for c in self.choices], "agreement": [k, n]}
+        k, n, ties = self.agreement
+        return {"choices": [c.to_json() for c in self.choices], "agreement": [k, n],
+                "ties": ties}
 
 
 def object_selection(run_dir: Path | RunDir, settings: LearningConfig | None = None

@@ -346,7 +346,7 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
                start: float, real: Path | None, summary: ReproduceSummary,
                at: list[str]) -> ReproduceSummary:
     from ..learning.experiments import evaluate_run
-    from ..storage.published_export import export_published
+    from ..storage.published_export import export_published, export_published_2016
 
     stages = summary.stages
     # check (and claim) OUT first, so a foreign run is refused before anything renders
@@ -374,6 +374,9 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
     exported = export_published(run, run.published_dir, overwrite=True)
     stages["export"] = (f"published plain-text format in {run.published_dir} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
+    if is_tool_dataset(config.campaign.manipulators):  # and in the 2016 dataset's layout
+        exported = export_published_2016(run, run.published2016_dir, overwrite=True)
+        stages["export"] += f"; the 2016 layout in {run.published2016_dir} ({exported.tool_trials} trials)"
     at[0] = "report"
     signals.check()
     sections = _transfer_to_real(run, real, stages) if real is not None else None

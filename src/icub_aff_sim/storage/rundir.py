@@ -123,6 +123,7 @@ class RunDir:
     clips_dir = _At("report", "clips")
     clips_index = _At("report", "clips", "clips.json")
     published_dir = _At("published")
+    published2016_dir = _At("published2016")
     trajectories_dir = _At("trajectories")
     tools = _At("assets", "tools", wrap=ToolsDir)  # the run's generated tool family
     tools_dir = _At("assets", "tools")
