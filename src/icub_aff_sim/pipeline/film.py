@@ -68,6 +68,19 @@ def resolve_camera(model: mujoco.MjModel, name: str | None):
 # --- rendering ------------------------------------------------------------------------
 
 
+def offscreen_renderer(model: mujoco.MjModel, size: tuple[int, int]) -> mujoco.Renderer:
+    """A renderer of ``size`` (width, height) for ``model``, its offscreen buffer enlarged to
+    fit (a visual setting: it changes no physics); RenderError in one line without EGL."""
+    w, h = size
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, w)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, h)
+    try:
+        return mujoco.Renderer(model, h, w)
+    except Exception as exc:  # EGL missing or broken: one line, not a traceback
+        raise RenderError(f"cannot render offscreen ({type(exc).__name__}: {exc}); "
+                          "is MUJOCO_GL=egl and Mesa's EGL installed?") from None
+
+
 def _put_text(img: np.ndarray, lines: list[str]) -> None:
     import cv2
 
@@ -103,17 +116,9 @@ class TrialFilm:
 
     def open(self, scene: Scene) -> None:
         m = scene.model
-        w, h = self.size
-        # the offscreen buffer is a visual setting: enlarging it changes no physics
-        m.vis.global_.offwidth = max(m.vis.global_.offwidth, w)
-        m.vis.global_.offheight = max(m.vis.global_.offheight, h)
         m.vis.quality.offsamples = 0  # no multisampling: half the CPU time per frame
         self._camera = resolve_camera(m, self.camera_name)
-        try:
-            self._renderer = mujoco.Renderer(m, h, w)
-        except Exception as exc:  # EGL missing or broken: one line, not a traceback
-            raise RenderError(f"cannot render offscreen ({type(exc).__name__}: {exc}); "
-                              "is MUJOCO_GL=egl and Mesa's EGL installed?") from None
+        self._renderer = offscreen_renderer(m, self.size)
 
     def __call__(self, phase: str, scene: Scene) -> None:
         d = scene.data
@@ -256,5 +261,6 @@ def read_video(path: Path) -> tuple[int, tuple[int, int]]:
 
 
 __all__ = ["CONTROL_RATE", "GIF_COLOURS", "PATH_RGBA", "SIDE_CAMERA", "VIDEO_SUFFIXES", "TrialFilm",
+           "offscreen_renderer",
            "camera_names", "check_video_path", "eye_camera", "read_video", "resolve_camera",
            "write_video"]

@@ -28,8 +28,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..core.errors import ConfigError, RenderError
+from ..core.errors import ConfigError
 from ..sim.scene import EYE_CAMERA, Scene
+from .film import offscreen_renderer
 
 #: How to get rerun-sdk: pyproject.toml's ``rerun`` extra pins the release the recordings are
 #: tested with (the .rrd format changes between releases).
@@ -160,14 +161,7 @@ class TrialRecording:
         self._object = set(scene.object_geoms.tolist())
         self._bodies = [(b, "world/bodies/" + _entity(m.body(b).name)) for b in range(1, m.nbody)]
         if self.eye:
-            w, h = self.size
-            m.vis.global_.offwidth = max(m.vis.global_.offwidth, w)
-            m.vis.global_.offheight = max(m.vis.global_.offheight, h)
-            try:
-                self._renderer = mujoco.Renderer(m, h, w)
-            except Exception as exc:  # EGL missing or broken: one line, not a traceback
-                raise RenderError(f"cannot render offscreen ({type(exc).__name__}: {exc}); "
-                                  "is MUJOCO_GL=egl and Mesa's EGL installed?") from None
+            self._renderer = offscreen_renderer(m, self.size)
 
     def __call__(self, phase: str, scene: Scene) -> None:
         import rerun as rr
