@@ -28,21 +28,12 @@ def scratch_copy(run: Path, into: Path, *leave_out: str) -> Path:
 def mixed_views_run(into: Path, trials_run: Path, views_from: dict[str, Path]) -> Path:
     """A scratch run at ``into``: ``trials_run``'s trials, config and manifest, with its
     views table but each shape of ``views_from`` taking that run's views instead (shapes
-    absent from ``trials_run``'s views are added). For swapping silhouettes between runs."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    from icub_aff_sim.core.errors import DatasetError
+    absent from ``trials_run``'s views are added; the swap of
+    icub_aff_sim.learning.view_swap.swap_views). For swapping silhouettes between runs."""
+    from icub_aff_sim.learning.rows import load_views
+    from icub_aff_sim.learning.view_swap import swap_views
     from icub_aff_sim.storage.rundir import as_run
-    from icub_aff_sim.storage.schema import VIEW_COLUMNS, VIEW_SET_COLUMN, read_views
     from icub_aff_sim.storage.tables import write_views
-
-    def views(of: Path) -> pa.Table:
-        table = read_views(as_run(of).require_run().views_table)
-        if VIEW_SET_COLUMN in table.column_names:
-            raise DatasetError(f"{of}'s views have separate hand and tool sets ({VIEW_SET_COLUMN}): "
-                               "not swappable")
-        return table.select(list(VIEW_COLUMNS))
 
     src = as_run(trials_run).require_run()
     run = as_run(into)
@@ -50,11 +41,12 @@ def mixed_views_run(into: Path, trials_run: Path, views_from: dict[str, Path]) -
     for name in ("manifest.json", "config.toml"):
         if (src.root / name).is_file():
             shutil.copy(src.root / name, run.root / name)
-    own = views(src.root)
-    parts = [own.filter(pc.invert(pc.is_in(own.column("shape"), pa.array(list(views_from), pa.string()))))]
+    views = load_views(src)
+    by_run: dict[Path, list[str]] = {}
     for shape, other in views_from.items():
-        theirs = views(other).cast(own.schema)
-        parts.append(theirs.filter(pc.equal(theirs.column("shape"), shape)))
+        by_run.setdefault(Path(other), []).append(shape)
+    for other, shapes in by_run.items():
+        views = swap_views(views, load_views(other), shapes)
     run.views_dir.mkdir(parents=True)
-    write_views(pa.concat_tables(parts), run.views_dir)
+    write_views(views, run.views_dir)
     return run.root

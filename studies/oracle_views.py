@@ -20,6 +20,9 @@ Then, per view of the stick (the robot's and ours), the share of (view x object 
 queries the HT network selects for draw, with the view's squareness, eccentricity and
 third-order moment along its length (the wedge's side).
 
+The first two lines, averaged over learning seeds, are the product's yardstick of the
+tool views: ``icub-aff-sim fidelity SIM_RUN --against-views REAL_RUN`` (docs/real-data.md).
+
 Run: ``python studies/oracle_views.py SIM_RUN REAL_RUN [--seeds N]`` (REAL_RUN: an
 ``icub-aff-sim import-published`` of the published dataset). Writes nothing in either run.
 About 7 s at 3 seeds on the paper run; findings: docs/calibration/ and docs/studies/.

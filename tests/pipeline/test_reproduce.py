@@ -134,6 +134,14 @@ def test_reproduce_real_adds_the_transfer_section(run, tmp_path):
     assert "## From simulation to the real robot" in report
     assert "| hand -> tool |" in report and "![sim to real](transfer-real.png)" in report
     assert (out / "report" / "transfer-real.png").exists()
+    # the tool views' yardstick against the real run's, as `fidelity --against-views` has it
+    from icub_aff_sim.analysis.report import view_yardstick_section
+    from icub_aff_sim.learning.view_swap import view_yardstick
+
+    section = "\n".join(view_yardstick_section(view_yardstick(out, out / "real")))
+    assert "## Our tool views against the robot's" in report and section in report
+    assert "| draw | rake |" in section and "| draw | stick |" not in section  # the smoke tool
+    assert summary.stages["tool views against the robot's"].startswith("rake draw ")
     result = json.loads((out / "report" / "transfer-real.json").read_text())
     assert result["test"] == str(out / "real") and result["accuracy"]["hand_tool"] is not None
     assert set(result["measured_success"]["draw"]) == {"stick", "hook", "rake"}

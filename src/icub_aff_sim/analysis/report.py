@@ -9,8 +9,10 @@ from ..core.io import atomic_write_json
 from ..learning.experiments import Metrics
 from ..learning.tool_benchmark import ToolBenchmark
 from ..learning.transfer import Transfer
+from ..learning.view_swap import ACCURACY_TOLERANCE_POINTS, DRAW_TOLERANCE, ViewYardstick
 from .tables import (
     accuracy_table,
+    markdown_table,
     measured_success_table,
     misjudged_tools,
     pct,
@@ -161,5 +163,54 @@ def tool_benchmark_section(bench: ToolBenchmark, rejected: list[dict] | None = N
     return text
 
 
-__all__ = ["metrics_text", "tool_benchmark_section", "transfer_section", "transfer_text",
+def _yardstick_lines(result: ViewYardstick) -> list[str]:
+    """The yardstick's table and its accuracy line (report.md and `fidelity` alike)."""
+    ours, theirs = result.selection["ours"], result.selection["robot_views"]
+    rows = []
+    for action in ours:
+        for tool in result.tools:
+            gap = ours[action][tool] - theirs[action][tool]
+            mark = "" if action != "draw" else (" (within)" if abs(gap) <= DRAW_TOLERANCE
+                                                else " (OUTSIDE)")
+            rows.append((action, tool, f"{ours[action][tool]:.2f}", f"{theirs[action][tool]:.2f}",
+                         f"{gap:+.3f}{mark}"))
+    acc = result.accuracy_hand_tool
+    verdict = "within" if result.accuracy_gap <= ACCURACY_TOLERANCE_POINTS else "OUTSIDE"
+    seeds = ", ".join(map(str, result.seeds))
+    return [f"The hand-trained network on the trials of `{result.run}`, with its own tool views "
+            f"(ours) and with the real robot's (`{result.real}`) swapped in for them, hands and "
+            f"objects kept; strict selection, mean over learning seeds {seeds}. Our views stand "
+            f"in for the robot's when each tool's draw selection is within {DRAW_TOLERANCE:g} "
+            f"and the accuracy within {ACCURACY_TOLERANCE_POINTS:g} points.", "",
+            markdown_table(("action", "tool", "our views", "robot's views", "ours - robot's"), rows),
+            "", f"Hand-trained accuracy on the tool rows: ours {pct(acc['ours'])}, with the "
+            f"robot's views {pct(acc['robot_views'])} ({result.accuracy_gap:.1f} points apart, "
+            f"{verdict}).",
+            "", "Our views " + ("make the network choose as the robot's do." if result.within
+                                else "do not yet make the network choose as the robot's do.")]
+
+
+def view_yardstick_text(result: ViewYardstick) -> str:
+    """What `icub-aff-sim fidelity RUN --against-views REAL` prints."""
+    return "\n".join(["Tool views against the robot's", "", *_yardstick_lines(result)])
+
+
+def view_yardstick_summary(result: ViewYardstick) -> str:
+    """The yardstick in one line (reproduce's stages): each tool's draw selection, ours
+    against the robot views', and the accuracies."""
+    acc = result.accuracy_hand_tool
+    draws = ", ".join(f"{t} draw {result.selection['ours']['draw'][t]:.2f} against "
+                      f"{result.selection['robot_views']['draw'][t]:.2f}" for t in result.tools)
+    return (f"{draws}; HT accuracy on tools {pct(acc['ours'])} against {pct(acc['robot_views'])} "
+            f"(learning seeds {', '.join(map(str, result.seeds))})")
+
+
+def view_yardstick_section(result: ViewYardstick) -> list[str]:
+    """The report.md section "Our tool views against the robot's" (Markdown lines); the
+    measured draw success stays beside the selection in the draw section."""
+    return ["## Our tool views against the robot's", "", *_yardstick_lines(result), ""]
+
+
+__all__ = ["metrics_text", "view_yardstick_section", "view_yardstick_summary",
+           "view_yardstick_text", "tool_benchmark_section", "transfer_section", "transfer_text",
            "write_metrics"]

@@ -125,12 +125,23 @@ def _cmd_fidelity(args: argparse.Namespace) -> int:
     >= 2.5 cm). Beside them, each cell's spread ratio (sim sd / real sd, dx and dy; the
     real sds are population sds) and the median ratio for hands and for tools.
 
-    example: icub-aff-sim fidelity runs/paper --views runs/paper
+    With --against-views REAL (an imported real run), the tool views' yardstick: the
+    hand-trained network's strict tool selection and its accuracy on the tool rows, on
+    RUN's trials, with RUN's tool views and with the real robot's swapped in for them,
+    averaged over learning seeds 0..N-1 (docs/real-data.md).
+
+    example: icub-aff-sim fidelity runs/paper --views runs/paper --against-views runs/real
     """
     from ..analysis.fidelity import fidelity, format_fidelity
 
     if args.run is None and args.views is None:
         raise ConfigError("give a run directory, --views RUN_OR_VIEWS_DIR, or both")
+    yardstick = _yardstick(args)  # every input checked before anything is printed
+    if args.json:
+        import json
+
+        print(json.dumps(yardstick.to_json(), indent=2))
+        return 0
     if args.real_views is not None and args.views is None:
         raise ConfigError("--real-views compares the hands of --views: give --views too")
     for path, flag in ((args.views, "--views"), (args.real_views, "--real-views")):
@@ -146,7 +157,36 @@ def _cmd_fidelity(args: argparse.Namespace) -> int:
     if args.real_views is not None:
         print()
         print(_hand_distances_text(args.views, args.real_views))
+    if yardstick is not None:
+        from ..analysis.report import view_yardstick_text
+
+        print()
+        print(view_yardstick_text(yardstick))
     return 0
+
+
+#: --seeds at most: each seed trains one hand network (about a second on the paper's run)
+MAX_YARDSTICK_SEEDS = 100
+
+
+def _yardstick(args: argparse.Namespace):
+    """The yardstick of --against-views (None without it), its options checked first."""
+    if args.against_views is None:
+        for flag, given in (("--json", args.json), ("--seeds", args.seeds is not None)):
+            if given:
+                raise ConfigError(f"{flag} goes with --against-views REAL: give it too")
+        return None
+    if args.run is None:
+        raise ConfigError("--against-views measures RUN's tool views on RUN's trials: give RUN")
+    seeds = 5 if args.seeds is None else args.seeds
+    if not 1 <= seeds <= MAX_YARDSTICK_SEEDS:
+        raise ConfigError(f"--seeds must be within 1..{MAX_YARDSTICK_SEEDS} (learning seeds "
+                          f"0..N-1), got {seeds}")
+    from ..learning.view_swap import check_real_run, view_yardstick
+
+    run = require_run(args.run)
+    check_real_run(args.against_views)
+    return view_yardstick(run, args.against_views, seeds=range(seeds))
 
 
 def _views_table_in(path: Path, flag: str = "--views") -> Path:
@@ -226,6 +266,15 @@ def add_parsers(sub) -> None:
         "pooled sd"}
     for flag, text in views_help.items():
         p.add_argument(flag, action=PathArg, default=None, metavar="RUN_OR_VIEWS_DIR", help=text)
+    p.add_argument("--against-views", action=PathArg, default=None, metavar="REAL",
+                   help="the tool views' yardstick: RUN's trials with its own tool views and with "
+                   "those of REAL (an imported real run, `icub-aff-sim import-published`) swapped "
+                   "in; the hand-trained network's strict selection and accuracy on the tools "
+                   "with each")
+    p.add_argument("--seeds", type=int, default=None, metavar="N",
+                   help="with --against-views: average over learning seeds 0..N-1 (default 5)")
+    p.add_argument("--json", action="store_true",
+                   help="with --against-views: print only the yardstick, as JSON")
 
     p = add_command(sub, "reproduce", _cmd_reproduce)
     p.add_argument("--config", action=PathArg, default=Path("experiments/paper.toml"),

@@ -23,7 +23,7 @@ from ..analysis.per_object import is_tool_dataset, write_per_object_report
 from ..analysis.report import write_metrics
 from ..analysis.tables import accuracy_table, selection_table
 from ..config import ExperimentConfig, load_config
-from ..core.errors import Interrupted
+from ..core.errors import DatasetError, Interrupted
 from ..core.io import atomic_write_bytes, atomic_write_json, make_dirs, writing
 from ..learning.experiments import Metrics
 from ..models.catalog import ToolCatalog
@@ -280,7 +280,21 @@ def _transfer_to_real(out: RunDir, real: Path, stages: dict[str, str]) -> list[s
     transfer_figure(result, figure)
     stages["transfer"] = (f"{what}; trained here, tested there in {result.seconds:.1f} s "
                           f"({out.transfer_report(run)})")
-    return transfer_section(result, _relative(out, figure))
+    return transfer_section(result, _relative(out, figure)) + _yardstick(out, run, stages)
+
+
+def _yardstick(out: RunDir, real: RunDir, stages: dict[str, str]) -> list[str]:
+    """The tool views' yardstick against ``real``'s: report.md lines (none if a run lacks data)."""
+    from ..analysis.report import view_yardstick_section, view_yardstick_summary
+    from ..learning.view_swap import view_yardstick
+
+    try:
+        result = view_yardstick(out, real)
+    except DatasetError as exc:
+        stages["tool views against the robot's"] = f"not available: {exc}"
+        return []
+    stages["tool views against the robot's"] = view_yardstick_summary(result)
+    return view_yardstick_section(result)
 
 
 def _tool_benchmark(out: RunDir, metrics: Metrics, stages: dict[str, str]
