@@ -10,6 +10,7 @@
       <inertial pos="0 0 -0.0866667" mass="0.09" diaginertia="0.000507 0.000507 4.5e-06" />
       <geom name="shaft" type="capsule" size="0.01" fromto="0 0 0.05 0 0 -0.26" />
       <geom name="tip" type="capsule" size="0.01" fromto="0 0 -0.26 -0.05 0 -0.26" />
+      <geom name="handle" type="capsule" size="0.024" fromto="0 0 0.026 0 0 -0.076" contype="0" conaffinity="0" group="3" rgba="0.93 0.88 0.72 1" />
       <site name="effector" pos="0 0 -0.26" size="0.006" rgba="1 0 0 1" group="5" />
     </body>
   </worldbody>

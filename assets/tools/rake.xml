@@ -11,6 +11,7 @@
       <geom name="shaft" type="capsule" size="0.01" fromto="0 0 0.05 0 0 -0.26" />
       <geom name="bar" type="box" size="0.05 0.008 0.008" pos="0 0 -0.26" />
       <geom name="blade" type="box" size="0.05 0.0125 0.003" pos="0 0.0125 -0.26" />
+      <geom name="handle" type="capsule" size="0.024" fromto="0 0 0.026 0 0 -0.076" contype="0" conaffinity="0" group="3" rgba="0.93 0.88 0.72 1" />
       <site name="effector" pos="0 0 -0.26" size="0.006" rgba="1 0 0 1" group="5" />
     </body>
   </worldbody>

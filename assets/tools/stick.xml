@@ -9,6 +9,7 @@
     <body name="tool" childclass="tool">
       <inertial pos="0 0 -0.0866667" mass="0.08" diaginertia="0.000450667 0.000450667 4e-06" />
       <geom name="shaft" type="capsule" size="0.01" fromto="0 0 0.05 0 0 -0.26" />
+      <geom name="handle" type="capsule" size="0.024" fromto="0 0 0.026 0 0 -0.076" contype="0" conaffinity="0" group="3" rgba="0.93 0.88 0.72 1" />
       <site name="effector" pos="0 0 -0.26" size="0.006" rgba="1 0 0 1" group="5" />
     </body>
   </worldbody>

@@ -43,15 +43,28 @@ class ToolSpec:
     head_drop: float = 0.0  # rake tines: how far the blade reaches below the shaft axis
     rgba: str = "0.3 0.5 0.8 1"
     head_angle: float = 90.0  # angled head: its angle from the shaft's line [deg] (90: a hook)
+    #: the handle the fist closes around: its radius (0: none, the shaft is the handle) ...
+    grip_radius: float = 0.0
+    #: ... and how far it reaches from the grip toward the shaft's end; behind the grip it
+    #: ends where the shaft does (``handle_back``)
+    grip_front: float = 0.0
 
 
+#: The 2016 tools' handle, measured on the dataset's photo against the 2 cm shaft
+#: (assets/tools/README.md): a cream grip 4.8 cm across and 15 cm long, the fist closed
+#: around its lower part. It is seen, never touched: no collision, no mass (the tools'
+#: inertia is their own), so the trials are those of the shaft alone.
+GRIP_RADIUS = 0.024
+GRIP_FRONT = 0.10
 TOOL_SPECS: dict[str, ToolSpec] = {
-    "stick": ToolSpec("stick", 0.26, 0.05, 0.01, 0.08, "none", rgba="0.2 0.6 0.3 1"),
+    "stick": ToolSpec("stick", 0.26, 0.05, 0.01, 0.08, "none", rgba="0.2 0.6 0.3 1",
+                      grip_radius=GRIP_RADIUS, grip_front=GRIP_FRONT),
     "rake": ToolSpec(
         "rake", 0.26, 0.05, 0.01, 0.11, "rake", head_length=0.10, head_drop=0.025,
-        rgba="0.8 0.5 0.2 1",
+        rgba="0.8 0.5 0.2 1", grip_radius=GRIP_RADIUS, grip_front=GRIP_FRONT,
     ),
-    "hook": ToolSpec("hook", 0.26, 0.05, 0.01, 0.09, "hook", head_length=0.05, rgba="0.3 0.4 0.8 1"),
+    "hook": ToolSpec("hook", 0.26, 0.05, 0.01, 0.09, "hook", head_length=0.05, rgba="0.3 0.4 0.8 1",
+                     grip_radius=GRIP_RADIUS, grip_front=GRIP_FRONT),
 }
 
 
@@ -189,6 +202,13 @@ def tool_xml(spec: ToolSpec, origin: str | None = None) -> str:
         start, end = angled_tip(spec)
         ET.SubElement(body, "geom", name="tip", type="capsule", size=_f(r),
                       fromto=_f(np.concatenate([start, end])))
+    if spec.grip_radius > 0:
+        # group 3: no scene's silhouette or contact reads it; the imagination may
+        # (vision/silhouette.py TOOL_HANDLE_IN_MASK)
+        g = spec.grip_radius
+        ET.SubElement(body, "geom", name="handle", type="capsule", size=_f(g),
+                      fromto=_f([0, 0, spec.handle_back - g, 0, 0, g - spec.grip_front]),
+                      contype="0", conaffinity="0", group="3", rgba="0.93 0.88 0.72 1")
     ET.SubElement(body, "site", name="effector", pos=_f([0, 0, -length]), size="0.006",
                   rgba="1 0 0 1", group="5")
     ET.indent(root, space="  ")

@@ -72,6 +72,13 @@ TOOL_CLOSING_PX = 0
 #: behind it, as in the eye's camera image the tool was segmented from
 #: (docs/calibration/tools.md).
 TOOL_OCCLUDED_BY_ROBOT = True
+#: Whether the tool's handle (models/props.py GRIP_RADIUS, which the fist closes around)
+#: is in its silhouette: "none" (the shaft and head alone), "occluded" (the handle where
+#: the fist does not hide it) or "whole" (the handle with the fingers over it, as a
+#: brightness segmentation keeps a cream handle and the fingers around it; measured in
+#: docs/calibration/tools.md).
+TOOL_HANDLE_IN_MASK = "none"
+TOOL_HANDLE_CHOICES = ("none", "occluded", "whole")
 
 
 @dataclass
@@ -84,6 +91,11 @@ class RenderedView:
     descriptors: dict[str, float] | None
     error: str | None
     label: str = ""
+
+
+def _pixels_of(seg: np.ndarray, geoms: np.ndarray) -> np.ndarray:
+    """The pixels of a segmentation render that show one of ``geoms``."""
+    return np.isin(seg[..., 0], geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
 
 
 class Imaginer:
@@ -125,6 +137,16 @@ class Imaginer:
             self.geoms = self.scene.manipulator_geoms
         else:
             self.geoms = np.concatenate([self.scene.tool_geoms, self.scene.hand_geoms])
+        # the tool's handle (group 3, in no scene's geoms) when the silhouette keeps it
+        handle = [g for g in range(m.ngeom) if m.geom(g).name.endswith("/handle")
+                  and m.geom_bodyid[g] in set(m.geom_bodyid[self.scene.tool_geoms])]
+        self.handle = np.array(handle if not (self.is_hand or self.is_object)
+                               and TOOL_HANDLE_IN_MASK != "none" else [], dtype=int)
+        # the eye gazes at the tool as without its handle: the handle changes what the
+        # silhouette keeps, not where the head looks
+        self._gaze_geoms = self.geoms
+        if len(self.handle):
+            self.geoms = np.concatenate([self.geoms, self.handle])
         hidden = np.ones(m.ngeom, bool)
         hidden[self.geoms] = False
         if not (self.is_hand or self.is_object) and TOOL_OCCLUDED_BY_ROBOT:
@@ -140,6 +162,10 @@ class Imaginer:
                 "Mesa's EGL (Debian: libegl1 libegl-mesa0 libgl1-mesa-dri)"
             ) from None
         self.renderer.enable_segmentation_rendering()
+        self._options = mujoco.MjvOption()
+        if len(self.handle):
+            self._options.geomgroup[3] = 1  # the handle's group; every other geom of it is hidden
+        self._robot_visual = np.flatnonzero(~hidden & ~np.isin(np.arange(m.ngeom), self.geoms))
         self._controller = None
 
     def _robot_bodies(self) -> np.ndarray:
@@ -165,8 +191,8 @@ class Imaginer:
 
     def _centre(self) -> np.ndarray:
         d, m = self.scene.data, self.scene.model
-        w = m.geom_rbound[self.geoms] + 1e-9
-        return (d.geom_xpos[self.geoms] * w[:, None]).sum(0) / w.sum()
+        w = m.geom_rbound[self._gaze_geoms] + 1e-9
+        return (d.geom_xpos[self._gaze_geoms] * w[:, None]).sum(0) / w.sum()
 
     def _set_eye_tilt(self, tilt_deg: float) -> None:
         """Turn the eye camera on the head by the eyes' tilt (iKin's eye chain)."""
@@ -219,13 +245,29 @@ class Imaginer:
     def render(self, view: View) -> np.ndarray:
         """The binary mask of one view, as the left eye sees it."""
         self.pose(view)
-        self.renderer.update_scene(self.scene.data, camera=self.camera)
-        seg = self.renderer.render()
-        mask = np.isin(seg[..., 0], self.geoms) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM))
+        seg = self._segmentation()
+        mask = _pixels_of(seg, self.geoms)
+        if len(self.handle) and TOOL_HANDLE_IN_MASK == "whole":
+            mask |= _pixels_of(self._segmentation(robot=False), self.handle)  # the fingers over it kept
         if self.is_hand and HAND_WRIST_CUT_M > 0 and mask.any():
             palm = mask & np.isin(seg[..., 0], self._cut_geoms())
             mask &= ~(palm & (self._hand_x() < HAND_WRIST_CUT_M))
         return self.smooth(mask)
+
+    def _segmentation(self, robot: bool = True) -> np.ndarray:
+        """A segmentation render of the current pose; without ``robot``, the robot's body
+        is not drawn in front of the silhouette's geoms."""
+        m = self.scene.model
+        alpha = m.geom_rgba[self._robot_visual, 3].copy()
+        if not robot:
+            m.geom_rgba[self._robot_visual, 3] = 0.0
+        try:
+            self.renderer.update_scene(self.scene.data, camera=self.camera,
+                                       scene_option=self._options)
+            seg = self.renderer.render()
+        finally:
+            m.geom_rgba[self._robot_visual, 3] = alpha
+        return seg
 
     def _cut_geoms(self) -> np.ndarray:
         """The silhouette's geoms the wrist cut applies to (:data:`HAND_WRIST_CUT_BODY`)."""
@@ -288,6 +330,7 @@ class Imaginer:
 
 __all__ = [
     "IMAGINATION_FINGERS_DEG", "HAND_WRIST_CUT_M", "HAND_WRIST_CUT_BODY", "HAND_CLOSING_PX",
-    "HAND_OPENING_PX", "TOOL_WITH_HAND", "TOOL_CLOSING_PX", "TOOL_OCCLUDED_BY_ROBOT", "RenderedView",
+    "HAND_OPENING_PX", "TOOL_WITH_HAND", "TOOL_CLOSING_PX", "TOOL_OCCLUDED_BY_ROBOT", "TOOL_HANDLE_IN_MASK", "TOOL_HANDLE_CHOICES",
+    "RenderedView",
     "Imaginer",
 ]
