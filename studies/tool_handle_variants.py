@@ -7,8 +7,8 @@ kept with the shaft. For each way of seeing it (``silhouette.TOOL_HANDLE_IN_MASK
 it; "whole", the handle with the fingers over it) and each share of views over the table
 (``view_plan.TOOL_OVER_TABLE_SHARE``), this renders the published views of the stick,
 rake and hook at imagination seeds 0 and 2017 and prints the five descriptor means per
-tool (count within one published sd, of 15), then on SIM_RUN's trials (its views at the
-paper's seed 2017 with these tool views swapped in) the yardstick of
+tool (count within one published sd, of 15), then on SIM_RUN's trials (its views, with
+these tool views rendered at SIM_RUN's seed swapped in) the yardstick of
 ``icub-aff-sim fidelity --against-views``: the hand-trained draw selection of each tool
 with these views beside that with the robot's, and the accuracies.
 
@@ -33,6 +33,7 @@ from icub_aff_sim.analysis.fidelity import (  # noqa: E402
     published_descriptors,
     view_fidelity,
 )
+from icub_aff_sim.config import load_config  # noqa: E402
 from icub_aff_sim.core.errors import IcubAffSimError  # noqa: E402
 from icub_aff_sim.learning.rows import load_views  # noqa: E402
 from icub_aff_sim.learning.view_swap import swap_views, view_yardstick  # noqa: E402
@@ -43,7 +44,7 @@ from icub_aff_sim.storage.tables import write_views  # noqa: E402
 from icub_aff_sim.vision import silhouette, view_plan  # noqa: E402
 
 TOOLS = ("stick", "rake", "hook")
-SEEDS = (0, 2017)  # imagine's default, and the paper's (the views a paper run holds)
+SEEDS = (0, 2017)  # imagine's default, and the paper's
 
 
 def _views(seed: int):
@@ -84,12 +85,13 @@ def main() -> None:
         f"{t} " + " ".join(f"{d[:4]} {real[(t, d)].mean:.2f}+-{real[(t, d)].sd:.2f}"
                            for d in SHAPE_DESCRIPTORS) for t in TOOLS))
     own = load_views(args.sim)
+    run_seed = load_config(RunDir(args.sim).config_path).seed  # the seed its views were rendered at
     for variant in variants:
         for share in shares:
             silhouette.TOOL_HANDLE_IN_MASK = variant
             view_plan.TOOL_OVER_TABLE_SHARE = share
             counts, tables = [], {}
-            for seed in SEEDS:
+            for seed in dict.fromkeys((*SEEDS, run_seed)):
                 tables[seed], failed = _views(seed)
                 n, text = _means(tables[seed])
                 counts.append(n)
@@ -99,12 +101,13 @@ def main() -> None:
                 copy = Path(tmp) / "sim"
                 shutil.copytree(args.sim, copy, ignore=shutil.ignore_patterns(
                     "views", "models", "affordances*", "report", "published", "real", "clips"))
-                write_views(swap_views(own, tables[2017], TOOLS), RunDir(copy).views_dir)
+                write_views(swap_views(own, tables[run_seed], TOOLS), RunDir(copy).views_dir)
                 y = view_yardstick(copy, args.real, seeds=range(args.seeds))
             draws = ", ".join(f"{t} {y.selection['ours']['draw'][t]:.2f}/"
                               f"{y.selection['robot_views']['draw'][t]:.2f}" for t in TOOLS)
             acc = y.accuracy_hand_tool
-            print(f"{variant:>8} share {share:.2f}: {counts[0]} / {counts[1]} of 15; HT draw ours/robot's "
+            print(f"{variant:>8} share {share:.2f}: {counts[0]} / {counts[1]} of 15 (seeds "
+                  f"{', '.join(map(str, SEEDS))}); HT draw ours/robot's "
                   f"{draws}; HT on tools {100 * acc['ours']:.1f}% / {100 * acc['robot_views']:.1f}% "
                   f"({'within' if y.within else 'outside'} the yardstick)", flush=True)
 

@@ -93,10 +93,11 @@ TOOL_HEIGHT = (0.03, 0.09)
 TOOL_TOWARD_EYE_DEG = 25.0
 TOOL_EYE_CLEARANCE_M = 0.10
 #: Of a tool's views, the share held over the table as in the trials (rounded half to
-#: even: 8 of 13); the others are held toward the eye. The share that keeps the
-#: hand-trained network's draw selection within 0.25 of the simulator's measured draw
-#: success at the paper's seed (docs/calibration/tools.md).
-TOOL_OVER_TABLE_SHARE = 0.6
+#: even: 6 of 13); the others are held toward the eye. The share at which the hand-trained
+#: network, on a run's trials, selects each tool as it does with the robot's own tool
+#: views (`fidelity --against-views`): at campaign seeds 2017-2019 the same draw
+#: selection, where 0.6 leaves the stick 0.15 below (docs/calibration/tools.md).
+TOOL_OVER_TABLE_SHARE = 0.5
 #: The arm poses [deg] (ARM_JOINTS order) of the tool views held toward the eye, with
 #: each pose's shaft angle to the eye and nearest distance: package data, hashed into the
 #: imagination's fingerprint. Kept by geometry alone (never by descriptors) by
