@@ -227,7 +227,40 @@ def tool_ranking_table(bench: ToolBenchmark, action: str = "draw") -> str:
     return "\n".join(lines)
 
 
+#: A draw succeeds when it brings the object at least this far toward the robot [m]:
+#: the lower edge of the two "toward the robot" effect bins of the strict criterion.
+DRAW_SUCCESS_DX = 0.025
+
+
+def draw_success(trials) -> dict[str, dict]:
+    """Per manipulator: the fraction of ok draw trials that moved the object >= 2.5 cm
+    closer (learning.metrics.measured_success_counts, the draw row)."""
+    from ..learning.metrics import measured_success_counts
+
+    draws = measured_success_counts(trials).get("draw", {})
+    return {m: {"trials": n, "successes": k, "rate": k / n} for m, (k, n) in draws.items()}
+
+
+def draw_table(success: dict, metrics: Metrics) -> str:
+    """Markdown: each tool's measured draw success beside its HT and TT selection scores."""
+    ht = metrics.selection.get("hand_tool") or {}
+    tt = metrics.selection.get("tool_tool") or {}
+    lines = ["| tool | measured draw success (sim) | HT selection score | TT selection score |",
+             "|---|---|---|---|"]
+    for tool in ("stick", "hook", "rake"):
+        s = success.get(tool)
+        rate = "no draw trials" if s is None else f"{s['rate']:.2f} ({s['successes']}/{s['trials']})"
+        h = (ht.get("draw") or {}).get(tool)
+        t = (tt.get("draw") or {}).get(tool)
+        lines.append(f"| {tool} | {rate} | {'n/a' if h is None else f'{h:.2f}'} | "
+                     f"{'n/a' if t is None else f'{t:.2f}'} |")
+    return "\n".join(lines)
+
+
 __all__ = [
+    "DRAW_SUCCESS_DX",
+    "draw_success",
+    "draw_table",
     "EXPERIMENT_LABELS",
     "PAIR_LABELS",
     "accuracy_table",

@@ -21,7 +21,13 @@ from ..analysis.fidelity import fidelity, format_fidelity, spread_summary
 from ..analysis.figures import effects_figure
 from ..analysis.per_object import is_tool_dataset, write_per_object_report
 from ..analysis.report import write_metrics
-from ..analysis.tables import accuracy_table, selection_table
+from ..analysis.tables import (
+    DRAW_SUCCESS_DX,
+    accuracy_table,
+    draw_success,
+    draw_table,
+    selection_table,
+)
 from ..config import ExperimentConfig, load_config
 from ..core.errors import DatasetError, Interrupted
 from ..core.io import atomic_write_bytes, atomic_write_json, make_dirs, writing
@@ -32,10 +38,6 @@ from ..storage.rundir import RunDir, check_output_dir
 from ..storage.schema import ok_trials
 from . import signals
 from .campaign import interrupted, prepare_run, run_campaign
-
-#: A draw succeeds when it brings the object at least this far toward the robot [m]:
-#: the lower edge of the two "toward the robot" effect bins of the strict criterion.
-DRAW_SUCCESS_DX = 0.025
 
 
 @dataclass
@@ -103,30 +105,6 @@ def _clips_section(run: RunDir) -> list[str]:
              "| " + " | ".join(f"`{c['trial_id']}`" + ("" if c["matches"] else " (replay MISMATCH)")
                               for c in clips) + " |"]
     return lines
-
-
-def draw_success(trials) -> dict[str, dict]:
-    """Per manipulator: the fraction of ok draw trials that moved the object >= 2.5 cm
-    closer (learning.metrics.measured_success_counts, the draw row)."""
-    from ..learning.metrics import measured_success_counts
-
-    draws = measured_success_counts(trials).get("draw", {})
-    return {m: {"trials": n, "successes": k, "rate": k / n} for m, (k, n) in draws.items()}
-
-
-def _draw_table(success: dict, metrics: Metrics) -> str:
-    ht = metrics.selection.get("hand_tool") or {}
-    tt = metrics.selection.get("tool_tool") or {}
-    lines = ["| tool | measured draw success (sim) | HT selection score | TT selection score |",
-             "|---|---|---|---|"]
-    for tool in ("stick", "hook", "rake"):
-        s = success.get(tool)
-        rate = "no draw trials" if s is None else f"{s['rate']:.2f} ({s['successes']}/{s['trials']})"
-        h = (ht.get("draw") or {}).get(tool)
-        t = (tt.get("draw") or {}).get(tool)
-        lines.append(f"| {tool} | {rate} | {'n/a' if h is None else f'{h:.2f}'} | "
-                     f"{'n/a' if t is None else f'{t:.2f}'} |")
-    return "\n".join(lines)
 
 
 def _relative(run: RunDir, path: Path) -> str:
@@ -242,7 +220,7 @@ def write_report(out: RunDir | Path, config: ExperimentConfig, metrics: Metrics,
         f"A draw succeeds when it brings the object at least {DRAW_SUCCESS_DX * 100:.1f} cm "
         "closer to the robot (the strict criterion's bins).",
         "",
-        _draw_table(success, metrics),
+        draw_table(success, metrics),
     ]
     if sections:
         text += ["", *sections]
