@@ -41,6 +41,10 @@ def descriptor_box() -> spaces.Box:
 RATIO_DESCRIPTORS = ("convexity", "eccentricity", "compactness", "circularity", "squareness")
 
 
+#: Views rendered when a shape's first view cannot be described.
+FALLBACK_VIEWS = 4
+
+
 class ShapeDescriptors:
     """The descriptor vectors of shapes: ``of(shape, seed, kind)`` -> (12,) float64."""
 
@@ -82,6 +86,10 @@ class ShapeDescriptors:
 
         result = imagine([shape], 1, progress=False, catalog=catalog)
         rows = result.rows
+        if not rows:  # a plan's first view can leave the image (a long tool held out over
+            # the table): the first of a few views that is described
+            result = imagine([shape], FALLBACK_VIEWS, progress=False, catalog=catalog)
+            rows = result.rows
         if not rows:
             raise DatasetError(f"the view of {shape} could not be described: "
                                f"{result.failures[0][2] if result.failures else 'no view'}")
