@@ -366,13 +366,14 @@ def _reproduce(config: ExperimentConfig, run: RunDir, workers: int, progress: bo
     exported = export_published(run, run.published_dir, overwrite=True)
     stages["export"] = (f"published plain-text format in {run.published_dir} "
                         f"({exported.hand_trials} hand, {exported.tool_trials} tool trials)")
-    if is_tool_dataset(config.campaign.manipulators):  # and in the 2016 dataset's layout
+    tool_dataset = is_tool_dataset(config.campaign.manipulators)  # read object by object
+    if tool_dataset:  # and written in the 2016 dataset's layout
         exported = export_published_2016(run, run.published2016_dir, overwrite=True)
         stages["export"] += f"; the 2016 layout in {run.published2016_dir} ({exported.tool_trials} trials)"
     at[0] = "report"
     signals.check()
     sections = _transfer_to_real(run, real, stages) if real is not None else None
-    if is_tool_dataset(config.campaign.manipulators):  # the 2016 design: object by object
+    if tool_dataset:  # the 2016 design
         sections = (sections or []) + [""] + write_per_object_report(run, config.name)
     if bench is not None:
         sections = (sections or []) + [""] + bench

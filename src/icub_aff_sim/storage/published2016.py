@@ -89,17 +89,12 @@ def effect_folders(src: Path) -> list[tuple[str, str, str, Path]]:
         parts = path.relative_to(src).parts[:-1]
         if len(parts) != 3:
             raise DatasetError(f"{_rel(src, path)}: expected {_LAYOUT}, 3 folders deep")
-        tool, obj, action = parts
-        if tool not in TOOLS:
-            raise DatasetError(f"{_rel(src, path)}: unknown tool folder {tool!r}; "
-                               f"{_known('tool', TOOLS)}")
-        if obj not in OBJECTS:
-            raise DatasetError(f"{_rel(src, path)}: unknown object folder {obj!r}; "
-                               f"{_known('object', OBJECTS)}")
-        if action not in ACTION_NAMES:
-            raise DatasetError(f"{_rel(src, path)}: unknown action folder {action!r}; "
-                               f"{_known('action', ACTION_NAMES)}")
-        cells.append((tool, obj, action, path))
+        for kind, name, known in zip(("tool", "object", "action"), parts,
+                                     (TOOLS, OBJECTS, ACTION_NAMES), strict=True):
+            if name not in known:
+                raise DatasetError(f"{_rel(src, path)}: unknown {kind} folder {name!r}; "
+                                   f"{_known(kind, known)}")
+        cells.append((*parts, path))
     tools, objects = list(TOOLS), list(OBJECTS)
     return sorted(cells, key=lambda c: (tools.index(c[0]), objects.index(c[1]),
                                         ACTION_NAMES.index(c[2])))
