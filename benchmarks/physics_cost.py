@@ -2,7 +2,7 @@
 side by side, and MuJoCo's own per-step timers of a trial scene in both.
 
 Run: ``python benchmarks/physics_cost.py [--old b677d59] [--pairs 1] [--workers 2]
-[--limit N]``. The old commit is exported with ``git archive`` into a temporary
+[--limit N] [--timestep 0.004]``. The old commit is exported with ``git archive`` into a temporary
 directory (the repository's history is enough: a fresh clone works), and every campaign
 is a fresh ``icub-aff-sim collect`` process of its own tree (its own
 PYTHONPATH, its own experiments/paper.toml), old and new alternating pair by pair
@@ -10,6 +10,8 @@ PYTHONPATH, its own experiments/paper.toml), old and new alternating pair by pai
 campaign's wall time and CPU time (the command's and its workers'), the ratios new / old and the
 load average (``os.getloadavg``) are printed; the machine's cores may be shared, and only ratios
 measured side by side count (under others' load the CPU time says more than the wall time).
+With ``--timestep T`` each pair also runs this tree's paper campaign with ``[physics] timestep
+= T`` (a copy of experiments/paper.toml with that section), as a third campaign beside them.
 
 Then, for each tree in a fresh process, MuJoCo's timers (``data.timer``) of the rake's
 scene with the pear: the scene at rest (arm at home, object placed) stepped for 1,000
@@ -113,13 +115,15 @@ def children_cpu() -> float:
     return use.ru_utime + use.ru_stime
 
 
-def collect(tree: Path, out: Path, workers: int, limit: int | None) -> tuple[float, float]:
-    """One fresh ``collect`` of ``tree``'s paper campaign into ``out``: (wall s, CPU s of
-    the command and its workers)."""
+def collect(tree: Path, out: Path, workers: int, limit: int | None,
+            config: Path | None = None) -> tuple[float, float]:
+    """One fresh ``collect`` of ``tree``'s paper campaign (or ``config``) into ``out``: (wall
+    s, CPU s of the command and its workers)."""
     shutil.rmtree(out, ignore_errors=True)
+    config = config or tree / "experiments" / "paper.toml"
     # the console script's entry point: older commits have no ``python -m icub_aff_sim``
-    cmd = [sys.executable, "-c", CLI, "collect", "--config",
-           str(tree / "experiments" / "paper.toml"), "--out", str(out), "--workers", str(workers)]
+    cmd = [sys.executable, "-c", CLI, "collect", "--config", str(config), "--out", str(out),
+           "--workers", str(workers)]
     if limit:
         cmd += ["--limit", str(limit)]
     start, cpu = time.perf_counter(), children_cpu()
@@ -156,6 +160,8 @@ def main() -> int:
     parser.add_argument("--rest-steps", type=int, default=1000,
                         help="steps of the resting scene for its timers (default 1000)")
     parser.add_argument("--no-timers", action="store_true", help="skip the per-step timers")
+    parser.add_argument("--timestep", type=float, default=None,
+                        help="also run this tree's paper campaign with [physics] timestep = T [s]")
     args = parser.parse_args()
     for name in ("pairs", "workers", "rest_steps"):
         if getattr(args, name) < 1:
@@ -165,25 +171,43 @@ def main() -> int:
 
     work = Path(tempfile.mkdtemp(prefix="physics_cost_"))
     try:
+        configs: dict[str, Path | None] = {"old": None, "new": None}
+        if args.timestep is not None:
+            from icub_aff_sim.config import load_config
+            from icub_aff_sim.core.errors import ConfigError
+
+            fast = work / "paper_fast.toml"
+            fast.write_text((ROOT / "experiments" / "paper.toml").read_text()
+                            + f"\n[physics]\ntimestep = {args.timestep!r}\n")
+            try:
+                load_config(fast)
+            except ConfigError as exc:
+                parser.error(f"--timestep: {exc}")
+            configs[f"new@{args.timestep:g}"] = fast
         old_tree = export(args.old, work / "old")
-        trees = {"old": old_tree, "new": ROOT}
+        trees = {"old": old_tree, "new": ROOT, f"new@{args.timestep:g}": ROOT}
         print(f"old: {args.old} exported to {old_tree}; new: {ROOT}; {os.cpu_count()} CPUs {load()}",
               flush=True)
-        times: dict[str, list[float]] = {"old": [], "new": []}
-        cpus: dict[str, list[float]] = {"old": [], "new": []}
+        times: dict[str, list[float]] = {name: [] for name in configs}
+        cpus: dict[str, list[float]] = {name: [] for name in configs}
         for r in range(args.pairs):
-            order = ("new", "old") if r % 2 == 0 else ("old", "new")
+            order = list(configs) if r % 2 == 0 else list(configs)[::-1]
             for name in order:
-                seconds, cpu = collect(trees[name], work / f"run_{name}", args.workers, args.limit)
+                seconds, cpu = collect(trees[name], work / "run", args.workers, args.limit,
+                                       configs[name])
                 times[name].append(seconds)
                 cpus[name].append(cpu)
                 print(f"pair {r + 1} {name}: {seconds:6.1f} s wall, {cpu:6.1f} s CPU ({args.workers} "
                       f"workers) {load()}", flush=True)
-            print(f"pair {r + 1}: new / old = {times['new'][-1] / times['old'][-1]:.3f} wall, "
-                  f"{cpus['new'][-1] / cpus['old'][-1]:.3f} CPU", flush=True)
-        new, old = sum(times["new"]), sum(times["old"])
-        print(f"all pairs: old {old:.1f} s, new {new:.1f} s: new / old = {new / old:.3f} wall "
-              f"(aim <= 0.5), {sum(cpus['new']) / sum(cpus['old']):.3f} CPU {load()}")
+            for name in list(configs)[1:]:
+                print(f"pair {r + 1}: {name} / old = {times[name][-1] / times['old'][-1]:.3f} "
+                      f"wall, {cpus[name][-1] / cpus['old'][-1]:.3f} CPU", flush=True)
+        old = sum(times["old"])
+        for name in list(configs)[1:]:
+            new = sum(times[name])
+            print(f"all pairs: old {old:.1f} s, {name} {new:.1f} s: {name} / old = "
+                  f"{new / old:.3f} wall (aim <= 0.5), "
+                  f"{sum(cpus[name]) / sum(cpus['old']):.3f} CPU {load()}")
         if not args.no_timers:
             print("MuJoCo timers, the rake's scene with the pear:")
             for name in ("old", "new"):

@@ -134,6 +134,15 @@ BAD_CONFIGS = {
                           "[noise] friction_range: scale factors must lie within [0.01, 10]"),
     "effect_edges of 1 km": (_with("learning", "effect_edges = [-1000, -0.025, 0.025, 0.06]"),
                              "[learning] effect_edges must lie within (-1, 1) m"),
+    # a physics step that is not a whole number of steps in the control period, or unmeasured
+    "timestep 3 ms": (_with("physics", "timestep = 0.003"),
+                      "[physics] timestep must be one of 0.001, 0.002, 0.004 s"),
+    "timestep 10 ms": (_with("physics", "timestep = 0.01"),
+                       "[physics] timestep must be one of 0.001, 0.002, 0.004 s"),
+    "timestep as text": (_with("physics", 'timestep = "2ms"'),
+                         "[physics] timestep must be one of 0.001, 0.002, 0.004 s (a whole number "
+                         "of steps in the 40 ms control period, each measured), got '2ms'"),
+    "physics key typo": (_with("physics", "time_step = 0.004"), "[physics]"),
 }
 
 

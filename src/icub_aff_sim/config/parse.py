@@ -27,15 +27,18 @@ from .bounds import (
 )
 from .settings import (
     HEAD_KINDS,
+    PHYSICS_TIMESTEPS,
     CampaignConfig,
     ExperimentConfig,
     LearningConfig,
     NoiseConfig,
+    PhysicsConfig,
     ToolFamilyConfig,
     campaign_size,
 )
 
-_SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning", "tool_family"}
+_SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning", "tool_family",
+             "physics"}
 #: [noise] keys in degrees, and keys that are a (hand, tool) pair in metres
 _DEGREE_KEYS = {"finger_sd", "grasp_yaw_sd", "grasp_tilt_sd", "grasp_roll_sd"}
 _PAIR_KEYS = {"vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd"}
@@ -172,7 +175,21 @@ def config_from_table(raw: dict, source: str = "<config>") -> ExperimentConfig:
     return ExperimentConfig(name=name, seed=seed, campaign=campaign,
                             noise=parse_noise(raw.get("noise", {}), source),
                             learning=parse_learning(raw.get("learning", {}), source),
-                            views=views, image_size=size, source=source, tool_family=family)
+                            views=views, image_size=size, source=source, tool_family=family,
+                            physics=parse_physics(raw.get("physics", {}), source))
+
+
+def parse_physics(table, source: str = "<config>") -> PhysicsConfig:
+    """Validate a ``[physics]`` table: the integration step, one of PHYSICS_TIMESTEPS."""
+    where = _table(source, "physics", table, {"timestep"})
+    step = table.get("timestep", PhysicsConfig.timestep)
+    if not _is_number(step) or not any(math.isclose(step, t, rel_tol=1e-9)
+                                       for t in PHYSICS_TIMESTEPS):
+        shown = ", ".join(f"{t:g}" for t in PHYSICS_TIMESTEPS)
+        raise ConfigError(f"{where} timestep must be one of {shown} s (a whole number of steps "
+                          f"in the 40 ms control period, each measured), got {_shown(step)}")
+    return PhysicsConfig(timestep=next(t for t in PHYSICS_TIMESTEPS
+                                       if math.isclose(step, t, rel_tol=1e-9)))
 
 
 def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:
@@ -369,4 +386,4 @@ def learning_value(where: str, key: str, value):
 
 
 __all__ = ["config_from_table", "learning_value", "parse_config", "parse_learning",
-           "parse_noise", "parse_tool_family"]
+           "parse_noise", "parse_physics", "parse_tool_family"]

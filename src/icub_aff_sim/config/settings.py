@@ -125,6 +125,20 @@ class ToolFamilyConfig:
     head_weights: tuple[float, ...] | None = None
 
 
+#: The physics steps a config may choose [s]: each a whole number of steps in the 40 ms control
+#: period, and each measured against the default on the paper config (docs/physics-cost.md).
+PHYSICS_TIMESTEPS = (0.001, 0.002, 0.004)
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """How the trials are integrated. The default, 2 ms, is what every calibration was
+    made at; 4 ms runs the paper campaign in 0.68 of the time and moves its marginal
+    cells (docs/physics-cost.md); 1 ms is the converged reference."""
+
+    timestep: float = 0.002  # [s], one of PHYSICS_TIMESTEPS
+
+
 @dataclass(frozen=True)
 class ExperimentConfig:
     name: str
@@ -136,6 +150,7 @@ class ExperimentConfig:
     source: str = ""
     learning: LearningConfig = field(default_factory=LearningConfig)
     tool_family: ToolFamilyConfig | None = None
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
     def digest(self) -> str:
         """A hash of everything that shapes the trial data (not the file's name or path).
@@ -149,6 +164,8 @@ class ExperimentConfig:
             "campaign": campaign,
             "noise": asdict(self.noise),
         }
+        if self.physics != PhysicsConfig():  # the default hashes as a config without [physics]
+            payload["physics"] = asdict(self.physics)
         if self.tool_family is not None:
             payload["tool_family"] = asdict(self.tool_family)
             if payload["tool_family"]["head_weights"] is None:  # unused: left out of the hash
@@ -169,6 +186,8 @@ class ExperimentConfig:
         if self.tool_family is not None:
             out["tool_family"] = {k: list(v) if isinstance(v, tuple) else v
                                   for k, v in asdict(self.tool_family).items() if v is not None}
+        if self.physics != PhysicsConfig():
+            out["physics"] = asdict(self.physics)
         return out
 
 
@@ -185,5 +204,5 @@ def campaign_size(campaign: CampaignConfig, family: ToolFamilyConfig | None) -> 
     return per_rep * (listed + generated)
 
 
-__all__ = ["HEAD_KINDS", "CampaignConfig", "ExperimentConfig", "LearningConfig", "NoiseConfig",
-           "ToolFamilyConfig", "campaign_size"]
+__all__ = ["HEAD_KINDS", "PHYSICS_TIMESTEPS", "CampaignConfig", "ExperimentConfig",
+           "LearningConfig", "NoiseConfig", "PhysicsConfig", "ToolFamilyConfig", "campaign_size"]

@@ -60,7 +60,8 @@ class Trials:
         try:
             if root not in self._runs:
                 config = run_config(root)
-                self._runs[root] = (config, TrialRunner(config.noise, ToolCatalog.of_run(root)))
+                self._runs[root] = (config, TrialRunner(config.noise, ToolCatalog.of_run(root),
+                                                        config.physics))
             config, runner = self._runs[root]
             return CampaignTrial(trial_spec(config, str(trial_id)), runner)
         except IcubAffSimError as exc:

@@ -24,6 +24,7 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from ..config import PhysicsConfig
 from . import assets, eye, props
 from .mounts import HAND_POS, eye_in_head, hand_quat, palm_sites
 from .postures import (
@@ -102,7 +103,9 @@ def build_icub_xml() -> str:
 
     root = ET.Element("mujoco", model="icub")
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
-    ET.SubElement(root, "option", timestep="0.002", integrator="implicitfast")
+    # the default step; a scene sets its config's after attaching this file (sim/scene.py)
+    ET.SubElement(root, "option", timestep=f"{PhysicsConfig.timestep:g}",
+                  integrator="implicitfast")
     _defaults(root)
     asset = ET.SubElement(root, "asset")
     ET.SubElement(asset, "material", name="icub_white", rgba="0.85 0.85 0.82 1")

@@ -241,7 +241,8 @@ def _run_campaign(config: ExperimentConfig, run: RunDir, workers: int, executor:
     bar = Progress(len(specs), "collect", "trial", initial=len(done) - rerun, enabled=progress)
     execute = EXECUTORS[executor]
     n_workers = min(workers, max(1, len(todo)))
-    rows = execute(todo, config.noise, n_workers, record=record, catalog=catalog)
+    rows = execute(todo, config.noise, n_workers, record=record, catalog=catalog,
+                   physics=config.physics)
     try:
         for row in rows:
             signals.check()  # a stop whose exception a library swallowed ends here

@@ -5,7 +5,7 @@
   compiles a scene once.
 - ``ray``: the same trials as batches on Ray actors (optional extra), surviving lost
   actors and nodes.
-- Every worker is set up with the run's noise and ToolCatalog, passed to it explicitly
+- Every worker is set up with the run's noise, physics and ToolCatalog, passed to it explicitly
   (init_worker), and computes with one BLAS thread; an executor yields the trials' rows
   in the order they finish, which changes no row (campaign.py: seeds come from ids).
 """
@@ -19,7 +19,7 @@ import time
 from collections import Counter, deque
 from collections.abc import Callable, Iterable, Iterator
 
-from ..config import NoiseConfig, env_number
+from ..config import NoiseConfig, PhysicsConfig, env_number
 from ..core.errors import ConfigError, SimulationError
 from ..models.catalog import ToolCatalog
 from ..sim.spec import TrialSpec
@@ -33,7 +33,7 @@ _RECORD = False
 
 
 def init_worker(noise: NoiseConfig, record: bool = False,
-                 catalog: ToolCatalog | None = None) -> None:
+                 catalog: ToolCatalog | None = None, physics: PhysicsConfig | None = None) -> None:
     """Per worker: one TrialRunner, and one BLAS/OpenMP thread.
 
     Each worker is one core's worth of work: BLAS threads would oversubscribe the
@@ -44,18 +44,19 @@ def init_worker(noise: NoiseConfig, record: bool = False,
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
-    _RUNNER = TrialRunner(noise, catalog)  # the run's manipulators, its generated tools too
+    _RUNNER = TrialRunner(noise, catalog, physics)  # the run's manipulators, its generated tools too
     _RECORD = record
 
 
 def init_pool_worker(noise: NoiseConfig, record: bool = False,
-                      catalog: ToolCatalog | None = None) -> None:
+                      catalog: ToolCatalog | None = None,
+                      physics: PhysicsConfig | None = None) -> None:
     """A worker process: Ctrl-C is the driver's to handle (it stops the pool), and
     SIGTERM ends the worker quietly (the default action, no traceback), as SIGHUP does
     unless the driver was started ignoring it (nohup: then the worker ignores it too)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    init_worker(noise, record, catalog)
+    init_worker(noise, record, catalog, physics)
 
 
 def _run_one(spec: TrialSpec) -> dict:
@@ -105,7 +106,8 @@ def _run_batch(specs: list[TrialSpec]) -> list[dict]:
 
 
 def run_local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
-           record: bool = False, catalog: ToolCatalog | None = None) -> Iterator[dict]:
+           record: bool = False, catalog: ToolCatalog | None = None,
+           physics: PhysicsConfig | None = None) -> Iterator[dict]:
     """The trials' rows, in the order they finish, from ``workers`` local workers.
 
     The driver is one of them: it runs scene batches itself between collecting the
@@ -114,7 +116,7 @@ def run_local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     All take the next batch from the same queue (balanced_batches); each pool process
     has at most two batches handed to it, so the tail stays shared.
     """
-    init_worker(noise, record, catalog)  # the driver's own runner
+    init_worker(noise, record, catalog, physics)  # the driver's own runner
     if workers == 1:
         for spec in specs:
             yield _run_one(spec)
@@ -122,7 +124,7 @@ def run_local(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     batches = deque(balanced_batches(specs, workers))
     finished: queue.SimpleQueue = queue.SimpleQueue()  # rows, or a worker's exception
     in_flight = 0
-    pool = signals.spawn_pool(workers - 1, init_pool_worker, (noise, record, catalog))
+    pool = signals.spawn_pool(workers - 1, init_pool_worker, (noise, record, catalog, physics))
     with pool:
         signals.check()  # a stop while it started: the pool is stopped as it unwinds
 
@@ -162,7 +164,8 @@ RAY_NO_WORKER_SECONDS = env_number("ICUB_AFF_SIM_RAY_NO_WORKER_SECONDS", 300.0, 
 
 
 def run_ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
-         record: bool = False, catalog: ToolCatalog | None = None) -> Iterator[dict]:
+         record: bool = False, catalog: ToolCatalog | None = None,
+         physics: PhysicsConfig | None = None) -> Iterator[dict]:
     """Trials as batches on ``workers`` Ray actors, surviving lost actors and nodes.
 
     A batch's rows are yielded only when the whole batch came back, so an actor that
@@ -198,8 +201,8 @@ def run_ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
 
     @ray.remote(num_cpus=1, max_restarts=0)
     class Worker:
-        def __init__(self, noise, record, catalog):
-            init_worker(noise, record, catalog)  # Ray handles its workers' signals
+        def __init__(self, noise, record, catalog, physics):
+            init_worker(noise, record, catalog, physics)  # Ray handles its workers' signals
 
         def ready(self):
             from ..core.numerics import status
@@ -225,7 +228,7 @@ def run_ray(specs: list[TrialSpec], noise: NoiseConfig, workers: int,
     options = {"runtime_env": {"env_vars": pinned_variables()}} if status().pinned else {}
 
     def start_actor() -> None:
-        actor = Worker.options(**options).remote(noise, record, catalog)
+        actor = Worker.options(**options).remote(noise, record, catalog, physics)
         starting[actor.ready.remote()] = actor
 
     def kill(actor) -> None:

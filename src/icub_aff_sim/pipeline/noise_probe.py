@@ -25,12 +25,12 @@ from .executors import init_pool_worker, init_worker, scene_batches
 _PROBE: TrialRunner | None = None  # this process's runner (pool tasks are plain functions)
 
 
-def _probe_worker(noise, catalog: ToolCatalog, pool: bool = False) -> None:
+def _probe_worker(noise, catalog: ToolCatalog, pool: bool = False, physics=None) -> None:
     """One process's runner, set up as a campaign's worker (one BLAS thread, the run's
     tool family; in a pool process, the driver's signals)."""
     global _PROBE
-    (init_pool_worker if pool else init_worker)(noise, False, catalog)
-    _PROBE = TrialRunner(noise, catalog)
+    (init_pool_worker if pool else init_worker)(noise, False, catalog, physics)
+    _PROBE = TrialRunner(noise, catalog, physics)
 
 
 def nudged(drawn: TrialNoise) -> TrialNoise:
@@ -77,11 +77,12 @@ def noise_probe(run_dir: Path, workers: int = 1, progress=None) -> dict[str, flo
     if progress is not None:
         progress(0, len(specs))
     if workers <= 1:
-        _probe_worker(config.noise, catalog)
+        _probe_worker(config.noise, catalog, physics=config.physics)
         for batch in batches:
             take(_probe_batch(batch))
         return out
-    with signals.spawn_pool(workers, _probe_worker, (config.noise, catalog, True)) as pool:
+    with signals.spawn_pool(workers, _probe_worker,
+                            (config.noise, catalog, True, config.physics)) as pool:
         signals.check()  # a stop while it started: the pool is stopped as it unwinds
         for rows in pool.imap_unordered(_probe_batch, batches):
             take(rows)

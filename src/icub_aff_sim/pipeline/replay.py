@@ -144,7 +144,7 @@ def replay_trial(run_dir: Path, trial_id: str, out: Path, camera: str | None = N
         raise DatasetError(f"{trial_id}: the stored seed {stored['seed']} is not the config's "
                            f"{spec.seed}; the run is inconsistent")
     film = TrialFilm(size, fps, camera, overlay, title=trial_id)
-    runner = runner or TrialRunner(config.noise, ToolCatalog.of_run(run_dir))
+    runner = runner or TrialRunner(config.noise, ToolCatalog.of_run(run_dir), config.physics)
     try:
         # the camera and the renderer before the trial: the trial turns any error inside
         # it into a status
@@ -282,7 +282,7 @@ def report_clips(run_dir, progress: bool = True) -> list[dict]:
     except (OSError, json.JSONDecodeError, KeyError, TypeError):
         old = {}
     wanted = clip_trials(config, run.trials())
-    runner = TrialRunner(config.noise, ToolCatalog.of_run(run))
+    runner = TrialRunner(config.noise, ToolCatalog.of_run(run), config.physics)
     clips = []
     with Progress(len(wanted), "clips", "clip", enabled=progress) as bar:
         for row in wanted:

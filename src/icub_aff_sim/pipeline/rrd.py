@@ -267,7 +267,7 @@ def record_trials(run_dir: Path, trial_ids: list[str], out: Path, size: tuple[in
     if simulate is False and (lacking := [t for t in rows if t not in recorded]):
         raise DatasetError(f"{run.root} has no trajectory of {', '.join(lacking[:3])}: collect "
                            "with --record, or leave --recorded out to simulate them again")
-    runner = TrialRunner(config.noise, ToolCatalog.of_run(run))
+    runner = TrialRunner(config.noise, ToolCatalog.of_run(run), config.physics)
     rec, tmp = open_recording(out, run.root.name)
     logs = []
     try:

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from ..config import PhysicsConfig
 from ..core.errors import AssetError, ConfigError
 from ..core.names import OBJECTS, object_kind
 from ..models import assets
@@ -227,6 +228,7 @@ def build_scene(
     grasp_compliance: float = 0.0,
     tool_model: str | os.PathLike | None = None,
     catalog: ToolCatalog | None = None,
+    timestep: float = PhysicsConfig.timestep,
 ) -> Scene:
     """Compose and compile a scene.
 
@@ -244,13 +246,13 @@ def build_scene(
         tool_model: the held tool's MJCF file; default: assets/tools/<name>.xml for a
             built-in tool, the run's RUN/assets/tools/<name>.xml for a family tool.
         catalog: the run's manipulators (default: the built-in ones).
+        timestep: the physics step [s] (config.PhysicsConfig: 2 ms unless a config says).
     """
     catalog = catalog or ToolCatalog.builtin()
     man = catalog.manipulator(manipulator_name)
     if object_name is not None:
         object_kind(object_name)
     arena = mjcf.RootElement(model="scene")
-    arena.option.timestep = 0.002
     # implicitfast: the full implicit integrator's derivatives of the Coriolis terms cost
     # 40% of a trial's step here (30 dofs); the object's joints (below) keep it stable
     arena.option.integrator = "implicitfast"
@@ -277,6 +279,8 @@ def build_scene(
                 frame.add("joint", name=name, type="hinge", axis=axis, stiffness=k,
                           damping=damping, armature=1e-4, limited=False)
     arena.attach(robot)
+    # after the attach: PyMJCF gives the attached robot file's option precedence
+    arena.option.timestep = timestep
 
     if table:
         cx, cy = np.mean(TABLE_X), np.mean(TABLE_Y)

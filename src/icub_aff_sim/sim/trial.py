@@ -20,7 +20,7 @@ import mink
 import mujoco
 import numpy as np
 
-from ..config import NoiseConfig
+from ..config import NoiseConfig, PhysicsConfig
 from ..core.errors import IcubAffSimError, UnsafeActionError
 from ..core.numerics import note_unpinned
 from ..models.catalog import ToolCatalog
@@ -86,9 +86,12 @@ def segment_phase(seg) -> str:
 class TrialRunner:
     """Runs trials, reusing one compiled scene per (manipulator, object) in this process."""
 
-    def __init__(self, noise: NoiseConfig | None = None, catalog: ToolCatalog | None = None):
+    def __init__(self, noise: NoiseConfig | None = None, catalog: ToolCatalog | None = None,
+                 physics: PhysicsConfig | None = None):
         note_unpinned()  # a process not started with the pinned numerics: say so, once
         self.noise = noise or NoiseConfig()
+        #: how the scenes are integrated (the run's config's [physics])
+        self.physics = physics or PhysicsConfig()
         #: the run's manipulators: the built-in ones and its generated tools
         self.catalog = catalog or ToolCatalog.builtin()
         self._scenes: dict[tuple[str, str], tuple[Scene, CartesianController, dict]] = {}
@@ -101,7 +104,8 @@ class TrialRunner:
         if key not in self._scenes:
             is_tool = self.catalog.is_tool(man)
             scene = build_scene(man, obj, catalog=self.catalog,
-                                grasp_compliance=self.noise.grasp_compliance if is_tool else 0.0)
+                                grasp_compliance=self.noise.grasp_compliance if is_tool else 0.0,
+                                timestep=self.physics.timestep)
             rot = tool_rotation() if is_tool else HAND_ROTATION
             ctl = CartesianController(scene, rotation=rot)
             m = scene.model
