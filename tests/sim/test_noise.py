@@ -4,6 +4,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -154,6 +155,39 @@ def test_grasp_rotation_axes():
     tilted = grasp_rotation(Grasp(tilt=np.radians(5))) @ tip
     assert tilted[0] == pytest.approx(0.0) and tilted[1] > 0.02  # +y is down: the tip goes down
     assert grasp_rotation(Grasp(roll=1.0)) @ tip == pytest.approx(tip)
+
+
+@pytest.mark.parametrize("tool", ["stick", "rake", "hook"])
+def test_a_turned_grasp_turns_every_part_of_the_tool(tool):
+    # MuJoCo gives a geom compiled in its body's orientation the body's own and ignores
+    # its geom_quat; a grasp's yaw must still turn each part, and the hook's tip must stay
+    # on the end of its shaft
+    from icub_aff_sim.sim.noise import place_tool, tool_geom_pose
+    from icub_aff_sim.sim.scene import build_scene
+
+    scene = build_scene(tool, "pear")
+    m, d = scene.model, scene.data
+    pose = tool_geom_pose(scene)
+
+    def world() -> tuple[np.ndarray, np.ndarray]:
+        mujoco.mj_forward(m, d)
+        return d.geom_xpos[pose["geoms"]].copy(), d.geom_xmat[pose["geoms"]].reshape(-1, 3, 3).copy()
+
+    pos0, rot0 = world()
+    yaw = np.radians(10)
+    place_tool(m, pose, Grasp(yaw=yaw))
+    pos1, rot1 = world()
+    for k in range(len(pose["geoms"])):
+        turn = rot1[k] @ rot0[k].T  # each part's rotation in the world
+        angle = np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1))
+        assert angle == pytest.approx(yaw, abs=1e-9)
+    # the parts keep their distances: the tool turns as one rigid body
+    gap0 = np.linalg.norm(pos0[:, None] - pos0[None], axis=-1)
+    gap1 = np.linalg.norm(pos1[:, None] - pos1[None], axis=-1)
+    assert gap1 == pytest.approx(gap0, abs=1e-9)
+    place_tool(m, pose, Grasp())  # the nominal grasp comes back exactly
+    pos2, rot2 = world()
+    assert (pos2 == pos0).all() and (rot2 == rot0).all()
 
 
 #: Beyond the pinned numerics (not x86-64, or kernels the process was started with) a

@@ -184,6 +184,10 @@ def place_tool(m: mujoco.MjModel, pose: dict, grasp: Grasp) -> None:
     working point is.
     """
     geoms = pose["geoms"]
+    # MuJoCo's kinematics gives a geom compiled in its body's frame or orientation the
+    # body's own (geom_sameframe) and then ignores geom_quat: such a geom (the stick, the
+    # rake, the hook's shaft) would move with the grasp but never turn
+    m.geom_sameframe[geoms] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
     if grasp.is_nominal:
         m.geom_pos[geoms] = pose["pos"]
         m.geom_quat[geoms] = pose["quat"]
