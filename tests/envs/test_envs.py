@@ -108,6 +108,22 @@ def test_affordance_episodes_are_seeded():
     assert not np.array_equal(a["position"], c["position"])
 
 
+def test_affordance_steps_at_the_physics_it_is_given():
+    from icub_aff_sim.config import PhysicsConfig
+
+    fast = gym.make("icub_aff_sim/Affordance-v0", physics=PhysicsConfig(0.004))
+    default = gym.make("icub_aff_sim/Affordance-v0")
+    rows = []
+    for env in (fast, default):
+        env.reset(seed=5, options={"manipulator": "straight", "object": "ylego"})
+        rows.append(env.step({"action": LABELS.index("tapFromLeft")})[4]["row"])
+        scene = env.unwrapped.trials.runner.scene("straight", "ylego")[0]
+        assert scene.model.opt.timestep == env.unwrapped.trials.runner.physics.timestep
+    assert fast.unwrapped.trials.runner.physics.timestep == 0.004
+    assert rows[0]["status"] == rows[1]["status"] == "ok"
+    assert rows[0]["dy"] != rows[1]["dy"] and rows[0]["dy"] > 0.025 and rows[1]["dy"] > 0.025
+
+
 def test_tool_choice_rewards_the_simulated_effect_in_the_goal_bins(campaign_run):
     env = gym.make("icub_aff_sim/ToolChoice-v0", run=str(campaign_run))
     assert env.unwrapped.manipulators[-1] == "gen-000"

@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..config import NoiseConfig
+from ..config import NoiseConfig, PhysicsConfig
 from ..models.catalog import ToolCatalog
 from ..models.eye import EYE_IMAGE_SIZE
 from ..sim.noise import draw_noise
@@ -52,18 +52,20 @@ class AffordanceEnv(gym.Env):
         noise: the trials' noise (default: the paper's, config.NoiseConfig()).
         catalog: the manipulators (default: the built-in ones).
         render_mode: None or "rgb_array" (the left eye's view of the scene).
+        physics: the physics step (default: config.PhysicsConfig(), 2 ms); a campaign
+            trial (``options={"run": ...}``) runs with its run's.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
     def __init__(self, views: Path | str | None = None, images: bool = False,
                  noise: NoiseConfig | None = None, catalog: ToolCatalog | None = None,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, physics: PhysicsConfig | None = None):
         if render_mode not in (None, "rgb_array"):
             raise gym.error.UnsupportedMode(f"render_mode {render_mode!r}; known: rgb_array")
         self.render_mode = render_mode
         self.images = bool(images)
-        self.trials = Trials(noise, catalog)
+        self.trials = Trials(noise, catalog, physics)
         self.shapes = ShapeDescriptors(views, self.trials.catalog)
         obs = {"manipulator": descriptor_box(), "object": descriptor_box(),
                "position": spaces.Box(POSITION_LOW, POSITION_HIGH, (3,), np.float64)}

@@ -64,8 +64,8 @@ class ToolChoiceEnv(gym.Env):
     """Choose a manipulator for a goal; see the module docstring.
 
     Args:
-        run: a campaign run: its noise, its catalog (the family's tools too), its ok
-            trials' effects as the goals and its views (when it holds them) for the
+        run: a campaign run: its noise, its physics step, its catalog (the family's tools
+            too), its ok trials' effects as the goals and its views (when it holds them) for the
             descriptors. None: the paper's noise, the built-in manipulators, the real
             robot's cells as goals, descriptors rendered on first use.
         views: a views folder for the descriptors (default: the run's, if any).
@@ -79,18 +79,19 @@ class ToolChoiceEnv(gym.Env):
         if render_mode not in (None, "rgb_array"):
             raise gym.error.UnsupportedMode(f"render_mode {render_mode!r}; known: rgb_array")
         self.render_mode = render_mode
-        noise, catalog = None, ToolCatalog.builtin()
+        noise, catalog, physics = None, ToolCatalog.builtin(), None
         if run is not None:
             from ..pipeline.replay import run_config
             from ..storage.rundir import RunDir
 
-            noise, catalog = run_config(Path(run)).noise, ToolCatalog.of_run(run)
+            config = run_config(Path(run))
+            noise, catalog, physics = config.noise, ToolCatalog.of_run(run), config.physics
             if views is None and RunDir(Path(run)).views.table.exists():
                 views = run
             self.goals = run_goals(run)
         else:
             self.goals = real_goals()
-        self.trials = Trials(noise, catalog)
+        self.trials = Trials(noise, catalog, physics)
         self.shapes = ShapeDescriptors(views, catalog)
         self.manipulators = manipulator_names(catalog)
         self.observation_space = spaces.Dict({

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import NoiseConfig
+from ..config import NoiseConfig, PhysicsConfig
 from ..core.errors import IcubAffSimError
 from ..core.names import MANIPULATORS, OBJECTS, Action
 from ..models.catalog import ToolCatalog
@@ -41,11 +41,12 @@ class CampaignTrial:
 
 
 class Trials:
-    """The runners of an environment: its own (``noise``, ``catalog``) and one per run a
-    reset named, each with the run's noise and catalog."""
+    """The runners of an environment: its own (``noise``, ``catalog``, ``physics``) and one
+    per run a reset named, each with the run's noise, catalog and physics step."""
 
-    def __init__(self, noise: NoiseConfig | None = None, catalog: ToolCatalog | None = None):
-        self.runner = TrialRunner(noise, catalog)
+    def __init__(self, noise: NoiseConfig | None = None, catalog: ToolCatalog | None = None,
+                 physics: PhysicsConfig | None = None):
+        self.runner = TrialRunner(noise, catalog, physics)
         self._runs: dict[Path, tuple[object, TrialRunner]] = {}
 
     @property
