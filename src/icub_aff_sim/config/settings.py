@@ -134,7 +134,7 @@ PHYSICS_TIMESTEPS = (0.001, 0.002, 0.004)
 class PhysicsConfig:
     """How the trials are integrated. The default, 2 ms, is what every calibration was
     made at; 4 ms runs the paper campaign in 0.68 of the time and moves its marginal
-    cells (docs/physics-cost.md); 1 ms is the converged reference."""
+    cells (docs/physics-cost.md); 1 ms is the finer reference."""
 
     timestep: float = 0.002  # [s], one of PHYSICS_TIMESTEPS
 
