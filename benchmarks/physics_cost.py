@@ -185,7 +185,7 @@ def main() -> int:
                 parser.error(f"--timestep: {exc}")
             configs[f"new@{args.timestep:g}"] = fast
         old_tree = export(args.old, work / "old")
-        trees = {"old": old_tree, "new": ROOT, f"new@{args.timestep:g}": ROOT}
+        trees = {name: old_tree if name == "old" else ROOT for name in configs}
         print(f"old: {args.old} exported to {old_tree}; new: {ROOT}; {os.cpu_count()} CPUs {load()}",
               flush=True)
         times: dict[str, list[float]] = {name: [] for name in configs}
