@@ -17,8 +17,11 @@ from icub_aff_sim.sim.noise import (
     Grasp,
     draw_noise,
     grasp_rotation,
+    place_tool,
+    tool_geom_pose,
     trial_plan,
 )
+from icub_aff_sim.sim.scene import build_scene
 from icub_aff_sim.sim.spec import TrialSpec
 from icub_aff_sim.sim.trial import TrialRunner
 
@@ -162,9 +165,6 @@ def test_a_turned_grasp_turns_every_part_of_the_tool(tool):
     # MuJoCo gives a geom compiled in its body's orientation the body's own and ignores
     # its geom_quat; a grasp's yaw must still turn each part, and the hook's tip must stay
     # on the end of its shaft
-    from icub_aff_sim.sim.noise import place_tool, tool_geom_pose
-    from icub_aff_sim.sim.scene import build_scene
-
     scene = build_scene(tool, "pear")
     m, d = scene.model, scene.data
     pose = tool_geom_pose(scene)

@@ -183,13 +183,13 @@ def parse_physics(table, source: str = "<config>") -> PhysicsConfig:
     """Validate a ``[physics]`` table: the integration step, one of PHYSICS_TIMESTEPS."""
     where = _table(source, "physics", table, {"timestep"})
     step = table.get("timestep", PhysicsConfig.timestep)
-    if not _is_number(step) or not any(math.isclose(step, t, rel_tol=1e-9)
-                                       for t in PHYSICS_TIMESTEPS):
+    chosen = next((t for t in PHYSICS_TIMESTEPS
+                   if _is_number(step) and math.isclose(step, t, rel_tol=1e-9)), None)
+    if chosen is None:
         shown = ", ".join(f"{t:g}" for t in PHYSICS_TIMESTEPS)
         raise ConfigError(f"{where} timestep must be one of {shown} s (a whole number of steps "
                           f"in the 40 ms control period, each measured), got {_shown(step)}")
-    return PhysicsConfig(timestep=next(t for t in PHYSICS_TIMESTEPS
-                                       if math.isclose(step, t, rel_tol=1e-9)))
+    return PhysicsConfig(timestep=chosen)
 
 
 def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:
