@@ -143,6 +143,9 @@ BAD_CONFIGS = {
                          "[physics] timestep must be one of 0.001, 0.002, 0.004 s (a whole number "
                          "of steps in the 40 ms control period, each measured), got '2ms'"),
     "physics key typo": (_with("physics", "time_step = 0.004"), "[physics]"),
+    "sleep as text": (_with("physics", 'sleep = "no"'),
+                      "[physics] sleep must be true or false, got 'no'"),
+    "sleep as a number": (_with("physics", "sleep = 0"), "[physics] sleep must be true or false, got 0"),
 }
 
 

@@ -18,10 +18,14 @@ def test_the_default_step_hashes_as_a_config_without_physics():
     plain = parse_config(TWO)
     said = parse_config(TWO + "[physics]\ntimestep = 0.002\n")
     fast = parse_config(TWO + "[physics]\ntimestep = 0.004\n")
-    assert plain.physics == said.physics == PhysicsConfig(0.002)
+    awake = parse_config(TWO + "[physics]\nsleep = false\n")
+    assert plain.physics == said.physics == PhysicsConfig(0.002, sleep=True)
     assert plain.digest() == said.digest() != fast.digest()
+    assert len({plain.digest(), fast.digest(), awake.digest()}) == 3
     assert "physics" not in plain.as_dict() and fast.as_dict()["physics"] == {"timestep": 0.004}
-    assert config_from_table(fast.as_dict()).physics == fast.physics
+    assert awake.as_dict()["physics"] == {"sleep": False}
+    for config in (fast, awake):
+        assert config_from_table(config.as_dict()).physics == config.physics
 
 
 def test_every_allowed_step_is_whole_steps_of_the_control_period():
@@ -34,6 +38,26 @@ def test_a_scene_integrates_with_the_step_it_is_given():
     # the scene's step must be the one asked for
     assert build_scene("straight", "pear").model.opt.timestep == 0.002
     assert build_scene("straight", "pear", timestep=0.004).model.opt.timestep == 0.004
+
+
+def test_a_resting_object_sleeps_until_the_hand_touches_it():
+    runner, awake = TrialRunner(), TrialRunner(physics=PhysicsConfig(sleep=False))
+    spec = trial_specs(parse_config(TWO))[0]  # the tap from the left
+    seen: dict[str, list[bool]] = {}
+    row = runner.run(spec, observer=lambda phase, scene: seen.setdefault(phase, []).append(
+        scene.object_asleep())).row()
+    # just placed it settles awake; at rest it sleeps while the arm comes and waits beside
+    # it; the tap wakes it, and once it stops it sleeps again
+    assert not seen["settle"][0] and all(seen["approach"]) and all(seen["pause"])
+    assert not all(seen["roll"]) and seen["return"][-1]
+    never = []
+    other = awake.run(spec, observer=lambda phase, scene: never.append(scene.object_asleep()))
+    assert not any(never)
+    # the same tap either way: the block goes 5-10 cm to the robot's right both times,
+    # within a centimetre of each other (asleep, a resting object only stops creeping)
+    for r in (row, other.row()):
+        assert r["status"] == "ok" and 0.05 < r["dy"] < 0.10
+    assert abs(row["dx"] - other.row()["dx"]) < 0.01 and abs(row["dy"] - other.row()["dy"]) < 0.01
 
 
 def test_a_campaign_runs_its_configs_step_in_every_worker(tmp_path):

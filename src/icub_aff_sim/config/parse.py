@@ -180,8 +180,9 @@ def config_from_table(raw: dict, source: str = "<config>") -> ExperimentConfig:
 
 
 def parse_physics(table, source: str = "<config>") -> PhysicsConfig:
-    """Validate a ``[physics]`` table: the integration step, one of PHYSICS_TIMESTEPS."""
-    where = _table(source, "physics", table, {"timestep"})
+    """Validate a ``[physics]`` table: the integration step, one of PHYSICS_TIMESTEPS, and
+    whether resting objects sleep (a boolean)."""
+    where = _table(source, "physics", table, {"timestep", "sleep"})
     step = table.get("timestep", PhysicsConfig.timestep)
     chosen = next((t for t in PHYSICS_TIMESTEPS
                    if _is_number(step) and math.isclose(step, t, rel_tol=1e-9)), None)
@@ -189,7 +190,10 @@ def parse_physics(table, source: str = "<config>") -> PhysicsConfig:
         shown = ", ".join(f"{t:g}" for t in PHYSICS_TIMESTEPS)
         raise ConfigError(f"{where} timestep must be one of {shown} s (a whole number of steps "
                           f"in the 40 ms control period, each measured), got {_shown(step)}")
-    return PhysicsConfig(timestep=chosen)
+    sleep = table.get("sleep", PhysicsConfig.sleep)
+    if not isinstance(sleep, bool):
+        raise ConfigError(f"{where} sleep must be true or false, got {_shown(sleep)}")
+    return PhysicsConfig(timestep=chosen, sleep=sleep)
 
 
 def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:

@@ -134,9 +134,18 @@ PHYSICS_TIMESTEPS = (0.001, 0.002, 0.004)
 class PhysicsConfig:
     """How the trials are integrated. The default, 2 ms, is what every calibration was
     made at; 4 ms runs the paper campaign in 0.68 of the time and moves its marginal
-    cells (docs/physics-cost.md); 1 ms is the finer reference."""
+    cells (docs/physics-cost.md); 1 ms is the finer reference. A resting object sleeps
+    unless ``sleep`` is false (0.93 of the time, the same cells)."""
 
     timestep: float = 0.002  # [s], one of PHYSICS_TIMESTEPS
+    #: an object at rest sleeps (MuJoCo's sleeping islands) until something touches it
+    sleep: bool = True
+
+    def changed(self) -> dict:
+        """The settings that differ from the defaults: what a config's digest and its
+        written form keep (a setting at its default hashes as a config without it)."""
+        default = PhysicsConfig()
+        return {k: v for k, v in asdict(self).items() if v != getattr(default, k)}
 
 
 @dataclass(frozen=True)
@@ -165,7 +174,7 @@ class ExperimentConfig:
             "noise": asdict(self.noise),
         }
         if self.physics != PhysicsConfig():  # the default hashes as a config without [physics]
-            payload["physics"] = asdict(self.physics)
+            payload["physics"] = self.physics.changed()
         if self.tool_family is not None:
             payload["tool_family"] = asdict(self.tool_family)
             if payload["tool_family"]["head_weights"] is None:  # unused: left out of the hash
@@ -187,7 +196,7 @@ class ExperimentConfig:
             out["tool_family"] = {k: list(v) if isinstance(v, tuple) else v
                                   for k, v in asdict(self.tool_family).items() if v is not None}
         if self.physics != PhysicsConfig():
-            out["physics"] = asdict(self.physics)
+            out["physics"] = self.physics.changed()
         return out
 
 

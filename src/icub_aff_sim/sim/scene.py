@@ -63,6 +63,13 @@ TABLE_THICKNESS = 0.04
 #: on cloth; sliding 0.5, the objects' floor.
 TABLE_CLOTH_FRICTION = (0.5, 0.005, 0.002)
 
+#: How slowly a resting object must move to fall asleep (``build_scene(sleep=True)``): MuJoCo's
+#: default, each dof's speed weighted by its length scale below 1 mm/s for 10 steps in a row.
+#: A hand or a tool that then touches it wakes it in the same step; an object asleep does not
+#: creep on the table's soft contact, which an object awake does by well under a millimetre
+#: over a trial.
+SLEEP_TOLERANCE = 1e-3
+
 ROBOT = "icub/"  # prefix PyMJCF gives the robot's names
 #: The object's joints (after its prefix, e.g. "pear/x/"): slides along the root frame's
 #: x, y and z, then a ball joint (build_scene says why not a free joint).
@@ -184,6 +191,14 @@ class Scene:
             raise ConfigError("this scene has no object")
         return self.model.joint(self.object + OBJECT_JOINTS[0]).id
 
+    def object_tree(self) -> int:
+        """Id of the object's kinematic tree (MuJoCo's unit of sleeping)."""
+        return int(self.model.body_treeid[self.model.jnt_bodyid[self._object_joint()]])
+
+    def object_asleep(self) -> bool:
+        """Whether the object sleeps (``build_scene(sleep=True)``: at rest, untouched)."""
+        return bool(self.data.tree_asleep[self.object_tree()] >= 0)
+
     def object_qpos_adr(self) -> int:
         return int(self.model.jnt_qposadr[self._object_joint()])
 
@@ -229,6 +244,7 @@ def build_scene(
     tool_model: str | os.PathLike | None = None,
     catalog: ToolCatalog | None = None,
     timestep: float = PhysicsConfig.timestep,
+    sleep: bool = PhysicsConfig.sleep,
 ) -> Scene:
     """Compose and compile a scene.
 
@@ -247,6 +263,8 @@ def build_scene(
             built-in tool, the run's RUN/assets/tools/<name>.xml for a family tool.
         catalog: the run's manipulators (default: the built-in ones).
         timestep: the physics step [s] (config.PhysicsConfig: 2 ms unless a config says).
+        sleep: let a resting object sleep (:data:`SLEEP_TOLERANCE`) until a hand or a tool
+            touches it.
     """
     catalog = catalog or ToolCatalog.builtin()
     man = catalog.manipulator(manipulator_name)
@@ -281,6 +299,12 @@ def build_scene(
     arena.attach(robot)
     # after the attach: PyMJCF gives the attached robot file's option precedence
     arena.option.timestep = timestep
+    # MuJoCo's sleeping: a tree without actuators (the object) whose every dof moves slower
+    # than the tolerance for a few steps is frozen and skipped (its collisions with the
+    # table, its constraint rows) until an awake body touches it. The robot's tree has
+    # actuators and never sleeps.
+    arena.option.flag.sleep = "enable" if sleep else "disable"
+    arena.option.sleep_tolerance = SLEEP_TOLERANCE
 
     if table:
         cx, cy = np.mean(TABLE_X), np.mean(TABLE_Y)

@@ -105,7 +105,7 @@ class TrialRunner:
             is_tool = self.catalog.is_tool(man)
             scene = build_scene(man, obj, catalog=self.catalog,
                                 grasp_compliance=self.noise.grasp_compliance if is_tool else 0.0,
-                                timestep=self.physics.timestep)
+                                timestep=self.physics.timestep, sleep=self.physics.sleep)
             rot = tool_rotation() if is_tool else HAND_ROTATION
             ctl = CartesianController(scene, rotation=rot)
             m = scene.model
