@@ -2,8 +2,8 @@
 side by side, and MuJoCo's own per-step timers of a trial scene in both.
 
 Run: ``python benchmarks/physics_cost.py [--old b677d59] [--pairs 1] [--workers 2]
-[--limit N] [--timestep 0.004]``. The old commit is exported with ``git archive`` into a temporary
-directory (the repository's history is enough: a fresh clone works), and every campaign
+[--limit N] [--timestep 0.004] [--physics 'rest_timestep = 0.008']``. The old commit is
+exported with ``git archive`` into a temporary directory (the repository's history is enough: a fresh clone works), and every campaign
 is a fresh ``icub-aff-sim collect`` process of its own tree (its own
 PYTHONPATH, its own experiments/paper.toml), old and new alternating pair by pair
 (new first in the odd pairs), so a load that comes and goes weighs on both alike. Each
@@ -11,7 +11,8 @@ campaign's wall time and CPU time (the command's and its workers'), the ratios n
 load average (``os.getloadavg``) are printed; the machine's cores may be shared, and only ratios
 measured side by side count (under others' load the CPU time says more than the wall time).
 With ``--timestep T`` each pair also runs this tree's paper campaign with ``[physics] timestep
-= T`` (a copy of experiments/paper.toml with that section), as a third campaign beside them.
+= T`` (a copy of experiments/paper.toml with that section), as a third campaign beside them;
+``--physics TOML`` likewise with any ``[physics]`` body (repeatable, a campaign each).
 
 Then, for each tree in a fresh process, MuJoCo's timers (``data.timer``) of the rake's
 scene with the pear: the scene at rest (arm at home, object placed) stepped for 1,000
@@ -162,6 +163,9 @@ def main() -> int:
     parser.add_argument("--no-timers", action="store_true", help="skip the per-step timers")
     parser.add_argument("--timestep", type=float, default=None,
                         help="also run this tree's paper campaign with [physics] timestep = T [s]")
+    parser.add_argument("--physics", action="append", default=[], metavar="TOML",
+                        help="also run this tree's paper campaign with this [physics] section's body, "
+                             "e.g. 'rest_timestep = 0.008' (repeatable: one campaign each)")
     args = parser.parse_args()
     for name in ("pairs", "workers", "rest_steps"):
         if getattr(args, name) < 1:
@@ -172,18 +176,20 @@ def main() -> int:
     work = Path(tempfile.mkdtemp(prefix="physics_cost_"))
     try:
         configs: dict[str, Path | None] = {"old": None, "new": None}
-        if args.timestep is not None:
+        variants = ([f"timestep = {args.timestep!r}"] if args.timestep is not None else [])
+        variants += args.physics
+        if variants:
             from icub_aff_sim.config import load_config
             from icub_aff_sim.core.errors import ConfigError
-
-            fast = work / "paper_fast.toml"
-            fast.write_text((ROOT / "experiments" / "paper.toml").read_text()
-                            + f"\n[physics]\ntimestep = {args.timestep!r}\n")
+        for k, body in enumerate(variants):
+            variant = work / f"paper_{k}.toml"
+            variant.write_text((ROOT / "experiments" / "paper.toml").read_text()
+                               + f"\n[physics]\n{body}\n")
             try:
-                load_config(fast)
+                load_config(variant)
             except ConfigError as exc:
-                parser.error(f"--timestep: {exc}")
-            configs[f"new@{args.timestep:g}"] = fast
+                parser.error(f"--physics {body!r}: {exc}")
+            configs[f"new@{body.replace(' ', '')}"] = variant
         old_tree = export(args.old, work / "old")
         trees = {name: old_tree if name == "old" else ROOT for name in configs}
         print(f"old: {args.old} exported to {old_tree}; new: {ROOT}; {os.cpu_count()} CPUs {load()}",

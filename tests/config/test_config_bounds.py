@@ -146,6 +146,10 @@ BAD_CONFIGS = {
     "sleep as text": (_with("physics", 'sleep = "no"'),
                       "[physics] sleep must be true or false, got 'no'"),
     "sleep as a number": (_with("physics", "sleep = 0"), "[physics] sleep must be true or false, got 0"),
+    "rest step 3 ms": (_with("physics", "rest_timestep = 0.003"),
+                       "[physics] rest_timestep must be one of 0.001, 0.002, 0.004, 0.008 s, got 0.003"),
+    "rest step without sleep": (_with("physics", "sleep = false\nrest_timestep = 0.008"),
+                                "[physics] rest_timestep is the step while the object sleeps"),
 }
 
 

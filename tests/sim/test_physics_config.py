@@ -3,8 +3,18 @@ in the driver and in a spawned worker, and the default keeps every existing run'
 
 import math
 
+import mujoco
+import pytest
+
 from configs import campaign_toml
-from icub_aff_sim.config import PHYSICS_TIMESTEPS, PhysicsConfig, config_from_table, parse_config
+from icub_aff_sim.config import (
+    PHYSICS_TIMESTEPS,
+    REST_TIMESTEPS,
+    PhysicsConfig,
+    config_from_table,
+    parse_config,
+)
+from icub_aff_sim.core.errors import ConfigError
 from icub_aff_sim.pipeline.campaign import run_campaign, trial_specs
 from icub_aff_sim.sim.control import CONTROL_DT
 from icub_aff_sim.sim.scene import build_scene
@@ -23,14 +33,56 @@ def test_the_default_step_hashes_as_a_config_without_physics():
     assert plain.digest() == said.digest() != fast.digest()
     assert len({plain.digest(), fast.digest(), awake.digest()}) == 3
     assert "physics" not in plain.as_dict() and fast.as_dict()["physics"] == {"timestep": 0.004}
-    assert awake.as_dict()["physics"] == {"sleep": False}
+    assert awake.as_dict()["physics"] == {"sleep": False, "rest_timestep": 0.002}
     for config in (fast, awake):
         assert config_from_table(config.as_dict()).physics == config.physics
 
 
 def test_every_allowed_step_is_whole_steps_of_the_control_period():
-    for step in PHYSICS_TIMESTEPS:
+    for step in PHYSICS_TIMESTEPS + REST_TIMESTEPS:
         assert math.isclose(round(CONTROL_DT / step) * step, CONTROL_DT, rel_tol=1e-12)
+
+
+def test_the_rest_step_is_whole_steps_and_needs_sleep():
+    def physics(text: str) -> PhysicsConfig:
+        return parse_config(TWO + "[physics]\n" + text).physics
+
+    assert physics("") == PhysicsConfig(0.002, True, 0.004)
+    assert physics("timestep = 0.004\nrest_timestep = 0.008").rest_timestep == 0.008
+    # without sleep nothing rests: one step throughout
+    assert physics("sleep = false").rest_timestep == 0.002
+    assert physics("timestep = 0.004\nsleep = false").rest_timestep == 0.004
+    for text, said in (("rest_timestep = 0.003", "rest_timestep must be one of"),
+                       ("timestep = 0.004\nrest_timestep = 0.002", "whole number of timesteps"),
+                       ("sleep = false\nrest_timestep = 0.004", "needs sleep = true")):
+        with pytest.raises(ConfigError, match=said):
+            physics(text)
+
+
+def _steps_of(runner: TrialRunner, spec) -> tuple[int, dict]:
+    scene, _, _ = runner.scene(spec.manipulator, spec.object)
+    timer = scene.data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+    row = runner.run(spec).row()
+    return timer.number, row
+
+
+def test_the_arm_takes_the_rest_step_while_the_object_sleeps():
+    spec = trial_specs(parse_config(TWO))[0]  # the tap from the left
+    steps = {}
+    rows = {}
+    for rest in (0.002, 0.004):
+        runner = TrialRunner(physics=PhysicsConfig(rest_timestep=rest))
+        steps[rest], rows[rest] = _steps_of(runner, spec)
+        # the scene is left at its own step for whatever comes next
+        assert runner.scene(spec.manipulator, spec.object)[0].model.opt.timestep == 0.002
+    # the same simulated time (the tap's 4.9 s) in fewer steps: the object sleeps for most
+    # of the approach and the pause, about 2.3 s of it
+    assert rows[0.002]["sim_time"] == pytest.approx(rows[0.004]["sim_time"], abs=0.05)
+    assert steps[0.004] < steps[0.002] - 400
+    # the same tap: the block 5-10 cm to the right both times, within a centimetre
+    assert 0.05 < rows[0.004]["dy"] < 0.10
+    assert abs(rows[0.004]["dy"] - rows[0.002]["dy"]) < 0.01
+    assert abs(rows[0.004]["dx"] - rows[0.002]["dx"]) < 0.01
 
 
 def test_a_scene_integrates_with_the_step_it_is_given():

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import fields
 from pathlib import Path
 
 from ..core.errors import ConfigError
@@ -19,15 +18,29 @@ from .bounds import (
     IMAGE_PX,
     MAX_BINS,
     MAX_PARENT_CONFIGS,
-    MAX_SEED,
     MAX_TRIALS,
     MAX_VIEWS,
     SCALE_LIMITS,
     TABLE_LIMITS,
 )
+from .checks import (
+    _fraction,
+    _int,
+    _is_number,
+    _keys,
+    _names,
+    _number,
+    _range,
+    _section,
+    _seed,
+    _shown,
+    _step_of,
+    _table,
+)
 from .settings import (
     HEAD_KINDS,
     PHYSICS_TIMESTEPS,
+    REST_TIMESTEPS,
     CampaignConfig,
     ExperimentConfig,
     LearningConfig,
@@ -42,83 +55,6 @@ _SECTIONS = {"experiment", "imagination", "campaign", "noise", "learning", "tool
 #: [noise] keys in degrees, and keys that are a (hand, tool) pair in metres
 _DEGREE_KEYS = {"finger_sd", "grasp_yaw_sd", "grasp_tilt_sd", "grasp_roll_sd"}
 _PAIR_KEYS = {"vision_sd", "vision_lateral_sd", "tracking_sd", "speed_sd"}
-
-
-def _keys(where: str, table: dict, allowed: set[str]) -> None:
-    unknown = sorted(set(table) - allowed)
-    if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
-
-
-def _kind(value) -> str:
-    """How a message names the TOML type of ``value``."""
-    if isinstance(value, bool):
-        return "a boolean"
-    if isinstance(value, int):
-        return "an integer"
-    if isinstance(value, float):
-        return "a float"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, list):
-        return "an array"
-    return f"a {type(value).__name__}"  # dates and times
-
-
-def _shown(value) -> str:
-    """``value`` as a message shows it: TOML's booleans as TOML writes them."""
-    if isinstance(value, bool):
-        return f"{str(value).lower()} (a boolean)"
-    return repr(value)
-
-
-def _table(source: str, name: str, table, allowed: set[str]) -> str:
-    """Check that config section [name] is a table whose keys are among ``allowed``;
-    returns how messages name it."""
-    where = f"{source} [{name}]"
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table (a TOML section), got {_kind(table)}")
-    _keys(where, table, allowed)
-    return where
-
-
-def _section(source: str, name: str, table, settings: type) -> str:
-    """:func:`_table` with the fields of the dataclass ``settings`` as its keys."""
-    return _table(source, name, table, {f.name for f in fields(settings)})
-
-
-def _int(where: str, value, minimum: int, maximum: int, why: str) -> int:
-    """An integer within [minimum, maximum]; ``why`` says what bounds the maximum."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{where} must be an integer, got {_shown(value)}")
-    if value < minimum:
-        raise ConfigError(f"{where} must be at least {minimum}, got {value}")
-    if value > maximum:
-        raise ConfigError(f"{where} must be at most {maximum:,} ({why}), got {value:,}")
-    return value
-
-
-def _seed(where: str, value) -> int:
-    return _int(where, value, 0, MAX_SEED, "a 64-bit integer")
-
-
-def _names(where: str, value, check) -> tuple[str, ...]:
-    if not isinstance(value, list) or not value or not all(isinstance(v, str) for v in value):
-        raise ConfigError(f"{where} must be a non-empty list of names")
-    for v in value:
-        check(v)
-    if len(set(value)) != len(value):
-        raise ConfigError(f"{where} lists a name twice")
-    return tuple(value)
-
-
-def _range(where: str, value) -> tuple[float, ...]:
-    """A list of finite numbers (TOML's ``nan`` and ``inf`` are refused)."""
-    if not isinstance(value, list) or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
-        raise ConfigError(f"{where} must be a list of numbers, got {value!r}")
-    if not all(math.isfinite(v) for v in value):
-        raise ConfigError(f"{where} must be finite numbers, got {value!r}")
-    return tuple(float(v) for v in value)
 
 
 def parse_config(text: str, source: str = "<config>") -> ExperimentConfig:
@@ -180,20 +116,23 @@ def config_from_table(raw: dict, source: str = "<config>") -> ExperimentConfig:
 
 
 def parse_physics(table, source: str = "<config>") -> PhysicsConfig:
-    """Validate a ``[physics]`` table: the integration step, one of PHYSICS_TIMESTEPS, and
-    whether resting objects sleep (a boolean)."""
-    where = _table(source, "physics", table, {"timestep", "sleep"})
-    step = table.get("timestep", PhysicsConfig.timestep)
-    chosen = next((t for t in PHYSICS_TIMESTEPS
-                   if _is_number(step) and math.isclose(step, t, rel_tol=1e-9)), None)
-    if chosen is None:
-        shown = ", ".join(f"{t:g}" for t in PHYSICS_TIMESTEPS)
-        raise ConfigError(f"{where} timestep must be one of {shown} s (a whole number of steps "
-                          f"in the 40 ms control period, each measured), got {_shown(step)}")
+    """Validate a ``[physics]`` table (settings.PhysicsConfig says what each key is)."""
+    where = _table(source, "physics", table, {"timestep", "sleep", "rest_timestep"})
+    step = _step_of(where, "timestep", table.get("timestep", PhysicsConfig.timestep),
+                    PHYSICS_TIMESTEPS, " (a whole number of steps in the 40 ms control period, "
+                    "each measured)")
     sleep = table.get("sleep", PhysicsConfig.sleep)
     if not isinstance(sleep, bool):
         raise ConfigError(f"{where} sleep must be true or false, got {_shown(sleep)}")
-    return PhysicsConfig(timestep=chosen, sleep=sleep)
+    # unsaid: the default's rest step, never finer than the step; without sleep, the step
+    default = max(PhysicsConfig.rest_timestep, step) if sleep else step
+    rest = _step_of(where, "rest_timestep", table.get("rest_timestep", default), REST_TIMESTEPS)
+    if rest < step or not math.isclose(rest / step, round(rest / step), rel_tol=1e-9):
+        raise ConfigError(f"{where} rest_timestep must be a whole number of timesteps ({step:g} s)")
+    if not sleep and rest != step:
+        raise ConfigError(f"{where} rest_timestep is the step while the object sleeps: it needs "
+                          "sleep = true")
+    return PhysicsConfig(timestep=step, sleep=sleep, rest_timestep=rest)
 
 
 def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:
@@ -217,17 +156,6 @@ def _imagination(source: str, img) -> tuple[int | str, tuple[int, int]]:
     if not (lo <= w <= hi and lo <= h <= hi):
         raise ConfigError(f"{where} size must be within {lo}..{hi} px each way, got {size_text!r}")
     return views, (w, h)
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
-def _fraction(where: str, value) -> float:
-    """A number in [0, 1)."""
-    if not _is_number(value) or not 0 <= value < 1:  # NaN fails the comparison
-        raise ConfigError(f"{where} must be a number in [0, 1), got {_shown(value)}")
-    return float(value)
 
 
 def parse_noise(table, source: str = "<config>") -> NoiseConfig:
@@ -334,16 +262,6 @@ def parse_tool_family(table: dict, source: str = "<config>") -> ToolFamilyConfig
                               f"{list(vals)}")
         kwargs[key] = vals
     return ToolFamilyConfig(**kwargs)
-
-
-def _number(where: str, value, lo: float, hi: float, closed_hi: bool = False,
-            unit: str = "") -> float:
-    """A finite number in [lo, hi) (or [lo, hi]), of ``unit`` (" m", say)."""
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or not (lo <= value and (value <= hi if closed_hi else value < hi)):
-        raise ConfigError(f"{where} must be a number in [{lo:g}, {hi:g}{']' if closed_hi else ')'}"
-                          f"{unit}, got {_shown(value)}")
-    return float(value)
 
 
 def parse_learning(table: dict, source: str = "<config>") -> LearningConfig:

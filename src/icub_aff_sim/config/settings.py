@@ -1,5 +1,5 @@
-"""The experiment's settings: frozen dataclasses of its campaign, [noise], [learning]
-and [tool_family] (parse.py validates a TOML file into them)."""
+"""The experiment's settings: frozen dataclasses of its campaign, [noise], [learning],
+[tool_family] and [physics] (parse.py validates a TOML file into them)."""
 
 from __future__ import annotations
 
@@ -128,6 +128,9 @@ class ToolFamilyConfig:
 #: The physics steps a config may choose [s]: each a whole number of steps in the 40 ms control
 #: period, and each measured against the default on the paper config (docs/physics-cost.md).
 PHYSICS_TIMESTEPS = (0.001, 0.002, 0.004)
+#: The steps a config may choose while the object sleeps [s]: whole numbers of steps in the
+#: control period too, and each a whole number of the config's timestep.
+REST_TIMESTEPS = (0.001, 0.002, 0.004, 0.008)
 
 
 @dataclass(frozen=True)
@@ -135,11 +138,15 @@ class PhysicsConfig:
     """How the trials are integrated. The default, 2 ms, is what every calibration was
     made at; 4 ms runs the paper campaign in 0.68 of the time and moves its marginal
     cells (docs/physics-cost.md); 1 ms is the finer reference. A resting object sleeps
-    unless ``sleep`` is false (0.93 of the time, the same cells)."""
+    unless ``sleep`` is false, and while it sleeps the arm alone is stepped at
+    ``rest_timestep``: the paper campaign in 0.85 of the time of 2 ms throughout."""
 
     timestep: float = 0.002  # [s], one of PHYSICS_TIMESTEPS
     #: an object at rest sleeps (MuJoCo's sleeping islands) until something touches it
     sleep: bool = True
+    #: the step while the object sleeps [s], one of REST_TIMESTEPS: nothing touches it
+    #: then, and the arm alone moves (equal to timestep: one step throughout)
+    rest_timestep: float = 0.004
 
     def changed(self) -> dict:
         """The settings that differ from the defaults: what a config's digest and its
@@ -213,5 +220,5 @@ def campaign_size(campaign: CampaignConfig, family: ToolFamilyConfig | None) -> 
     return per_rep * (listed + generated)
 
 
-__all__ = ["HEAD_KINDS", "PHYSICS_TIMESTEPS", "CampaignConfig", "ExperimentConfig",
+__all__ = ["HEAD_KINDS", "PHYSICS_TIMESTEPS", "REST_TIMESTEPS", "CampaignConfig", "ExperimentConfig",
            "LearningConfig", "NoiseConfig", "PhysicsConfig", "ToolFamilyConfig", "campaign_size"]

@@ -61,9 +61,18 @@ class TrackingError:
 class CartesianController:
     """mink IK on the scene's own model; joint targets go to the position actuators."""
 
-    def __init__(self, scene: Scene, rotation: np.ndarray | None = None, posture_cost: float = 1e-2):
+    def __init__(self, scene: Scene, rotation: np.ndarray | None = None, posture_cost: float = 1e-2,
+                 rest_timestep: float | None = None):
         self.scene = scene
         m = scene.model
+        #: the physics step [s] (the scene's), and the longer one taken while the object
+        #: sleeps (``rest_timestep``, a whole number of steps; None: the scene's throughout)
+        self.timestep = float(m.opt.timestep)
+        self._rest_ratio = 1
+        self._object_tree = -1
+        if rest_timestep is not None and scene.object is not None:
+            self._rest_ratio = max(1, round(rest_timestep / self.timestep))
+            self._object_tree = scene.object_tree()
         self.rotation = HAND_ROTATION if rotation is None else np.asarray(rotation)
         self.configuration = mink.Configuration(m)
         self.frame_task = mink.FrameTask(
@@ -128,15 +137,35 @@ class CartesianController:
         ctrl = d.ctrl  # one view for the whole period (MjData makes a new one per access)
         start = ctrl[self._act].copy()
         delta = self.configuration.q[self._qadr] - start
-        n = max(1, round(duration / m.opt.timestep))
+        n = max(1, round(duration / self.timestep))
         act = self._act_index
         step = mujoco.mj_step
         # the period's targets at once: start + delta * (k / n), k = 1 .. n (the same
         # correctly rounded division and products as one step at a time)
         ramp = start + delta * (np.arange(1, n + 1) / n)[:, None]
-        for row in ramp:
-            ctrl[act] = row
-            step(m, d)
+        r = self._rest_ratio
+        if r == 1:
+            for row in ramp:
+                ctrl[act] = row
+                step(m, d)
+            return
+        # While the object sleeps nothing touches it and only the arm moves: r steps are
+        # taken as one, toward the target at its end. The step that wakes it (a touch) is
+        # the last long one; from then on the short step, until it sleeps again.
+        asleep, tree, short, long = d.tree_asleep, self._object_tree, self.timestep, self.timestep * r
+        k = 0
+        try:
+            while k < n:
+                if asleep[tree] >= 0 and k + r <= n:
+                    m.opt.timestep = long
+                    k += r
+                else:
+                    m.opt.timestep = short
+                    k += 1
+                ctrl[act] = ramp[k - 1]
+                step(m, d)
+        finally:
+            m.opt.timestep = short
 
     def _track(self, targets, rotation: np.ndarray | None, on_step) -> None:
         """One IK solve and one control period of physics per target position [m]."""

@@ -65,9 +65,9 @@ TABLE_CLOTH_FRICTION = (0.5, 0.005, 0.002)
 
 #: How slowly a resting object must move to fall asleep (``build_scene(sleep=True)``): MuJoCo's
 #: default, each dof's speed weighted by its length scale below 1 mm/s for 10 steps in a row.
-#: A hand or a tool that then touches it wakes it in the same step; an object asleep does not
-#: creep on the table's soft contact, which an object awake does by well under a millimetre
-#: over a trial.
+#: A hand or a tool that then touches it wakes it in the same step. Awake, a settled pear,
+#: ylego, lemon or wball moves less than a micrometre in 5 s on the cloth: sleep freezes
+#: nothing that would have moved.
 SLEEP_TOLERANCE = 1e-3
 
 ROBOT = "icub/"  # prefix PyMJCF gives the robot's names
