@@ -72,8 +72,11 @@ def _run_one(spec: TrialSpec) -> dict:
     return row
 
 
-#: Trials of one scene handed to a local worker at once.
-SCENE_BATCH = 20
+#: Trials of one scene handed to a local worker at once: the paper design's 40 trials of a
+#: scene (4 actions x 10) go to one worker, which builds the scene once (0.3 s of PyMJCF and
+#: MuJoCo's compiler). With 20, each worker built most scenes, and the paper campaign on 2
+#: workers took 8 % longer (docs/physics-cost.md).
+SCENE_BATCH = 40
 
 
 def scene_batches(specs: list[TrialSpec], size: int = SCENE_BATCH) -> list[list[TrialSpec]]:
@@ -94,7 +97,7 @@ def balanced_batches(specs: list[TrialSpec], workers: int) -> list[list[TrialSpe
     """scene_batches() with the last ``2 x workers`` of them split into TAIL_BATCH trials:
     most scenes stay on one worker (each worker builds a scene once, 0.5 s or more), and
     the campaign's tail is shared (with whole scene batches to the end, the worker still
-    on the final one would leave the others idle for up to 20 trials)."""
+    on the final one would leave the others idle for up to SCENE_BATCH trials)."""
     batches = scene_batches(specs)
     cut = max(0, len(batches) - 2 * workers)
     tail = [b[i : i + TAIL_BATCH] for b in batches[cut:] for i in range(0, len(b), TAIL_BATCH)]
