@@ -127,3 +127,36 @@ def test_a_campaign_runs_its_configs_step_in_every_worker(tmp_path):
         # the push away from the robot, by more than a moving cell's 2.5 cm
         axis, sign = ("dy", 1) if spec.action == "tapFromLeft" else ("dx", -1)
         assert sign * row[axis] > 0.025 and sign * two_ms[axis] > 0.025
+
+
+def test_every_contact_with_the_object_is_stepped_at_the_short_step(monkeypatch):
+    """A long step that wakes the object (a touch) is undone and taken again in short steps:
+    of the steps a trial keeps, none that ends with the hand on the object is long."""
+    spec = trial_specs(parse_config(TWO))[1]  # the push: the fingers land on the block
+    runner = TrialRunner()
+    scene, _, nominal = runner.scene(spec.manipulator, spec.object)
+    m, d = scene.model, scene.data
+    hand, block = nominal["toucher_geoms"], nominal["object_geoms"]
+    kept: list[tuple[float, bool]] = []
+    undone = [0]
+    step, put = mujoco.mj_step, mujoco.mj_setState
+
+    def recording_step(model, data):
+        step(model, data)
+        pairs = data.contact.geom[: data.ncon]
+        touching = any((a in hand and b in block) or (a in block and b in hand) for a, b in pairs)
+        kept.append((model.opt.timestep, touching))
+
+    def recording_put(model, data, state, spec):
+        put(model, data, state, spec)
+        kept.pop()  # the long step it undoes
+        undone[0] += 1
+
+    monkeypatch.setattr(mujoco, "mj_step", recording_step)
+    monkeypatch.setattr(mujoco, "mj_setState", recording_put)
+    row = runner.run(spec).row()
+    assert row["status"] == "ok" and row["dx"] < -0.025  # pushed away, a moving cell
+    touches = [dt for dt, touching in kept if touching]
+    assert touches and all(dt == m.opt.timestep == 0.002 for dt in touches)
+    assert undone[0] >= 1 and any(dt == 0.004 for dt, _ in kept)
+    assert d.time == pytest.approx(sum(dt for dt, _ in kept))

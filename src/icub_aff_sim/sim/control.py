@@ -28,6 +28,10 @@ from .scene import ROBOT, Scene
 CONTROLLED_JOINTS: tuple[str, ...] = TORSO_JOINTS + ARM_JOINTS
 #: Largest reference joint speed [rad/s] (the iCub arm moves well below this).
 MAX_JOINT_SPEED = 2.0
+#: What a long step undone restores (controller._step_physics): everything the next step
+#: integrates from (MuJoCo's state for integration: time, positions, velocities, controls,
+#: the solver's warm start).
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 #: Control period [s]: one IK solve per period (25 Hz); the joint targets are
 #: interpolated linearly over the physics steps in between, so the servos see a smooth
 #: reference (a real robot's controller interpolates likewise).
@@ -73,6 +77,8 @@ class CartesianController:
         if rest_timestep is not None and scene.object is not None:
             self._rest_ratio = max(1, round(rest_timestep / self.timestep))
             self._object_tree = scene.object_tree()
+            # the state before a long step, to take it again in short ones if it wakes the object
+            self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self.rotation = HAND_ROTATION if rotation is None else np.asarray(rotation)
         self.configuration = mink.Configuration(m)
         self.frame_task = mink.FrameTask(
@@ -150,20 +156,27 @@ class CartesianController:
                 step(m, d)
             return
         # While the object sleeps nothing touches it and only the arm moves: r steps are
-        # taken as one, toward the target at its end. The step that wakes it (a touch) is
-        # the last long one; from then on the short step, until it sleeps again.
+        # taken as one, toward the target at its end. A long step that wakes it (a touch) is
+        # undone and taken again in short steps, so that every contact with the object is
+        # integrated at the short step; it then stays short until the object sleeps again.
         asleep, tree, short, long = d.tree_asleep, self._object_tree, self.timestep, self.timestep * r
+        state, get, put = self._state, mujoco.mj_getState, mujoco.mj_setState
         k = 0
         try:
             while k < n:
                 if asleep[tree] >= 0 and k + r <= n:
+                    get(m, d, state, _STATE)
                     m.opt.timestep = long
-                    k += r
-                else:
-                    m.opt.timestep = short
-                    k += 1
-                ctrl[act] = ramp[k - 1]
+                    ctrl[act] = ramp[k + r - 1]
+                    step(m, d)
+                    if asleep[tree] >= 0:
+                        k += r
+                        continue
+                    put(m, d, state, _STATE)  # woken: from before the touch, at the short step
+                m.opt.timestep = short
+                ctrl[act] = ramp[k]
                 step(m, d)
+                k += 1
         finally:
             m.opt.timestep = short
 
