@@ -128,7 +128,8 @@ def parse_physics(table, source: str = "<config>") -> PhysicsConfig:
     default = max(PhysicsConfig.rest_timestep, step) if sleep else step
     rest = _step_of(where, "rest_timestep", table.get("rest_timestep", default), REST_TIMESTEPS)
     if rest < step or not math.isclose(rest / step, round(rest / step), rel_tol=1e-9):
-        raise ConfigError(f"{where} rest_timestep must be a whole number of timesteps ({step:g} s)")
+        raise ConfigError(f"{where} rest_timestep must be a whole number of timesteps ({step:g} s), "
+                          f"got {rest:g}")
     if not sleep and rest != step:
         raise ConfigError(f"{where} rest_timestep is the step while the object sleeps: it needs "
                           "sleep = true")
