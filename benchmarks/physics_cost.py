@@ -3,10 +3,11 @@ side by side, and MuJoCo's own per-step timers of a trial scene in both.
 
 Run: ``python benchmarks/physics_cost.py [--old b677d59] [--pairs 1] [--workers 2]
 [--limit N] [--timestep 0.004] [--physics 'rest_timestep = 0.008']``. The old commit is
-exported with ``git archive`` into a temporary directory (the repository's history is enough: a fresh clone works), and every campaign
-is a fresh ``icub-aff-sim collect`` process of its own tree (its own
-PYTHONPATH, its own experiments/paper.toml), old and new alternating pair by pair
-(new first in the odd pairs), so a load that comes and goes weighs on both alike. Each
+exported with ``git archive`` into a temporary directory (the repository's history is
+enough: a fresh clone works), and every campaign is a fresh ``icub-aff-sim collect``
+process of its own tree (its own PYTHONPATH, its own experiments/paper.toml), old and new
+alternating pair by pair (new first in the odd pairs), so a load that comes and goes weighs
+on both alike. Each
 campaign's wall time and CPU time (the command's and its workers'), the ratios new / old and the
 load average (``os.getloadavg``) are printed; the machine's cores may be shared, and only ratios
 measured side by side count (under others' load the CPU time says more than the wall time).

@@ -81,7 +81,7 @@ def _names(where: str, value, check) -> tuple[str, ...]:
 
 def _range(where: str, value) -> tuple[float, ...]:
     """A list of finite numbers (TOML's ``nan`` and ``inf`` are refused)."""
-    if not isinstance(value, list) or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+    if not isinstance(value, list) or not all(_is_number(v) for v in value):
         raise ConfigError(f"{where} must be a list of numbers, got {value!r}")
     if not all(math.isfinite(v) for v in value):
         raise ConfigError(f"{where} must be finite numbers, got {value!r}")
@@ -102,8 +102,8 @@ def _fraction(where: str, value) -> float:
 def _number(where: str, value, lo: float, hi: float, closed_hi: bool = False,
             unit: str = "") -> float:
     """A finite number in [lo, hi) (or [lo, hi]), of ``unit`` (" m", say)."""
-    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or not (lo <= value and (value <= hi if closed_hi else value < hi)):
+    if not (_is_number(value) and math.isfinite(value)
+            and lo <= value and (value <= hi if closed_hi else value < hi)):
         raise ConfigError(f"{where} must be a number in [{lo:g}, {hi:g}{']' if closed_hi else ')'}"
                           f"{unit}, got {_shown(value)}")
     return float(value)

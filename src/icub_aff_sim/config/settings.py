@@ -220,5 +220,5 @@ def campaign_size(campaign: CampaignConfig, family: ToolFamilyConfig | None) -> 
     return per_rep * (listed + generated)
 
 
-__all__ = ["HEAD_KINDS", "PHYSICS_TIMESTEPS", "REST_TIMESTEPS", "CampaignConfig", "ExperimentConfig",
-           "LearningConfig", "NoiseConfig", "PhysicsConfig", "ToolFamilyConfig", "campaign_size"]
+__all__ = ["HEAD_KINDS", "PHYSICS_TIMESTEPS", "REST_TIMESTEPS", "CampaignConfig",
+           "ExperimentConfig", "LearningConfig", "NoiseConfig", "PhysicsConfig", "ToolFamilyConfig", "campaign_size"]

@@ -76,6 +76,7 @@ class CartesianController:
         self._object_tree = -1
         if rest_timestep is not None and scene.object is not None:
             self._rest_ratio = max(1, round(rest_timestep / self.timestep))
+        if self._rest_ratio > 1:
             self._object_tree = scene.object_tree()
             # the state before a long step, to take it again in short ones if it wakes the object
             self._state = np.empty(mujoco.mj_stateSize(m, _STATE))

@@ -107,9 +107,9 @@ class TrialRunner:
                                 grasp_compliance=self.noise.grasp_compliance if is_tool else 0.0,
                                 timestep=self.physics.timestep, sleep=self.physics.sleep)
             rot = tool_rotation() if is_tool else HAND_ROTATION
-            rest = self.physics.rest_timestep
+            # without sleep the object is never asleep: one step throughout
             ctl = CartesianController(scene, rotation=rot, rest_timestep=(
-                rest if self.physics.sleep and rest != self.physics.timestep else None))
+                self.physics.rest_timestep if self.physics.sleep else None))
             m = scene.model
             body = int(m.geom_bodyid[scene.object_geoms[0]])  # the object's own body
             nominal = {
