@@ -18,7 +18,7 @@ from icub_aff_sim.sim.noise import (
     draw_noise,
     grasp_rotation,
     place_tool,
-    tool_geom_pose,
+    tool_pose,
     trial_plan,
 )
 from icub_aff_sim.sim.scene import build_scene
@@ -129,25 +129,55 @@ def test_finger_noise_moves_the_fingers_only():
     assert np.degrees(np.abs(fingers_b - fingers_a)).max() > 1.0
 
 
+def _tool_and_site(scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World positions of the tool's geoms, and the effector site's pose, at qpos0."""
+    m = scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    site = d.site(scene.effector_site)
+    return d.geom_xpos[scene.tool_geoms].copy(), site.xpos.copy(), site.xmat.copy()
+
+
 def test_grasp_moves_the_tool_not_the_controllers_belief():
     s = spec("rake", "ylego", "draw", seed=8)
     runner = TrialRunner()
     quiet = draw_noise(s, QUIET)
     loose = draw_noise(s, dataclasses.replace(QUIET, grasp_slide_sd=0.02, grasp_yaw_sd=10.0))
     assert trial_plan(s, loose) == trial_plan(s, quiet)  # the robot plans with the nominal tool
-    scene, _, nominal = runner.scene("rake", "ylego")
-    geoms = nominal["tool_geom_pose"]["geoms"]
-    site = scene.model.site(scene.effector_site).id
-    site_pos = scene.model.site_pos[site].copy()
+    scene, _, _ = runner.scene("rake", "ylego")
     a = runner.execute(s, quiet)
-    pos_a = scene.model.geom_pos[geoms].copy()
+    geoms_a, site_a, rot_a = _tool_and_site(scene)
     b = runner.execute(s, loose)
-    pos_b = scene.model.geom_pos[geoms].copy()
+    geoms_b, site_b, rot_b = _tool_and_site(scene)
     assert a.init == b.init
-    assert np.abs(pos_b - pos_a).max() > 0.005
-    assert (scene.model.site_pos[site] == site_pos).all()
+    assert np.abs(geoms_b - geoms_a).max() > 0.005
+    assert site_b == pytest.approx(site_a, abs=1e-12)
+    assert rot_b == pytest.approx(rot_a, abs=1e-12)
     runner.execute(s, quiet)  # the nominal grasp comes back exactly
-    assert (scene.model.geom_pos[geoms] == pos_a).all()
+    geoms_c, site_c, _ = _tool_and_site(scene)
+    assert (geoms_c == geoms_a).all() and (site_c == site_a).all()
+
+
+def test_a_tool_slid_and_turned_in_the_hand_strikes_with_its_end():
+    # MuJoCo prunes collisions with boxes kept in each body's frame: a grasp that moved
+    # the geoms inside their body left the stick's last centimetres outside its box, and
+    # a tap struck with them passed through the brick. The tap must give the same trial
+    # as a collision without that pruning, and move the brick.
+    s = spec("stick", "ylego", "tapFromRight", seed=5)
+    runner = TrialRunner()
+    drawn = dataclasses.replace(draw_noise(s, QUIET),
+                                grasp=Grasp(slide=0.045, yaw=np.radians(12.0)))
+    scene, _, _ = runner.scene("stick", "ylego")
+    pruned = runner.execute(s, drawn)
+    m = scene.model
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
+    try:
+        exhaustive = runner.execute(s, drawn)
+    finally:
+        m.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_MIDPHASE)
+    assert pruned.status.value == "ok" and pruned.touched
+    assert pruned.final == pytest.approx(exhaustive.final, abs=1e-6)
+    assert pruned.final[1] - pruned.init[1] < -0.08  # struck from the right: moved 8 cm or more
 
 
 def test_grasp_rotation_axes():
@@ -167,7 +197,7 @@ def test_a_turned_grasp_turns_every_part_of_the_tool(tool):
     # on the end of its shaft
     scene = build_scene(tool, "pear")
     m, d = scene.model, scene.data
-    pose = tool_geom_pose(scene)
+    pose = tool_pose(scene)
 
     def world() -> tuple[np.ndarray, np.ndarray]:
         mujoco.mj_forward(m, d)

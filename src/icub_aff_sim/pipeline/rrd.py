@@ -223,8 +223,8 @@ def _replay_recorded(runner, spec, config, columns: dict, observer: TrialRecordi
     m, d = scene.model, scene.data
     drawn = draw_noise(spec, config.noise, runner.catalog)
     mujoco.mj_resetData(m, d)
-    if nominal["tool_geom_pose"] is not None:
-        place_tool(m, nominal["tool_geom_pose"], drawn.grasp)
+    if nominal["tool_pose"] is not None:
+        place_tool(m, nominal["tool_pose"], drawn.grasp)
     scene.set_posture(arm_deg=ARM_HOME_DEG)
     if drawn.finger_offsets_deg:
         scene.set_joint_targets(finger_targets(scene, drawn.finger_offsets_deg))

@@ -158,12 +158,19 @@ def trial_plan(spec: TrialSpec, drawn: TrialNoise,
     return with_waypoint_errors(plan, drawn.approach_error, drawn.roll_error)
 
 
-def tool_geom_pose(scene: Scene) -> dict:
-    """Every geom of the tool's bodies with its nominal pose in its body's frame."""
+def tool_pose(scene: Scene) -> dict:
+    """The held tool's body, its geoms and its sites, with their nominal poses: the
+    body's in the hand's mount, the sites' in the body."""
     m = scene.model
-    tool_bodies = {int(m.geom_bodyid[g]) for g in scene.tool_geoms}
-    geoms = np.array([g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in tool_bodies], dtype=int)
-    return {"geoms": geoms, "pos": m.geom_pos[geoms].copy(), "quat": m.geom_quat[geoms].copy()}
+    bodies = {int(m.geom_bodyid[g]) for g in scene.tool_geoms}
+    if len(bodies) != 1:
+        raise ValueError(f"a held tool is one body; {scene.manipulator!r} has {len(bodies)}")
+    body = bodies.pop()
+    geoms = np.flatnonzero(m.geom_bodyid == body)
+    sites = np.flatnonzero(m.site_bodyid == body)
+    return {"body": body, "geoms": geoms, "sites": sites,
+            "body_pos": m.body_pos[body].copy(), "body_quat": m.body_quat[body].copy(),
+            "site_pos": m.site_pos[sites].copy(), "site_quat": m.site_quat[sites].copy()}
 
 
 def grasp_rotation(grasp: Grasp) -> np.ndarray:
@@ -177,30 +184,42 @@ def grasp_rotation(grasp: Grasp) -> np.ndarray:
 
 
 def place_tool(m: mujoco.MjModel, pose: dict, grasp: Grasp) -> None:
-    """Move the tool's geoms (``pose``: :func:`tool_geom_pose`) to ``grasp`` about the
-    grasp point (the tool frame's origin).
+    """Put the tool (``pose``: :func:`tool_pose`) in the hand as ``grasp`` holds it, about
+    the grasp point (the tool frame's origin).
 
-    Only the geoms move: the effector site stays, as the robot's belief of where its tool's
-    working point is.
+    The tool's body moves, so its geoms, its mass and the boxes MuJoCo's collision
+    pruning keeps in the body's frame move with it. Moving the geoms inside a body that
+    stays put would leave those boxes where the geoms were compiled, and the parts
+    outside them (the stick's end, the rake's bar, the hook's tip: the working points,
+    slid 4 cm out on average) would pass through objects untouched. The sites move back
+    by the inverse: the effector stays where the robot believes its tool's working point
+    is.
     """
-    geoms = pose["geoms"]
-    # MuJoCo's kinematics gives a geom compiled in its body's frame or orientation the
-    # body's own (geom_sameframe) and then ignores geom_quat: such a geom (the stick, the
-    # rake, the hook's shaft) would move with the grasp but never turn
-    m.geom_sameframe[geoms] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
+    body, sites = pose["body"], pose["sites"]
+    # MuJoCo gives a site compiled in its body's orientation the body's own and then
+    # ignores site_quat, which here must turn it back against the grasp
+    m.site_sameframe[sites] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
+    m.body_pos[body] = pose["body_pos"]
+    m.body_quat[body] = pose["body_quat"]
+    m.site_pos[sites] = pose["site_pos"]
+    m.site_quat[sites] = pose["site_quat"]
     if grasp.is_nominal:
-        m.geom_pos[geoms] = pose["pos"]
-        m.geom_quat[geoms] = pose["quat"]
         return
+    if not (np.all(pose["body_pos"] == 0.0) and np.all(pose["body_quat"] == (1.0, 0.0, 0.0, 0.0))):
+        raise ValueError("a tool's body must sit at its mount's frame for the grasp to turn it")
     r = grasp_rotation(grasp)
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, r.ravel())
     shift = np.array([0.0, 0.0, -grasp.slide])
-    for k, g in enumerate(geoms):
-        m.geom_pos[g] = r @ pose["pos"][k] + shift
+    m.body_pos[body] = shift
+    m.body_quat[body] = q
+    q_inv = np.zeros(4)
+    mujoco.mju_negQuat(q_inv, q)
+    for k, s in enumerate(sites):
+        m.site_pos[s] = r.T @ (pose["site_pos"][k] - shift)
         out = np.zeros(4)
-        mujoco.mju_mulQuat(out, q, pose["quat"][k])
-        m.geom_quat[g] = out
+        mujoco.mju_mulQuat(out, q_inv, pose["site_quat"][k])
+        m.site_quat[s] = out
 
 
 def finger_targets(scene: Scene, offsets_deg: tuple[tuple[str, float], ...]) -> dict[str, float]:

@@ -28,7 +28,7 @@ from ..models.postures import ARM_HOME_DEG
 from ..storage.schema import TrialStatus
 from .control import CONTROL_DT, CartesianController
 from .frames import HAND_ROTATION, tool_rotation
-from .noise import TrialNoise, draw_noise, finger_targets, place_tool, tool_geom_pose, trial_plan
+from .noise import TrialNoise, draw_noise, finger_targets, place_tool, tool_pose, trial_plan
 from .reach import check_reach, reachable_extension
 from .scene import TABLE_X, TABLE_Y, TABLE_Z, Scene, build_scene
 from .spec import TrialResult, TrialSpec
@@ -120,8 +120,8 @@ class TrialRunner:
                 # geoms whose contact with the object counts as a touch
                 "toucher_geoms": set(scene.toucher_geoms()),
                 "object_geoms": set(scene.object_geoms.tolist()),
-                # every geom of the held tool, with its nominal pose in the tool's frame
-                "tool_geom_pose": tool_geom_pose(scene) if is_tool else None,
+                # the held tool's body, geoms and sites, with their nominal poses
+                "tool_pose": tool_pose(scene) if is_tool else None,
             }
             self._scenes[key] = (scene, ctl, nominal)
         return self._scenes[key]
@@ -171,8 +171,8 @@ class TrialRunner:
                                                * np.array([drawn.friction_scale, 1.0, 1.0]))
         m.body_mass[nominal["body"]] = nominal["mass"] * drawn.mass_scale
         m.body_inertia[nominal["body"]] = nominal["inertia"] * drawn.mass_scale
-        if nominal["tool_geom_pose"] is not None:
-            place_tool(m, nominal["tool_geom_pose"], drawn.grasp)
+        if nominal["tool_pose"] is not None:
+            place_tool(m, nominal["tool_pose"], drawn.grasp)
         scene.set_posture(arm_deg=ARM_HOME_DEG)
         if drawn.finger_offsets_deg:
             scene.set_joint_targets(finger_targets(scene, drawn.finger_offsets_deg))
