@@ -288,7 +288,8 @@ def test_a_compliant_grasp_adds_springs_at_the_grasp_and_changes_no_draw():
 
 def test_where_the_tool_acts_slide_mean_and_roll_extra():
     """grasp_slide_mean shifts every tool trial's slide by itself; tool_roll_extra carries
-    a tool's tap and push roll further along its way, not the draw's, not a hand's."""
+    a tool's tap and push roll further along its way at its speed, not the draw's, not a
+    hand's."""
     base = dataclasses.replace(QUIET, grasp_slide_sd=0.02)
     moved = dataclasses.replace(base, grasp_slide_mean=0.04)
     s = spec("stick", "pear", "push", seed=5)
@@ -304,6 +305,8 @@ def test_where_the_tool_acts_slide_mean_and_roll_extra():
         assert step[axis] == pytest.approx(sign * 0.06, abs=1e-9)
         assert abs(np.delete(step, axis)).max() < 1e-9
         assert a.segments[:-1] == b.segments[:-1]  # the approach is the same
+        # at the roll's own speed: the 12 cm roll and its 6 cm carry-through take 1.5 times as long
+        assert b.segments[-1].duration == pytest.approx(1.5 * a.segments[-1].duration, rel=1e-12)
     for man, action in [("rake", "draw"), ("bent", "tapFromRight")]:
         t = spec(man, "ylego", action, seed=3)
         assert trial_plan(t, draw_noise(t, QUIET)) == trial_plan(t, draw_noise(t, extra))

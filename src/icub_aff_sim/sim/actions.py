@@ -141,8 +141,8 @@ def plan_action(
     Args:
         offset: noise added to the approach and roll points [m] (the real robot is noisy).
         time_scale: multiplies the roll's trajectory time (timing jitter).
-        roll_extra: a tap's or push's roll ends this much further along its way [m]
-            (a held tool's carry-through, NoiseConfig.tool_roll_extra).
+        roll_extra: a tap's or push's roll ends this much further along its way [m], at
+            the same speed (a held tool's carry-through, NoiseConfig.tool_roll_extra).
         catalog: the run's manipulators (default: the built-in ones).
     Raises:
         UnsafeActionError: the final approach point breaks the safety limits.
@@ -186,8 +186,13 @@ def plan_action(
     ]
     if roll_velocity is None:
         if roll_extra:
+            # the carry-through runs at the roll's own speed: the robot commanded 12 cm in
+            # 0.7 s (0.32 m/s at the peak), and a longer roll in the same time struck balls
+            # half as fast again, which rolled off the table
             way = roll_end - approach
-            roll_end = roll_end + way / np.linalg.norm(way) * roll_extra
+            length = float(np.linalg.norm(way))
+            roll_end = roll_end + way / length * roll_extra
+            roll_time = roll_time * (length + roll_extra) / length
         segments.append(Segment("move", roll_time * time_scale, target=tuple(roll_end), contact=True))
     else:
         segments.append(
