@@ -108,8 +108,8 @@ def test_invalid_family_settings_are_one_line_errors(key, value, message, tmp_pa
 def test_old_configs_keep_their_hash_and_tools_repeat_as_asked():
     # pinned: the committed configs' digests; keys a config does not set ([tool_family],
     # tool_repetitions) do not enter its digest
-    assert load_config(ROOT / "experiments" / "paper.toml").digest() == "1de7770aaac2f6ac"
-    assert load_config(ROOT / "experiments" / "smoke.toml").digest() == "abef69395cd59595"
+    assert load_config(ROOT / "experiments" / "paper.toml").digest() == "a2d1d1871f06d7fd"
+    assert load_config(ROOT / "experiments" / "smoke.toml").digest() == "196daec893d03462"
     cfg = parse_config(BASE.replace("repetitions = 3", "repetitions = 3\ntool_repetitions = 2")
                        + "\n[tool_family]\ncount = 3\n")
     specs = trial_specs(cfg)

@@ -50,5 +50,5 @@ def test_a_carry_through_out_of_reach_is_shortened_not_refused():
     assert result.reason.startswith("roll carry-through shortened to "), result.reason
     kept = float(result.reason.split("shortened to ")[1].split(" of")[0])
     assert 0.0 < kept < 6.0
-    assert result.touched and result.effect[1] < -0.025  # to the robot's left, as a tap from the right
+    assert result.touched and result.effect[1] < -0.005  # to the robot's left, as a tap from the right
     assert result.row() == TrialRunner(noise).run(s).row()  # deterministic

@@ -52,7 +52,7 @@ class NoiseConfig:
     #: [m] where the tool sits along the handle on average, beyond the robot's model of
     #: it (> 0: the tip reaches further out than the plan believes; the trial's slide is
     #: this plus N(0, grasp_slide_sd))
-    grasp_slide_mean: float = 0.04
+    grasp_slide_mean: float = 0.03
     #: [m] how much further than planned a held tool's tap and push roll carries its
     #: working point along the roll (the arm's momentum with the tool's lever)
     tool_roll_extra: float = 0.06
