@@ -191,7 +191,7 @@ def place_tool(m: mujoco.MjModel, pose: dict, grasp: Grasp) -> None:
     pruning keeps in the body's frame move with it. Moving the geoms inside a body that
     stays put would leave those boxes where the geoms were compiled, and the parts
     outside them (the stick's end, the rake's bar, the hook's tip: the working points,
-    slid 4 cm out on average) would pass through objects untouched. The sites move back
+    slid 3 cm out on average) would pass through objects untouched. The sites move back
     by the inverse: the effector stays where the robot believes its tool's working point
     is.
     """
