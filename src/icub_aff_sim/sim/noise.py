@@ -205,14 +205,15 @@ def place_tool(m: mujoco.MjModel, pose: dict, grasp: Grasp) -> None:
     m.site_quat[sites] = pose["site_quat"]
     if grasp.is_nominal:
         return
-    if not (np.all(pose["body_pos"] == 0.0) and np.all(pose["body_quat"] == (1.0, 0.0, 0.0, 0.0))):
-        raise ValueError("a tool's body must sit at its mount's frame for the grasp to turn it")
     r = grasp_rotation(grasp)
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, r.ravel())
     shift = np.array([0.0, 0.0, -grasp.slide])
-    m.body_pos[body] = shift
-    m.body_quat[body] = q
+    # the grasp about the tool frame's origin, after the body's nominal pose in the mount
+    r0 = np.zeros(9)
+    mujoco.mju_quat2Mat(r0, pose["body_quat"])
+    m.body_pos[body] = pose["body_pos"] + r0.reshape(3, 3) @ shift
+    mujoco.mju_mulQuat(m.body_quat[body], pose["body_quat"], q)
     q_inv = np.zeros(4)
     mujoco.mju_negQuat(q_inv, q)
     for k, s in enumerate(sites):
