@@ -2,10 +2,18 @@
 
 Like the iCub's own Cartesian controller, it keeps a kinematic reference configuration
 of torso (3 joints) and arm (7 joints), moves it toward the target with mink (a
-FrameTask on the effector site, a PostureTask toward the home posture, configuration
-and velocity limits, every other DoF frozen), and hands those joint angles to the
+FrameTask on the effector site, a PostureTask toward the home posture, the joints'
+ranges and speeds), and hands those joint angles to the
 position actuators while the physics steps, so contacts and object motion come from
 the simulation, not from the kinematics.
+
+The IK runs on the kinematic chain alone: a model of the bodies from the world to the
+effector's, with their joints, poses and masses copied from the scene's compiled model
+(:class:`ChainModel`). Its effector pose is the scene's bit for bit at the same joint
+angles, and the QP has the chain's 10 joints instead of the scene's 30 degrees of freedom
+with 20 frozen, its joint ranges and speeds one box (:class:`JointBox`): the same
+solution to 1e-14 rad in about 0.55 of the time mink.solve_ik took on the whole scene
+(benchmarks/ik_cost.py).
 
 A target is *reachable* when the reference ends within ``POSITION_TOLERANCE`` [m] and
 ``ORIENTATION_TOLERANCE`` [rad] of it; :meth:`CartesianController.settle` reports the
@@ -19,6 +27,8 @@ from dataclasses import dataclass
 import mink
 import mujoco
 import numpy as np
+import qpsolvers
+from mink.limits.limit import Constraint, Limit
 
 from ..models.postures import ARM_JOINTS, TORSO_JOINTS
 from .frames import HAND_ROTATION, min_jerk
@@ -62,6 +72,94 @@ class TrackingError:
         return self.position <= POSITION_TOLERANCE and self.orientation <= ORIENTATION_TOLERANCE
 
 
+
+class ChainModel:
+    """The kinematic chain from the world to ``site``'s body, as a model of its own.
+
+    Every body on the path keeps its pose in its parent, its joints (hinges and slides:
+    position, axis, range) and its mass, so the chain's kinematics are the scene's: the
+    site's pose at the same joint angles is the same, bit for bit (tests/sim/
+    test_control.py). :meth:`from_scene` takes a scene configuration's angles of the
+    chain's joints, after copying the bodies' and the site's poses again (a trial's
+    grasp noise moves the held tool).
+    """
+
+    def __init__(self, model: mujoco.MjModel, site: str):
+        self.scene_model = model
+        s = model.site(site)
+        self.site = int(s.id)
+        path, b = [], int(s.bodyid[0])
+        while b != 0:
+            path.append(b)
+            b = int(model.body_parentid[b])
+        self.bodies = np.array(path[::-1], dtype=int)
+        spec = mujoco.MjSpec()
+        spec.compiler.degree = False
+        parent = spec.worldbody
+        joints = []
+        for b in self.bodies:
+            body = parent.add_body(name=model.body(b).name, pos=model.body_pos[b], quat=model.body_quat[b])
+            if model.body_mass[b] > 0:
+                body.mass = model.body_mass[b]
+                body.ipos = model.body_ipos[b]
+                body.iquat = model.body_iquat[b]
+                body.inertia = model.body_inertia[b]
+                body.explicitinertial = True
+            for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+                kind = mujoco.mjtJoint(int(model.jnt_type[j]))
+                if kind not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+                    raise ValueError(f"the chain to {site!r} has a {kind.name} joint, "
+                                     f"{model.joint(j).name!r}: only hinges and slides are supported")
+                body.add_joint(name=model.joint(j).name, type=kind, pos=model.jnt_pos[j],
+                               axis=model.jnt_axis[j], range=model.jnt_range[j],
+                               limited=(mujoco.mjtLimited.mjLIMITED_TRUE if model.jnt_limited[j]
+                                        else mujoco.mjtLimited.mjLIMITED_FALSE))
+                joints.append(j)
+            parent = body
+        parent.add_site(name=site, pos=model.site_pos[self.site], quat=model.site_quat[self.site])
+        self.model = spec.compile()
+        # the site's pose is refreshed from the scene's: never folded into its body's frame
+        self.model.site_sameframe[:] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
+        #: the chain's joint names (with the robot's prefix), in its own order
+        self.joints = tuple(model.joint(j).name for j in joints)
+        self._scene_qadr = np.array([model.jnt_qposadr[j] for j in joints], dtype=int)
+        self._site = self.model.nsite - 1
+
+    def from_scene(self, qpos: np.ndarray) -> np.ndarray:
+        """The chain's q for a scene's ``qpos``, its bodies' and site's poses refreshed."""
+        m, c = self.scene_model, self.model
+        c.body_pos[1:] = m.body_pos[self.bodies]
+        c.body_quat[1:] = m.body_quat[self.bodies]
+        c.site_pos[self._site] = m.site_pos[self.site]
+        c.site_quat[self._site] = m.site_quat[self.site]
+        return qpos[self._scene_qadr].astype(float)
+
+
+
+class JointBox(Limit):
+    """The joints' ranges and speeds as one box on the step, for a chain of hinges and
+    slides: ``gain`` of the way to a range's end at most (mink's ConfigurationLimit) and
+    ``speed`` [rad/s or m/s] per degree of freedom (mink's VelocityLimit; inf: none).
+
+    The same feasible set as the two limits, in half the rows: DAQP returns the same
+    solution, bit for bit (tests/sim/test_control.py), a sixth sooner.
+    """
+
+    def __init__(self, model: mujoco.MjModel, speed: np.ndarray, gain: float = 0.95):
+        limited = model.jnt_limited.astype(bool)
+        self.lower = np.where(limited, model.jnt_range[:, 0], -mujoco.mjMAXVAL)
+        self.upper = np.where(limited, model.jnt_range[:, 1], mujoco.mjMAXVAL)
+        self.speed = np.asarray(speed, dtype=float)
+        self.gain = gain
+        self.G = np.vstack([np.eye(model.nv), -np.eye(model.nv)])
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> Constraint:
+        q = configuration.q
+        step = dt * self.speed
+        return Constraint(G=self.G, h=np.concatenate([np.minimum(self.gain * (self.upper - q), step),
+                                                      np.minimum(self.gain * (q - self.lower), step)]))
+
+
 class CartesianController:
     """mink IK on the scene's own model; joint targets go to the position actuators."""
 
@@ -81,29 +179,34 @@ class CartesianController:
             # the state before a long step, to take it again in short ones if it wakes the object
             self._state = np.empty(mujoco.mj_stateSize(m, _STATE))
         self.rotation = HAND_ROTATION if rotation is None else np.asarray(rotation)
-        self.configuration = mink.Configuration(m)
+        self._chain = ChainModel(m, scene.effector_site)
+        ik = self._chain.model
+        self.configuration = mink.Configuration(ik)
         self.frame_task = mink.FrameTask(
             scene.effector_site, "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3
         )
-        self.posture_task = mink.PostureTask(m, cost=posture_cost)
-        joint_ids = [m.joint(ROBOT + j).id for j in CONTROLLED_JOINTS]
-        self._qadr = np.array([m.jnt_qposadr[j] for j in joint_ids])
+        self.posture_task = mink.PostureTask(ik, cost=posture_cost)
+        missing = [j for j in CONTROLLED_JOINTS if ROBOT + j not in self._chain.joints]
+        if missing:
+            raise ValueError(f"the effector {scene.effector_site!r} does not hang from the joints {missing}")
+        # each controlled joint's place in the chain's q and in the scene's actuators
+        self._qadr = np.array([ik.jnt_qposadr[ik.joint(ROBOT + j).id] for j in CONTROLLED_JOINTS])
         self._act = np.array([scene.actuator_id(j) for j in CONTROLLED_JOINTS])
         # a slice where the actuators are consecutive (cheaper than fancy indexing per step)
         runs = np.split(self._act, np.flatnonzero(np.diff(self._act) != 1) + 1)
         self._act_index = (slice(int(self._act[0]), int(self._act[-1]) + 1) if len(runs) == 1
                            else self._act)
-        controlled_dofs = {int(m.jnt_dofadr[j]) for j in joint_ids}
-        frozen = [i for i in range(m.nv) if i not in controlled_dofs]
-        self.constraints = [mink.DofFreezingTask(m, dof_indices=frozen)]
-        self.limits = [
-            mink.ConfigurationLimit(m),
-            mink.VelocityLimit(m, {ROBOT + j: MAX_JOINT_SPEED for j in CONTROLLED_JOINTS}),
-        ]
-        limited = [j for j in range(m.njnt) if m.jnt_limited[j] and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
-        self._limited_qadr = np.array([m.jnt_qposadr[j] for j in limited], dtype=int)
-        self._lo = m.jnt_range[limited, 0] + 1e-6
-        self._hi = m.jnt_range[limited, 1] - 1e-6
+        # the chain's other joints (a compliant grasp's) follow the physics, frozen in the IK
+        controlled_dofs = {int(ik.jnt_dofadr[ik.joint(ROBOT + j).id]) for j in CONTROLLED_JOINTS}
+        frozen = [i for i in range(ik.nv) if i not in controlled_dofs]
+        self.constraints = [mink.DofFreezingTask(ik, dof_indices=frozen)] if frozen else []
+        speed = np.full(ik.nv, np.inf)
+        speed[[int(ik.jnt_dofadr[ik.joint(ROBOT + j).id]) for j in CONTROLLED_JOINTS]] = MAX_JOINT_SPEED
+        self.limits = [JointBox(ik, speed)]
+        limited = [j for j in range(ik.njnt) if ik.jnt_limited[j]]
+        self._limited_qadr = np.array([ik.jnt_qposadr[j] for j in limited], dtype=int)
+        self._lo = ik.jnt_range[limited, 0] + 1e-6
+        self._hi = ik.jnt_range[limited, 1] - 1e-6
         self.reset()
         #: Effector position at the posture the scene was built in (home) [m]
         self.home_position = self.effector_pose()[0]
@@ -114,10 +217,15 @@ class CartesianController:
         The reference is clamped into the joint ranges: the physics' soft limits let a
         joint sit a hair outside, which would make the IK's limit constraints infeasible.
         """
-        q = self.scene.data.qpos.copy()
+        q = self._chain.from_scene(self.scene.data.qpos)
         q[self._limited_qadr] = np.clip(q[self._limited_qadr], self._lo, self._hi)
         self.configuration.update(q)
         self.posture_task.set_target(q)
+
+    def reference_angles(self) -> dict[str, float]:
+        """The IK reference's angle [rad] of each controlled joint, by name (no prefix)."""
+        q = self.configuration.q
+        return {j: float(q[a]) for j, a in zip(CONTROLLED_JOINTS, self._qadr, strict=True)}
 
     def effector_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Position [m] and rotation matrix of the effector in the IK reference."""
@@ -132,10 +240,15 @@ class CartesianController:
         self.frame_task.set_target(
             mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rotation), position)
         )
-        vel = mink.solve_ik(
-            self.configuration, [self.frame_task, self.posture_task], dt, "daqp",
-            damping=1e-4, limits=self.limits, constraints=self.constraints,
-        )
+        # mink.solve_ik without its check of the reference against the joint ranges (a
+        # warning the box above never lets fire; its loop over the joints in Python cost
+        # a fifth of the solve)
+        problem = mink.build_ik(self.configuration, [self.frame_task, self.posture_task], dt,
+                                damping=1e-4, limits=self.limits, constraints=self.constraints)
+        result = qpsolvers.solve_problem(problem, solver="daqp")
+        if not result.found:
+            raise mink.NoSolutionFound("daqp")
+        vel = result.x / dt
         self.configuration.integrate_inplace(vel, dt)
         return vel
 

@@ -310,8 +310,9 @@ class TrialRunner:
         d = scene.data
         if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
             return "NaN in the simulation state"
-        warned = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number > 0]
-        if warned:
+        counts = d.warning.number  # one array (iterating the warnings costs 0.1 ms)
+        if counts.any():
+            warned = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
             return "MuJoCo warning " + ", ".join(warned)
         # off the table: its centre of mass is no longer over the table top (a pear lying
         # at the edge with its base over it is still on the table), or it fell

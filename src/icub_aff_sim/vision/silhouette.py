@@ -186,8 +186,8 @@ class Imaginer:
             self._controller = CartesianController(sc, rotation=tool_rotation())
         self._controller.reset()
         self._controller.settle(view.effector_xyz, iterations=60)
-        q = self._controller.configuration.q
-        return tuple(float(np.degrees(q[sc.joint_qpos_adr(j)])) for j in ARM_JOINTS)
+        q = self._controller.reference_angles()
+        return tuple(float(np.degrees(q[j])) for j in ARM_JOINTS)
 
     def _centre(self) -> np.ndarray:
         d, m = self.scene.data, self.scene.model
