@@ -96,7 +96,8 @@ def test_the_trajectory_and_the_simulation_put_the_object_in_the_same_places(rec
 def test_contacts_are_logged_while_the_rake_touches_the_object(run, recordings):
     # the trial's flag is the contacts its last physics step began with, the recording's are
     # the geometry at the sample's pose, one step later: they may part where a contact
-    # flickers, next to a sample the recording shows touching, and nowhere else
+    # flickers as it begins or ends (a touch that lasts the period's last step alone), within
+    # two samples (80 ms) of one the recording shows touching, and nowhere else
     touching = read_trajectories(run, [TID]).column("contact").to_pylist()
     counts = [len(v or []) for v in _column(recordings[0], f"{TID}/world/contacts", "positions")]
     assert len(counts) == len(touching)
@@ -104,7 +105,7 @@ def test_contacts_are_logged_while_the_rake_touches_the_object(run, recordings):
     logged = [n > 0 for n in counts]
     apart = [i for i, (a, b) in enumerate(zip(logged, touching, strict=True)) if a != b]
     assert len(apart) <= 0.02 * len(touching), apart
-    assert all(any(logged[max(0, i - 1):i + 2]) for i in apart), apart
+    assert all(any(logged[max(0, i - 2):i + 3]) for i in apart), apart
 
 
 def test_with_no_trial_named_every_recorded_trial_is_exported(recordings):

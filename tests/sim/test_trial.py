@@ -130,3 +130,26 @@ def test_an_unreachable_plan_without_the_carry_through_stays_unreachable():
         result = TrialRunner(noise).run(spec("stick", "pear", "tapFromLeft"))
         assert result.status == "unreachable", result.reason
         assert "IK cannot reach" in result.reason and result.sim_time == 0.0
+
+
+def test_a_trials_object_mass_and_grasp_remake_the_constants_mujoco_derives_from_them():
+    """The bodies' inverse weights (the contacts' regularisation) follow the trial's
+    object mass and grasp, as if the scene had been compiled with them; a nominal trial
+    gets the compiler's own, bit for bit."""
+    from dataclasses import replace
+
+    from icub_aff_sim.sim.noise import Grasp, draw_noise
+
+    runner = TrialRunner(NoiseConfig())
+    s = spec("hook", "pear", "draw")
+    scene, _, nominal = runner.scene("hook", "pear")
+    m, body = scene.model, nominal["body"]
+    compiled = m.body_invweight0.copy()
+    drawn = replace(draw_noise(s, runner.noise), mass_scale=1.2, grasp=Grasp(slide=0.04, yaw=0.1))
+    runner.set_up(s, drawn)
+    # the object's translation: its inverse mass
+    assert m.body_invweight0[body, 0] == pytest.approx(compiled[body, 0] / 1.2, rel=1e-3)
+    tool = nominal["tool_pose"]["body"]
+    assert m.body_invweight0[tool, 1] != compiled[tool, 1]  # the tool slid out: its lever grew
+    runner.set_up(s, replace(drawn, mass_scale=1.0, grasp=Grasp()))
+    np.testing.assert_array_equal(m.body_invweight0, compiled)

@@ -173,6 +173,12 @@ class TrialRunner:
         m.body_inertia[nominal["body"]] = nominal["inertia"] * drawn.mass_scale
         if nominal["tool_pose"] is not None:
             place_tool(m, nominal["tool_pose"], drawn.grasp)
+        # the constants MuJoCo derives from masses and poses at compile time (the bodies'
+        # inverse weights, which scale each contact's regularisation, the mean inertia,
+        # which scales the solver's tolerance) made again for this trial's object mass and
+        # grasp; at the nominal ones they are the compiler's, bit for bit. 0.15 ms.
+        mujoco.mj_setConst(m, d)
+        mujoco.mj_resetData(m, d)
         scene.set_posture(arm_deg=ARM_HOME_DEG)
         if drawn.finger_offsets_deg:
             scene.set_joint_targets(finger_targets(scene, drawn.finger_offsets_deg))
