@@ -72,7 +72,6 @@ class TrackingError:
         return self.position <= POSITION_TOLERANCE and self.orientation <= ORIENTATION_TOLERANCE
 
 
-
 class ChainModel:
     """The kinematic chain from the world to ``site``'s body, as a model of its own.
 
@@ -135,7 +134,6 @@ class ChainModel:
         return qpos[self._scene_qadr].astype(float)
 
 
-
 class JointBox(Limit):
     """The joints' ranges and speeds as one box on the step, for a chain of hinges and
     slides: ``gain`` of the way to a range's end at most (mink's ConfigurationLimit) and
@@ -161,7 +159,7 @@ class JointBox(Limit):
 
 
 class CartesianController:
-    """mink IK on the scene's own model; joint targets go to the position actuators."""
+    """mink IK on the scene's kinematic chain; joint targets go to the position actuators."""
 
     def __init__(self, scene: Scene, rotation: np.ndarray | None = None, posture_cost: float = 1e-2,
                  rest_timestep: float | None = None):
@@ -197,11 +195,11 @@ class CartesianController:
         self._act_index = (slice(int(self._act[0]), int(self._act[-1]) + 1) if len(runs) == 1
                            else self._act)
         # the chain's other joints (a compliant grasp's) follow the physics, frozen in the IK
-        controlled_dofs = {int(ik.jnt_dofadr[ik.joint(ROBOT + j).id]) for j in CONTROLLED_JOINTS}
+        controlled_dofs = [int(ik.jnt_dofadr[ik.joint(ROBOT + j).id]) for j in CONTROLLED_JOINTS]
         frozen = [i for i in range(ik.nv) if i not in controlled_dofs]
         self.constraints = [mink.DofFreezingTask(ik, dof_indices=frozen)] if frozen else []
         speed = np.full(ik.nv, np.inf)
-        speed[[int(ik.jnt_dofadr[ik.joint(ROBOT + j).id]) for j in CONTROLLED_JOINTS]] = MAX_JOINT_SPEED
+        speed[controlled_dofs] = MAX_JOINT_SPEED
         self.limits = [JointBox(ik, speed)]
         limited = [j for j in range(ik.njnt) if ik.jnt_limited[j]]
         self._limited_qadr = np.array([ik.jnt_qposadr[j] for j in limited], dtype=int)

@@ -161,12 +161,11 @@ class TrialRunner:
         return self.execute(spec, draw_noise(spec, self.noise, self.catalog), observer)
 
     def set_up(self, spec: TrialSpec, drawn: TrialNoise) -> tuple[Scene, CartesianController, dict]:
-        """The scene of ``spec`` as its trial starts: reset, the drawn friction, mass and
-        grasp, the arm at home, the fingers, the object placed (not yet settled); with
+        """The scene of ``spec`` as its trial starts: the drawn friction, mass and grasp,
+        the data reset, the arm at home, the fingers, the object placed (not yet settled); with
         its controller and the object's nominal parameters (:meth:`scene`)."""
         scene, ctl, nominal = self.scene(spec.manipulator, spec.object)
         m, d = scene.model, scene.data
-        mujoco.mj_resetData(m, d)
         m.geom_friction[scene.object_geoms] = (nominal["friction"]
                                                * np.array([drawn.friction_scale, 1.0, 1.0]))
         m.body_mass[nominal["body"]] = nominal["mass"] * drawn.mass_scale
@@ -176,7 +175,8 @@ class TrialRunner:
         # the constants MuJoCo derives from masses and poses at compile time (the bodies'
         # inverse weights, which scale each contact's regularisation, the mean inertia,
         # which scales the solver's tolerance) made again for this trial's object mass and
-        # grasp; at the nominal ones they are the compiler's, bit for bit. 0.15 ms.
+        # grasp; at the nominal ones they are the compiler's, bit for bit. 0.15 ms. It
+        # computes in ``d``, which the reset then clears for the trial.
         mujoco.mj_setConst(m, d)
         mujoco.mj_resetData(m, d)
         scene.set_posture(arm_deg=ARM_HOME_DEG)
