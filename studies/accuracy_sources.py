@@ -26,12 +26,14 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from icub_aff_sim.core.errors import IcubAffSimError
 from icub_aff_sim.core.names import POSTURES, TOOLS
 from icub_aff_sim.learning.experiments import evaluate_run
 from icub_aff_sim.learning.metrics import EXPERIMENTS
@@ -49,14 +51,14 @@ def parse_filter(text: str) -> tuple[tuple[list[str], list[str], list[str]], str
     spec, at, axis = text.partition("@")
     parts = spec.split(":")
     if len(parts) != 3 or not all(parts) or (at and axis not in ("dx", "dy")):
-        raise SystemExit(f"accuracy_sources: bad --cells filter {text!r}: expected "
+        raise SystemExit(f"accuracy_sources.py: bad --cells filter {text!r}: expected "
                          "MANIPULATORS:OBJECTS:ACTIONS[@dx|@dy], e.g. 'stick,rake:*:draw@dy'")
     return tuple(p.split(",") for p in parts), axis or None
 
 
 def matches(row: dict, patterns) -> bool:
     return all(any(fnmatch.fnmatch(row[key], p) for p in pats)
-               for key, pats in zip(CELL, patterns))
+               for key, pats in zip(CELL, patterns, strict=True))
 
 
 def swapped_trials(sim: list[dict], real: list[dict], patterns, axis: str | None) -> list[dict]:
@@ -152,4 +154,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except (IcubAffSimError, OSError) as exc:
+        print(f"accuracy_sources.py: {exc}", file=sys.stderr)
+        sys.exit(2)

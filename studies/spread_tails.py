@@ -17,9 +17,12 @@ docs/studies/accuracy-sources.md.
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from _runs import sim_and_real
+from icub_aff_sim.core.errors import IcubAffSimError
 from icub_aff_sim.core.names import POSTURES, TOOLS
 from icub_aff_sim.storage.rundir import as_run
 from icub_aff_sim.storage.schema import ok_trials
@@ -72,4 +75,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except (IcubAffSimError, OSError) as exc:
+        print(f"spread_tails.py: {exc}", file=sys.stderr)
+        sys.exit(2)

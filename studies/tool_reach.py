@@ -16,9 +16,11 @@ about 0.2 s a yaw. Findings: docs/calibration/contacts.md, "The robot's tool reg
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
+from icub_aff_sim.core.errors import IcubAffSimError
 from icub_aff_sim.core.names import TOOLS
 from icub_aff_sim.sim.actions import TOOL_Z_SHIFT
 from icub_aff_sim.sim.control import CartesianController
@@ -61,4 +63,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except (IcubAffSimError, OSError) as exc:
+        print(f"tool_reach.py: {exc}", file=sys.stderr)
+        sys.exit(2)

@@ -81,7 +81,7 @@ def test_a_one_axis_swap_takes_the_robots_values_in_those_cells_only(runs):
         if row["status"] == "ok":
             robot.setdefault((row["manipulator"], row["object"], row["action"]), []).append(row["dy"])
     swapped = 0
-    for before, after in zip(s, out):
+    for before, after in zip(s, out, strict=True):
         cell = (before["manipulator"], before["object"], before["action"])
         assert after["dx"] == before["dx"]
         if before["manipulator"] in ("straight", "bent") and before["action"].startswith("tap"):
