@@ -51,7 +51,7 @@ def parse_filter(text: str) -> tuple[tuple[list[str], list[str], list[str]], str
     spec, at, axis = text.partition("@")
     parts = spec.split(":")
     if len(parts) != 3 or not all(parts) or (at and axis not in ("dx", "dy")):
-        raise SystemExit(f"accuracy_sources.py: bad --cells filter {text!r}: expected "
+        raise ValueError(f"bad --cells filter {text!r}: expected "
                          "MANIPULATORS:OBJECTS:ACTIONS[@dx|@dy], e.g. 'stick,rake:*:draw@dy'")
     return tuple(p.split(",") for p in parts), axis or None
 
@@ -111,7 +111,10 @@ def main() -> None:
     parser.add_argument("--cells", nargs="+", default=[], metavar="FILTER",
                         help="also swap the robot's trials into these cells only, one row each")
     args = parser.parse_args()
-    filters = [(f, *parse_filter(f)) for f in args.cells]
+    try:
+        filters = [(f, *parse_filter(f)) for f in args.cells]
+    except ValueError as exc:
+        parser.error(str(exc))
     sim_run, real_run = as_run(args.sim).require_run(), as_run(args.real).require_run()
     sim_table = sim_run.trials()
     sim, real = sim_table.to_pylist(), real_run.trials().to_pylist()

@@ -95,5 +95,5 @@ def test_a_one_axis_swap_takes_the_robots_values_in_those_cells_only(runs):
 
 @pytest.mark.parametrize("text", ["straight:pear", "a:b:c@dz", "::tap", "straight:pear:tap@"])
 def test_a_malformed_cell_filter_is_refused_in_one_line(text):
-    with pytest.raises(SystemExit, match="bad --cells filter"):
+    with pytest.raises(ValueError, match="bad --cells filter"):
         accuracy_sources.parse_filter(text)
