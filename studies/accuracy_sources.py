@@ -25,24 +25,18 @@ from __future__ import annotations
 
 import argparse
 import fnmatch
-import shutil
-import sys
 import tempfile
 from pathlib import Path
 
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from icub_aff_sim.core.errors import IcubAffSimError
-from icub_aff_sim.core.names import POSTURES, TOOLS
+from _runs import KINDS, run_study, scratch_run
 from icub_aff_sim.learning.experiments import evaluate_run
 from icub_aff_sim.learning.metrics import EXPERIMENTS
 from icub_aff_sim.learning.rows import load_views
 from icub_aff_sim.learning.view_swap import swap_views
 from icub_aff_sim.storage.rundir import as_run
-from icub_aff_sim.storage.tables import write_views
 
-KINDS = {"hands": tuple(POSTURES), "tools": tuple(TOOLS)}
 CELL = ("manipulator", "object", "action")
 
 
@@ -77,19 +71,6 @@ def swapped_trials(sim: list[dict], real: list[dict], patterns, axis: str | None
             r = dict(r, **{axis: values[r["repetition"] % len(values)]})
         out.append(r)
     return out
-
-
-def scratch_run(root: Path, sim: Path, trials: list[dict], schema: pa.Schema,
-                views: pa.Table) -> Path:
-    run = as_run(root)
-    (run.root / "trials").mkdir(parents=True)
-    pq.write_table(pa.Table.from_pylist(trials, schema=schema), run.root / "trials" / "part-swap.parquet")
-    for name in ("manifest.json", "config.toml"):
-        if (sim / name).is_file():
-            shutil.copy(sim / name, run.root / name)
-    run.views_dir.mkdir(parents=True)
-    write_views(views, run.views_dir)
-    return run.root
 
 
 def scores(run: Path) -> dict[str, tuple[float | None, float | None]]:
@@ -134,8 +115,9 @@ def main() -> None:
         def measure(name: str, trials: list[dict], views: pa.Table) -> None:
             nonlocal n
             n += 1
-            print(line(name, scores(scratch_run(Path(tmp) / f"r{n}", sim_run.root, trials,
-                                                sim_table.schema, views))), flush=True)
+            table = pa.Table.from_pylist(trials, schema=sim_table.schema)
+            print(line(name, scores(scratch_run(Path(tmp) / f"r{n}", sim_run.root, views, table))),
+                  flush=True)
 
         def effects_of(kinds) -> list[dict]:
             trials = sim
@@ -157,8 +139,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except (IcubAffSimError, OSError) as exc:
-        print(f"accuracy_sources.py: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_study(main, "accuracy_sources.py")

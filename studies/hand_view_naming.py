@@ -16,11 +16,11 @@ Findings: docs/calibration/hands.md.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
+from _runs import run_study
 from icub_aff_sim.core.errors import IcubAffSimError
 from icub_aff_sim.core.names import NETWORK_DESCRIPTORS, POSTURES
 from icub_aff_sim.learning.rows import load_views
@@ -73,8 +73,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except (IcubAffSimError, OSError) as exc:
-        print(f"hand_view_naming.py: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_study(main, "hand_view_naming.py")

@@ -31,12 +31,10 @@ About 7 s at 3 seeds on the paper run; findings: docs/calibration/ and docs/stud
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 from pathlib import Path
 
-from _runs import mixed_views_run
-from icub_aff_sim.core.errors import IcubAffSimError
+from _runs import mixed_views_run, run_study
 from icub_aff_sim.core.names import NETWORK_DESCRIPTORS
 from icub_aff_sim.learning.cache import trained_network
 from icub_aff_sim.learning.expansion import shape_views
@@ -108,8 +106,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except (IcubAffSimError, OSError) as exc:
-        print(f"oracle_views.py: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_study(main, "oracle_views.py")

@@ -17,17 +17,12 @@ docs/studies/accuracy-sources.md.
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 
-from _runs import sim_and_real
-from icub_aff_sim.core.errors import IcubAffSimError
-from icub_aff_sim.core.names import POSTURES, TOOLS
+from _runs import KINDS, run_study, sim_and_real
 from icub_aff_sim.storage.rundir import as_run
 from icub_aff_sim.storage.schema import ok_trials
 
-KINDS = {"hands": tuple(POSTURES), "tools": tuple(TOOLS)}
 #: A cell whose effects do not move at all along an axis has no ratio there.
 SD_TINY = 1e-9
 
@@ -75,8 +70,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except (IcubAffSimError, OSError) as exc:
-        print(f"spread_tails.py: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_study(main, "spread_tails.py")

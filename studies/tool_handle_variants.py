@@ -22,19 +22,18 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from _runs import run_study  # noqa: E402
 from icub_aff_sim.analysis.fidelity import (  # noqa: E402
     SHAPE_DESCRIPTORS,
     published_descriptors,
     view_fidelity,
 )
 from icub_aff_sim.config import load_config  # noqa: E402
-from icub_aff_sim.core.errors import IcubAffSimError  # noqa: E402
 from icub_aff_sim.learning.rows import load_views  # noqa: E402
 from icub_aff_sim.learning.view_swap import swap_views, view_yardstick  # noqa: E402
 from icub_aff_sim.pipeline.imagine import imagine  # noqa: E402
@@ -113,8 +112,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except (IcubAffSimError, OSError) as exc:
-        print(f"tool_handle_variants.py: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_study(main, "tool_handle_variants.py")

@@ -16,16 +16,15 @@ about 0.2 s a yaw. Findings: docs/calibration/contacts.md, "The robot's tool reg
 from __future__ import annotations
 
 import argparse
-import sys
 
 import numpy as np
 
-from icub_aff_sim.core.errors import IcubAffSimError
+from _runs import run_study
 from icub_aff_sim.core.names import TOOLS
 from icub_aff_sim.sim.actions import TOOL_Z_SHIFT
 from icub_aff_sim.sim.control import CartesianController
 from icub_aff_sim.sim.frames import tool_rotation
-from icub_aff_sim.sim.reach import reach
+from icub_aff_sim.sim.reach import first_unreachable
 from icub_aff_sim.sim.scene import TABLE_Z, build_scene
 
 #: The grid over the robot's tool region [m]: 5 x 9 points.
@@ -56,15 +55,11 @@ def main() -> None:
             for y in YS:
                 scene.set_posture()
                 ctl.reset()
-                row.append(all(reach(ctl, (x, y + dy, z + dz)).reached for dy, dz in TAP))
+                row.append(not first_unreachable(ctl, [(x, y + dy, z + dz) for dy, dz in TAP]))
             reached += row
             print(f"  yaw {yaw:5.1f}  x {x:+.2f}  " + "".join("#" if r else "." for r in row))
         print(f"yaw {yaw:.1f} deg: {np.mean(reached):.2f} of the {len(reached)} points reached")
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except (IcubAffSimError, OSError) as exc:
-        print(f"tool_reach.py: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_study(main, "tool_reach.py")

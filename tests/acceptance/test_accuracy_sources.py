@@ -16,6 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from icub_aff_sim.learning.experiments import evaluate_run
+from icub_aff_sim.learning.metrics import EXPERIMENTS
 from icub_aff_sim.learning.rows import load_views
 from icub_aff_sim.storage.rundir import as_run
 from icub_aff_sim.storage.tables import write_views
@@ -23,8 +24,6 @@ from icub_aff_sim.storage.tables import write_views
 STUDIES = Path(__file__).parents[2] / "studies"
 sys.path.insert(0, str(STUDIES))
 import accuracy_sources  # noqa: E402
-
-EXPERIMENTS = ("hand_hand", "tool_tool", "hand_tool")
 
 
 @pytest.fixture(scope="module")
