@@ -45,13 +45,13 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from _runs import KINDS  # noqa: E402
 from icub_aff_sim.analysis.fidelity import fidelity, spread_summary  # noqa: E402
 from icub_aff_sim.config import load_config  # noqa: E402
 from icub_aff_sim.pipeline.campaign import run_campaign  # noqa: E402
 from icub_aff_sim.storage.tables import read_trials  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-KINDS = {"hands": ("straight", "arched", "bent"), "tools": ("stick", "rake", "hook")}
 #: The sources each kind's scale multiplies, at scale 1. A pair key means that kind's half.
 SHAPES = {
     # the hands' shape: scale 1.41 (the fit of the log) gives experiments/paper.toml's values
